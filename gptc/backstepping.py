@@ -1,0 +1,91 @@
+"""The global predefined-time backstepping controller of Sec. 3.3 (eqs. 20-35), any chain order.
+
+Chain:  x1' = x2, ..., x_(n-1)' = x_n,  x_n' = F1 + u1 + d.   Errors (eq. 20):
+
+    Delta1 = x1 - x1d,   e1 = tan(pi Delta1 / (2 rho))                               (18-19)
+    k1 = pi sec^2(.) / (2 rho),  k2 = pi Delta1 rho' sec^2(.) / (2 rho^2),   e1' = k1 (x2 - x1d') - k2   (21)
+    x2d = (u_pt(e1) + k2) / k1 + x1d'                                                (22)
+    x3d = u_pt(e2) - k1 e1 + d/dt x2d,                e_i = x_i - x_id               (26)
+    x_(i+1)d = u_pt(e_i) - e_(i-1) + d/dt x_id,       3 <= i <= n-1                  (31)
+    u1 = u_pt(e_n) - e_(n-1) - F1 - d_hat + d/dt x_nd   (cross term k1 e1 when n = 2)   (34)
+    n = 1:  u1 = (u_pt(e1) + k2) / k1 + x1d' - F1 - d_hat
+
+d/dt x_id is the total derivative along the chain (eqs. 23, 27-30, 32-33: partials with respect to
+x_j, x1d^(j), rho^(j) times x_(j+1), x1d^(j+1), rho^(j+1)).  It is computed exactly by evaluating the
+laws on jets (:mod:`gptc.jets`): x1 carries the jet (x1, x2, ..., x_n), the reference
+(x1d, ..., x1d^(n)) and the envelope (rho, ..., rho^(n)); x_id is then a jet of degree n - i + 1
+whose first coefficient is d/dt x_id.  No symbolic expression is built, nothing is re-derived at
+run time, and the cost grows polynomially with n (a symbolic expansion grows ~5x per order).
+
+With V_n = sum e_i^2 / 2 the design gives V_n' = sum e_i u_pt(e_i) (eq. 35) when d_hat = d, and
+the Lemma 1 bound (eqs. 36-38): every e_i, hence Delta1, reaches 0 before T.  u_pt uses N = n and
+the regularisation eps of :mod:`gptc.laws`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import List, Sequence
+
+from . import jets
+from .laws import PTLaw
+from .performance import PerformanceFunction, tan_transform_jet
+
+
+@dataclass(frozen=True)
+class ControlResult:
+    """u1 of eq. 34 and the intermediate quantities (all at the current time)."""
+
+    u: float
+    delta1: float        # x1 - x1d
+    rho: float           # envelope rho(t)
+    errors: List[float]  # e1 (transformed, eq. 19), e2, ..., en (eq. 20)
+    virtual: List[float]  # x2d, ..., xnd
+
+
+class GPTController:
+    """Global predefined-time controller for a chain of order n >= 1 (Sec. 3.3)."""
+
+    def __init__(self, n: int, law: PTLaw, envelope: PerformanceFunction):
+        if not (isinstance(n, int) and n >= 1):
+            raise ValueError(f"parameter n (chain order) must be an integer >= 1, got {n!r}")
+        if law.N != n:
+            raise ValueError(f"the law must sum N = n = {n} errors (eq. 36), got N = {law.N}")
+        self.n = n
+        self.law = law
+        self.envelope = envelope
+
+    def control(self, t: float, x: Sequence[float], ref: Sequence[float], F: float = 0.0,
+                d_hat: float = 0.0) -> ControlResult:
+        """u1 at time t from the chain states x = (x1..xn), the reference derivatives
+        ref = (x1d, x1d', ..., x1d^(n)), the known dynamics F1 and the estimate d_hat."""
+        n = self.n
+        if len(x) != n or len(ref) != n + 1:
+            raise ValueError(f"need {n} states and {n + 1} reference derivatives, "
+                             f"got {len(x)} and {len(ref)}")
+        U = self.law.jet
+        x1 = jets.from_derivatives(x)                   # degree n-1
+        r = jets.from_derivatives(ref)                  # degree n
+        rho = self.envelope.jet(t, n)                   # degree n
+        rho_n, rho_dot = rho[:n], jets.deriv(rho)       # degree n-1
+        delta1 = jets.sub(x1, r[:n])
+        e1, sec2 = tan_transform_jet(delta1, rho_n)
+        k1 = jets.scale(jets.div(sec2, rho_n), math.pi / 2.0)
+        k2 = jets.scale(jets.div(jets.mul(jets.mul(delta1, rho_dot), sec2),
+                                 jets.mul(rho_n, rho_n)), math.pi / 2.0)
+        xd = jets.add(jets.div(jets.add(U(e1), k2), k1), jets.deriv(r))  # x2d, degree n-1
+        errors, virtual = [e1[0]], []
+        if n == 1:
+            u = xd[0] - F - d_hat
+        else:
+            cross = jets.mul(k1, e1)
+            for i in range(2, n + 1):                     # e_i has degree n - i
+                m = n - i + 1
+                e_i = jets.sub(jets.from_derivatives(x[i - 1:]), xd[:m])
+                virtual.append(xd[0])
+                errors.append(e_i[0])
+                xd = jets.add(jets.sub(U(e_i), cross[:m]), jets.deriv(xd))  # x_(i+1)d (u1 + F + d_hat at i = n)
+                cross = e_i
+            u = xd[0] - F - d_hat
+        return ControlResult(u=u, delta1=delta1[0], rho=rho[0], errors=errors, virtual=virtual)

@@ -1,0 +1,46 @@
+"""The disturbance signal d(t) of the chain plant: a sum of configurable terms.
+
+    d(t) = const + A_s sin(w_s t + phi_s) + A_c cos(w_c t + phi_c) + A_p [t_p <= t < t_p + w_p]
+
+Each term is switched off by a zero amplitude.  Sec. 4.1 uses d = sin t (case a) and d = cos t
+(case b).  The pulse is a rectangle; for an exact integral put its edges on communication points
+(RK4 inside a step does not resolve a discontinuity).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    const: float = 0.0
+    sin_amp: float = 0.0
+    sin_freq: float = 1.0
+    sin_phase: float = 0.0
+    cos_amp: float = 0.0
+    cos_freq: float = 1.0
+    cos_phase: float = 0.0
+    pulse_amp: float = 0.0
+    pulse_start: float = 0.0
+    pulse_width: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, value in self.__dict__.items():
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ValueError(f"disturbance parameter d_{name} must be a finite number, "
+                                 f"got {value!r}")
+        if self.pulse_width < 0.0:
+            raise ValueError(f"disturbance parameter d_pulse_width must be >= 0, "
+                             f"got {self.pulse_width!r}")
+
+    def __call__(self, t: float) -> float:
+        d = self.const
+        if self.sin_amp:
+            d += self.sin_amp * math.sin(self.sin_freq * t + self.sin_phase)
+        if self.cos_amp:
+            d += self.cos_amp * math.cos(self.cos_freq * t + self.cos_phase)
+        if self.pulse_amp and self.pulse_start <= t < self.pulse_start + self.pulse_width:
+            d += self.pulse_amp
+        return d

@@ -1,0 +1,69 @@
+"""The predefined-time nonsingular sliding-mode disturbance observer of Sec. 3.1 (eqs. 9-15),
+in sampled-data form.
+
+Continuous time, for x_n' = F1 + u1 + d:
+
+    xhat_n' = F1 + u1 + beta e,          e = x_n - xhat_n                          (9)
+    d_hat   = e' + beta e_hat                                                      (10)
+    e_hat'  = e' - u_pt1(e_tilde),       e_tilde = e - e_hat                       (11)
+    =>  e_tilde' = u_pt1(e_tilde)  (12),   d - d_hat = beta e_tilde  (15)
+
+Sampled at t_k = t_(k-1) + h with F1 + u1 held over [t_(k-1), t_k] (the values the block reads
+at its step are the ones that were applied over the elapsed interval):
+
+    xhat_k = xhat_(k-1) + h (F1 + u1 + beta e_k)     (backward Euler: solved for e_k below)
+    e_k = (x_n,k - xhat_(k-1) - h (F1 + u1)) / (1 + h beta)
+    e_tilde_k = e_tilde_(k-1) + h u_pt1(e_tilde_(k-1))   (eq. 12, forward Euler, whatever d is)
+    e_hat_k = e_k - e_tilde_k                          (the e' term of eq. 11 integrated exactly)
+    d_hat_k = (e_k - e_(k-1)) / h + beta e_hat_k       (eq. 10, e' by backward difference)
+
+Substituting, d_hat_k = dbar_k - beta e_tilde_k, where dbar_k is the average of d over
+[t_(k-1), t_k]: the discrete estimation error obeys eq. 15 exactly for the step-averaged
+disturbance.  Against the instantaneous d(t_k) an O(h) lag remains (about h |d'| / 2).  The first
+sample only initialises the memory (d_hat_0 = 0: no difference quotient yet).  u_pt1 uses N = 1
+and no regularisation (it is never differentiated).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional
+
+from .laws import PTLaw
+
+
+class PTObserver:
+    """Sampled-data observer state; call :meth:`update` once per sample."""
+
+    def __init__(self, law: PTLaw, beta: float, e_hat0: float = 0.0,
+                 xhat0: Optional[float] = None):
+        if not (isinstance(beta, (int, float)) and math.isfinite(beta) and beta > 0.0):
+            raise ValueError(f"parameter beta must be a finite number > 0, got {beta!r}")
+        if not math.isfinite(e_hat0):
+            raise ValueError(f"parameter e_hat0 must be finite, got {e_hat0!r}")
+        if law.N != 1:
+            raise ValueError("the observer law sums one error: N must be 1")
+        self.law, self.beta, self.e_hat0, self.xhat0 = law, float(beta), float(e_hat0), xhat0
+        self.started = False
+        self.xhat = self.e = self.e_tilde = self.d_hat = 0.0
+
+    def update(self, x_n: float, F: float, u: float, h: float) -> float:
+        """Process the sample x_n(t_k); F and u are the values held over the elapsed step of
+        length h.  Returns d_hat_k."""
+        if not self.started:
+            self.started = True
+            self.xhat = x_n if self.xhat0 is None else float(self.xhat0)
+            self.e = x_n - self.xhat
+            self.e_tilde = self.e - self.e_hat0
+            self.d_hat = 0.0
+            return self.d_hat
+        e_prev = self.e
+        self.e = (x_n - self.xhat - h * (F + u)) / (1.0 + h * self.beta)
+        self.xhat = x_n - self.e
+        self.e_tilde += h * self.law(self.e_tilde)
+        self.d_hat = (self.e - e_prev) / h + self.beta * (self.e - self.e_tilde)
+        return self.d_hat
+
+    @property
+    def e_hat(self) -> float:
+        return self.e - self.e_tilde

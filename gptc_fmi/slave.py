@@ -1,0 +1,115 @@
+"""Base class of the project's pythonfmu slaves.
+
+Adds what pythonfmu 0.7 leaves out of modelDescription.xml:
+- a ``unit`` on every Real variable and the matching ``<UnitDefinitions>``;
+- ``initial="exact"`` start values on outputs (so ``fmpy validate`` accepts the FMU);
+- ``dependencies=""`` on every output in ``<ModelStructure>``: the outputs change only in
+  fmi2DoStep (and at fmi2ExitInitializationMode), never in response to fmi2SetReal, so no output
+  depends directly on a current input.  Without this, hosts assume full feedthrough and report
+  algebraic loops.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Callable, Dict, Optional
+from xml.etree.ElementTree import Element, SubElement
+
+from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+
+# FMI 2.0 BaseUnit exponents (kg, m, s, A, K, mol, cd, rad) of every unit the FMUs use.
+_UNITS: Dict[str, Dict[str, int]] = {
+    "1": {},
+    "s": {"s": 1},
+    "1/s": {"s": -1},
+    "1/s2": {"s": -2},
+    "1/s3": {"s": -3},
+    "1/s4": {"s": -4},
+    "1/s5": {"s": -5},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+}
+
+
+def chain_unit(i: int) -> str:
+    """Unit of the chain state x_i = d^(i-1) x1 / dt^(i-1) when x1 is dimensionless."""
+    return "1" if i == 1 else "1/s" if i == 2 else f"1/s{i - 1}"
+
+
+class UnitReal(Real):
+    """A pythonfmu Real that writes its unit into the XML."""
+
+    def __init__(self, name: str, unit: str, **kwargs):
+        if unit not in _UNITS:
+            raise ValueError(f"unit {unit!r} of {name} is not in the unit table")
+        super().__init__(name, **kwargs)
+        self.unit = unit
+
+    def to_xml(self) -> Element:
+        node = super().to_xml()
+        node.find("Real").set("unit", self.unit)
+        return node
+
+
+class GptcSlave(Fmi2Slave):
+    """pythonfmu slave with unit-annotated variables and exact output start values."""
+
+    author = "gptc project"
+    license = "MIT"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+
+    # -- declaration helpers ------------------------------------------------------------
+    def parameter(self, name: str, start: float, unit: str, description: str) -> None:
+        setattr(self, name, float(start))
+        self.register_variable(UnitReal(
+            name, unit, start=float(start), description=description,
+            causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+            initial=Fmi2Initial.exact))
+
+    def int_parameter(self, name: str, start: int, description: str) -> None:
+        setattr(self, name, int(start))
+        self.register_variable(Integer(
+            name, start=int(start), description=description,
+            causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
+            initial=Fmi2Initial.exact))
+
+    def input(self, name: str, start: float, unit: str, description: str) -> None:
+        setattr(self, name, float(start))
+        self.register_variable(UnitReal(
+            name, unit, start=float(start), description=description,
+            causality=Fmi2Causality.input, variability=Fmi2Variability.continuous))
+
+    def output(self, name: str, start: float, unit: str, description: str,
+               getter: Optional[Callable[[], float]] = None) -> None:
+        if getter is None:
+            setattr(self, name, float(start))
+        self.register_variable(UnitReal(
+            name, unit, start=float(start), description=description,
+            causality=Fmi2Causality.output, variability=Fmi2Variability.continuous,
+            initial=Fmi2Initial.exact, getter=getter))
+
+    # -- checks shared by the blocks --------------------------------------------------------
+    def finite_inputs(self, *names: str) -> None:
+        """Raise ValueError naming the first input that is NaN or infinite."""
+        for name in names:
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"input {name} is not finite: {value!r}")
+
+    # -- modelDescription.xml -------------------------------------------------------------
+    def to_xml(self, model_options: Dict[str, str] = dict()) -> Element:
+        root = super().to_xml(model_options)
+        used = sorted({v.unit for v in self.vars.values() if isinstance(v, UnitReal)})
+        units = Element("UnitDefinitions")
+        for name in used:
+            unit = SubElement(units, "Unit", {"name": name})
+            SubElement(unit, "BaseUnit", {k: str(e) for k, e in _UNITS[name].items()})
+        position = list(root).index(root.find("CoSimulation")) + 1
+        root.insert(position, units)
+        outputs = root.find("ModelStructure/Outputs")
+        if outputs is not None:
+            for unknown in outputs:
+                unknown.set("dependencies", "")
+        return root

@@ -1,0 +1,100 @@
+"""Build the project's FMUs from source into fmus/:  python master/build.py [--dest DIR]
+
+Each FMU bundles its pythonfmu script, the mathematics package ``gptc`` and the adapter package
+``gptc_fmi`` in its resources, plus ``resources/gptc_build_info.json`` holding the SHA-256 digest of
+those sources; :func:`stale_fmus` (and the test suite) compare it with the working tree.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import sys
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List
+
+ROOT = Path(__file__).resolve().parent.parent
+BUILD_INFO = "resources/gptc_build_info.json"
+PACKAGES = ("gptc", "gptc_fmi")
+
+
+@dataclass(frozen=True)
+class Block:
+    name: str      # FMU model name and file stem
+    script: str    # path of the pythonfmu script, relative to the project root
+
+
+BLOCKS = (
+    Block("ChainPlant", "plant_fmu/gptc_chain_plant.py"),
+    Block("PTObserver", "observer_fmu/gptc_pt_observer.py"),
+    Block("GPTController", "controller_fmu/gptc_gpt_controller.py"),
+)
+
+
+def source_files(block: Block) -> List[Path]:
+    """Every file whose content goes into the FMU (and this build script)."""
+    files = [ROOT / block.script, Path(__file__).resolve()]
+    for package in PACKAGES:
+        files += sorted((ROOT / package).glob("*.py"))
+    return files
+
+
+def source_digest(block: Block) -> str:
+    import pythonfmu
+
+    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n".encode())
+    for f in source_files(block):
+        h.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def build(block: Block, dest: Path) -> Path:
+    """Build one FMU into dest and return its path."""
+    from pythonfmu import FmuBuilder
+
+    with tempfile.TemporaryDirectory(prefix="gptc_build_") as tmp:
+        info = Path(tmp) / Path(BUILD_INFO).name
+        info.write_text(json.dumps({"block": block.name, "sources_sha256": source_digest(block)},
+                                   indent=1))
+        fmu = FmuBuilder.build_FMU(ROOT / block.script, dest=dest / f"{block.name}.fmu",
+                                   project_files=[ROOT / p for p in PACKAGES] + [info])
+    return Path(fmu)
+
+
+def stale_fmus(fmu_dir: Path = ROOT / "fmus") -> Dict[str, str]:
+    """{block name: reason} for every FMU in fmu_dir that is missing or not built from the
+    current sources."""
+    problems = {}
+    for block in BLOCKS:
+        path = fmu_dir / f"{block.name}.fmu"
+        if not path.is_file():
+            problems[block.name] = f"{path} is missing"
+            continue
+        with zipfile.ZipFile(path) as z:
+            try:
+                info = json.loads(z.read(BUILD_INFO))
+            except KeyError:
+                problems[block.name] = f"{path} has no {BUILD_INFO}"
+                continue
+        if info.get("sources_sha256") != source_digest(block):
+            problems[block.name] = f"{path} is stale: rebuild with python master/build.py"
+    return problems
+
+
+def main(argv: List[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dest", type=Path, default=ROOT / "fmus", help="output folder")
+    args = parser.parse_args(argv)
+    args.dest.mkdir(parents=True, exist_ok=True)
+    sys.path.insert(0, str(ROOT))  # the scripts import gptc and gptc_fmi while being built
+    for block in BLOCKS:
+        print(f"built {build(block, args.dest)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,247 @@
+"""The co-simulation master: instantiate, initialise and step FMI 2.0 co-simulation FMUs.
+
+Stepping (fixed communication step h, t_k = start + k h):
+
+- ``gauss-seidel`` (default): in the scenario's order, each component gets its inputs from the
+  latest outputs (of components already stepped in this sweep: their new values; of the others:
+  the values at t_k), takes fmi2DoStep(t_k, h), and publishes its outputs at once.  For the
+  Sec. 4.1 loop in the order observer, controller, plant this is the sampled-data loop "sample
+  x(t_k), estimate, compute u_k, hold u_k while the plant integrates": the observer reads x_n(t_k)
+  and the u applied over [t_(k-1), t_k], the controller reads x(t_k) and d_hat_k, the plant
+  integrates with u_k.
+- ``jacobi``: every component gets its inputs from the outputs at t_k, then all step; one extra
+  step of delay per connection compared with the ordered sweep.
+
+Initialisation: start values are set after fmi2Instantiate; in initialisation mode the connected
+outputs are propagated to the inputs (one pass per component, in order), again after
+fmi2ExitInitializationMode.  The first result row (t = start) holds every output then; row k + 1
+holds every output after the sweep that advanced to t_(k+1), i.e. what each FMU reports at that
+communication point (a discrete block's output there is the value it held over the last step).
+
+Nothing here is specific to pythonfmu: the master uses only the FMI 2.0 API through fmpy, with
+value references batched into one fmi2GetReal / fmi2SetReal per component and step.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import logging
+import math
+import shutil
+import tempfile
+import time as _time
+from dataclasses import dataclass
+from typing import Callable, Dict, List, Optional
+
+import numpy as np
+from fmpy import extract
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
+                       fmi2ValueReference)
+from fmpy.fmi1 import calloc, free
+
+from .scenario import Component, Scenario
+
+log = logging.getLogger("gptc.master")
+_STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
+
+
+class SimulationError(Exception):
+    """A run failed; the message names the component, the FMI call or variable and the time."""
+
+
+@dataclass
+class Result:
+    names: List[str]        # "time", then "component.variable"
+    data: np.ndarray        # one row per communication point
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[:, self.names.index(name)]
+
+
+class _Instance:
+    """One FMU instance with its batched value references."""
+
+    def __init__(self, comp: Component, unzipdir: str):
+        md = comp.model_description
+        self.name = comp.name
+        self.comp = comp
+        self.messages: List[str] = []
+        self.time = float("nan")
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(self.callbacks))
+        except Exception:  # pragma: no cover - the proxy only formats variadic messages
+            pass
+        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, instanceName=comp.name,
+                             modelIdentifier=md.coSimulation.modelIdentifier)
+        self.instantiated = False
+
+    def _log(self, env, instance, status, category, message):
+        text = message.decode("utf-8", "replace") if message else ""
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        line = f"[{label}] {self.name} t={self.time:.6g}: {text.strip()}"
+        self.messages.append(line)
+        log.log(logging.WARNING if status >= 1 else logging.DEBUG, line)
+
+    def instantiate(self):
+        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        self.instantiated = True
+
+    def set_start_values(self):
+        by_type: Dict[str, List] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
+        for name, value in self.comp.parameters.items():
+            v = self.comp.variables[name]
+            by_type["Integer" if v.type == "Enumeration" else v.type].append(
+                (v.valueReference, value))
+        for kind, pairs in by_type.items():
+            if pairs:
+                vrs, values = zip(*pairs)
+                getattr(self.fmu, f"set{kind}")(list(vrs), list(values))
+
+    def bind(self, inputs: List[str], fetch: List[str]):
+        """Prepare ctypes arrays for the inputs written and the variables read every step."""
+        var = self.comp.variables
+        self.n_in, self.n_out = len(inputs), len(fetch)
+        self.in_vr = (fmi2ValueReference * self.n_in)(*[var[n].valueReference for n in inputs])
+        self.in_val = (fmi2Real * self.n_in)()
+        self.out_vr = (fmi2ValueReference * self.n_out)(*[var[n].valueReference for n in fetch])
+        self.out_val = (fmi2Real * self.n_out)()
+        self.fetch_names = fetch
+
+    def set_inputs(self, values: List[float]):
+        if self.n_in:
+            self.in_val[:] = values
+            self.fmu.fmi2SetReal(self.fmu.component, self.in_vr, self.n_in, self.in_val)
+
+    def get_outputs(self) -> List[float]:
+        if not self.n_out:
+            return []
+        self.fmu.fmi2GetReal(self.fmu.component, self.out_vr, self.n_out, self.out_val)
+        return self.out_val[:]
+
+    def failure(self, what: str, exc: Exception) -> SimulationError:
+        detail = "; ".join(m for m in self.messages[-5:]) or str(exc)
+        return SimulationError(f"component {self.name!r}: {what} at t = {self.time:.6g} failed: "
+                               f"{detail}")
+
+
+def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = None) -> Result:
+    """Run the scenario and return the recorded trajectories; raises SimulationError."""
+    names = list(scenario.components)
+    tmpdirs: Dict[str, str] = {}
+    instances: Dict[str, _Instance] = {}
+    ok = False
+    try:
+        for name, comp in scenario.components.items():
+            key = str(comp.fmu)
+            if key not in tmpdirs:
+                tmpdirs[key] = extract(key, unzipdir=tempfile.mkdtemp(prefix="gptc_fmu_"))
+            instances[name] = _Instance(comp, tmpdirs[key])
+        result = _run(scenario, instances, progress)
+        ok = True
+        return result
+    finally:
+        for inst in instances.values():
+            if inst.instantiated:
+                try:
+                    if ok:  # never fmi2Terminate an instance that returned Error or Fatal
+                        inst.fmu.terminate()
+                    inst.fmu.freeInstance()
+                except Exception as exc:  # pragma: no cover - report, keep cleaning up
+                    log.warning("component %r: cleanup failed: %s", inst.name, exc)
+        for d in tmpdirs.values():
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
+    order = list(instances.values())
+    # Slots: one per distinct (component, variable) read each step.
+    slot: Dict[tuple, int] = {}
+    fetch: Dict[str, List[str]] = {n: [] for n in instances}
+    for key in [(c1, v1) for c1, v1, _, _ in sc.connections] + list(sc.record):
+        if key not in slot:
+            slot[key] = len(slot)
+            fetch[key[0]].append(key[1])
+    inputs: Dict[str, List[str]] = {n: [] for n in instances}
+    sources: Dict[str, List[int]] = {n: [] for n in instances}
+    for c1, v1, c2, v2 in sc.connections:
+        inputs[c2].append(v2)
+        sources[c2].append(slot[(c1, v1)])
+    out_slots = {n: [slot[(n, v)] for v in fetch[n]] for n in instances}
+    values = [0.0] * len(slot)
+    rec = [slot[key] for key in sc.record]
+
+    stage = "fmi2Instantiate"
+    inst = order[0]
+    try:
+        for inst in order:
+            inst.time = sc.start
+            stage = "fmi2Instantiate"
+            inst.instantiate()
+            stage = "fmi2SetupExperiment"
+            inst.fmu.setupExperiment(startTime=sc.start, stopTime=sc.stop)
+            stage = "setting start values"
+            inst.set_start_values()
+            inst.bind(inputs[inst.name], fetch[inst.name])
+        for stage, call in (("fmi2EnterInitializationMode", "enterInitializationMode"),
+                            ("fmi2ExitInitializationMode", "exitInitializationMode")):
+            for inst in order:
+                getattr(inst.fmu, call)()
+            for _ in order:  # propagate along chains of connections
+                for inst in order:
+                    _publish(inst, values, out_slots[inst.name], sc.start)
+                    inst.set_inputs([values[i] for i in sources[inst.name]])
+    except FMICallException as exc:
+        raise inst.failure(stage, exc) from None
+
+    data = np.empty((sc.n_steps + 1, 1 + len(rec)))
+    data[0, 0] = sc.start
+    data[0, 1:] = [values[i] for i in rec]
+    jacobi = sc.algorithm == "jacobi"
+    wall0, last_report = _time.monotonic(), _time.monotonic()
+    h = sc.step
+    for k in range(sc.n_steps):
+        t = sc.start + k * h
+        try:
+            if jacobi:
+                for inst in order:
+                    inst.set_inputs([values[i] for i in sources[inst.name]])
+                for inst in order:
+                    inst.time = t
+                    inst.fmu.doStep(t, h)
+                for inst in order:
+                    _publish(inst, values, out_slots[inst.name], t + h)
+            else:
+                for inst in order:
+                    inst.time = t
+                    inst.set_inputs([values[i] for i in sources[inst.name]])
+                    inst.fmu.doStep(t, h)
+                    _publish(inst, values, out_slots[inst.name], t + h)
+        except FMICallException as exc:
+            raise inst.failure(exc.function, exc) from None
+        data[k + 1, 0] = t + h
+        data[k + 1, 1:] = [values[i] for i in rec]
+        if progress is not None and _time.monotonic() - last_report > 1.0:
+            last_report = _time.monotonic()
+            progress((k + 1) / sc.n_steps)
+    if progress is not None and _time.monotonic() - wall0 > 1.0:
+        progress(1.0)
+    return Result(["time"] + [f"{c}.{v}" for c, v in sc.record], data)
+
+
+def _publish(inst: _Instance, values: List[float], slots: List[int], t: float) -> None:
+    """Read the instance's outputs into the slots; stop on a non-finite value."""
+    out = inst.get_outputs()
+    for i, v in zip(slots, out):
+        values[i] = v
+    if not all(map(math.isfinite, out)):
+        bad = [n for n, v in zip(inst.fetch_names, out) if not math.isfinite(v)]
+        raise SimulationError(f"component {inst.name!r}: variable {bad[0]!r} is "
+                              f"{out[inst.fetch_names.index(bad[0])]!r} at t = {t:.6g}: "
+                              f"the simulation diverged")

@@ -1,0 +1,72 @@
+"""FMU ChainPlant: the integrator chain of Sec. 4.1, x1' = x2, ..., x_n' = b u + d(t).
+
+A thin pythonfmu adapter over :class:`gptc.chain.ChainPlant` and :class:`gptc.disturbance.Disturbance`.
+The input u is held over each communication step and integrated with fixed-step RK4.
+Outputs x1..x5 (x_i for i > n stay 0) and d(t) at the communication point.
+"""
+
+from pythonfmu import DefaultExperiment
+
+from gptc.chain import ChainPlant as ChainModel
+from gptc.disturbance import Disturbance
+from gptc_fmi.slave import GptcSlave, chain_unit
+
+N_MAX = 5
+_DISTURBANCE = (
+    # name, start, unit, description
+    ("const", 0.0, "1/s3", "constant term of d"),
+    ("sin_amp", 1.0, "1/s3", "amplitude A_s of A_s sin(w_s t + phi_s)"),
+    ("sin_freq", 1.0, "rad/s", "angular frequency w_s of the sine term"),
+    ("sin_phase", 0.0, "rad", "phase phi_s of the sine term"),
+    ("cos_amp", 0.0, "1/s3", "amplitude A_c of A_c cos(w_c t + phi_c)"),
+    ("cos_freq", 1.0, "rad/s", "angular frequency w_c of the cosine term"),
+    ("cos_phase", 0.0, "rad", "phase phi_c of the cosine term"),
+    ("pulse_amp", 0.0, "1/s3", "height of the rectangular pulse"),
+    ("pulse_start", 0.0, "s", "start time of the rectangular pulse"),
+    ("pulse_width", 0.0, "s", "duration of the rectangular pulse"),
+)
+
+
+class ChainPlant(GptcSlave):
+    description = "Integrator chain x1' = x2, ..., x_n' = b*u + d(t) of Sec. 4.1 (RK4 inside each step)"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=10.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.int_parameter("n", 3, f"chain order (1..{N_MAX})")
+        self.parameter("b", 100.0, "1", "input gain b in x_n' = b*u + d")
+        self.int_parameter("substeps", 10, "RK4 sub-steps per communication step")
+        x0 = (2.0, 1.0, 0.0, 0.0, 0.0)
+        for i in range(1, N_MAX + 1):
+            self.parameter(f"x{i}_0", x0[i - 1], chain_unit(i), f"initial value of x{i}")
+        for name, start, unit, text in _DISTURBANCE:
+            self.parameter(f"d_{name}", start, unit, f"disturbance: {text}")
+        self.input("u", 0.0, "1/s3", "plant input u (x_n' = b*u + d), held over the step")
+        for i in range(1, N_MAX + 1):
+            self.output(f"x{i}", x0[i - 1], chain_unit(i),
+                        f"chain state x{i} = d^{i - 1}x1/dt^{i - 1} (0 when i > n)")
+        self.output("d", 0.0, "1/s3", "disturbance d(t) acting on x_n' (truth)")
+        self.model = None
+        self.t0 = 0.0
+
+    def exit_initialization_mode(self):
+        if not 1 <= self.n <= N_MAX:
+            raise ValueError(f"parameter n must lie in 1..{N_MAX}, got {self.n}")
+        dist = Disturbance(**{name: getattr(self, f"d_{name}") for name, *_ in _DISTURBANCE})
+        x0 = [getattr(self, f"x{i}_0") for i in range(1, self.n + 1)]
+        self.model = ChainModel(self.n, self.b, x0, dist, self.substeps)
+        self._publish(self.t0)
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self.t0 = start_time
+
+    def do_step(self, current_time, step_size):
+        self.finite_inputs("u")
+        self.model.step(current_time, step_size, self.u)
+        self._publish(current_time + step_size)
+        return True
+
+    def _publish(self, t):
+        for i, value in enumerate(self.model.x, start=1):
+            setattr(self, f"x{i}", value)
+        self.d = self.model.d(t)
