@@ -69,28 +69,20 @@ class _Instance:
         self.comp = comp
         self.messages: List[str] = []
         self.time = float("nan")
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(ctypes.byref(self.callbacks))
-        except Exception:  # pragma: no cover - the proxy only formats variadic messages
-            pass
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, instanceName=comp.name,
                              modelIdentifier=md.coSimulation.modelIdentifier)
         self.instantiated = False
 
-    def _log(self, env, instance, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
+    def log(self, status: int, message: str) -> None:
         label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
-        line = f"[{label}] {self.name} t={self.time:.6g}: {text.strip()}"
-        self.messages.append(line)
-        log.log(logging.WARNING if status >= 1 else logging.DEBUG, line)
+        lines = [ln.strip() for ln in message.splitlines() if ln.strip()]
+        line = f"[{label}] {self.name} t={self.time:.6g}: {' | '.join(lines)}"
+        self.messages.append(lines[-1] if lines else label)
+        log.log(logging.WARNING if status in (1, 2) else logging.DEBUG, line)
 
     def instantiate(self):
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        _LOG_TARGETS[self.name.encode()] = self
+        self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
         self.instantiated = True
 
     def set_start_values(self):
@@ -126,9 +118,39 @@ class _Instance:
         return self.out_val[:]
 
     def failure(self, what: str, exc: Exception) -> SimulationError:
-        detail = "; ".join(m for m in self.messages[-5:]) or str(exc)
+        detail = "; ".join(self.messages[-3:]) or str(exc)
         return SimulationError(f"component {self.name!r}: {what} at t = {self.time:.6g} failed: "
                                f"{detail}")
+
+
+# fmpy's logger proxy (which formats the variadic FMI message) keeps one Python callback per
+# process, so the master installs one callback and dispatches on the instance name.
+_LOG_TARGETS: Dict[bytes, "_Instance"] = {}
+_CALLBACKS: List[fmi2CallbackFunctions] = []
+
+
+def _dispatch_log(env, instance_name, status, category, message):
+    target = _LOG_TARGETS.get(instance_name)
+    text = message.decode("utf-8", "replace") if message else ""
+    if target is not None:
+        target.log(status, text)
+    else:
+        log.debug("[%s] %s: %s", status, (instance_name or b"?").decode(errors="replace"), text)
+
+
+def _callbacks() -> fmi2CallbackFunctions:
+    if not _CALLBACKS:
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(_dispatch_log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(cb))
+        except Exception:  # pragma: no cover - without the proxy messages stay unformatted
+            pass
+        _CALLBACKS.append(cb)
+    return _CALLBACKS[0]
 
 
 def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = None) -> Result:
@@ -155,6 +177,8 @@ def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = N
                     inst.fmu.freeInstance()
                 except Exception as exc:  # pragma: no cover - report, keep cleaning up
                     log.warning("component %r: cleanup failed: %s", inst.name, exc)
+            if _LOG_TARGETS.get(inst.name.encode()) is inst:
+                del _LOG_TARGETS[inst.name.encode()]
         for d in tmpdirs.values():
             shutil.rmtree(d, ignore_errors=True)
 

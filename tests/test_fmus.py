@@ -1,0 +1,111 @@
+"""The built FMUs: current with their sources, valid, fully described, and meaningful when
+simulated alone with their defaults (`fmpy simulate fmus/<X>.fmu`)."""
+
+import math
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+
+from master import build
+
+NAMES = [b.name for b in build.BLOCKS]
+
+
+def test_fmus_are_built_from_current_sources():
+    assert build.stale_fmus() == {}
+
+
+def test_staleness_is_detected(tmp_path, built_fmus):
+    """A source change the FMU does not contain is reported."""
+    block = build.BLOCKS[0]
+    fmu = built_fmus / f"{block.name}.fmu"
+    copy = tmp_path / fmu.name
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(copy, "w") as dst:
+        for item in src.infolist():
+            data = src.read(item)
+            if item.filename == build.BUILD_INFO:
+                data = data.replace(b'"sources_sha256": "', b'"sources_sha256": "0')
+            dst.writestr(item, data)
+    assert "stale" in build.stale_fmus(tmp_path)[block.name]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_fmpy_validate_finds_no_problem(built_fmus, name):
+    assert validate_fmu(str(built_fmus / f"{name}.fmu")) == []
+
+
+def _md(path):
+    with zipfile.ZipFile(path) as z:
+        return ET.fromstring(z.read("modelDescription.xml")), z.read("resources/slavemodule.txt")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_model_description_is_complete(built_fmus, name):
+    root, _ = _md(built_fmus / f"{name}.fmu")
+    units = {u.get("name") for u in root.iter("Unit")}
+    assert root.find("DefaultExperiment").get("stepSize")
+    outputs = set()
+    for i, sv in enumerate(root.iter("ScalarVariable"), start=1):
+        assert sv.get("description"), sv.get("name")
+        real = sv.find("Real")
+        if real is not None:
+            assert real.get("unit") in units, sv.get("name")
+        if sv.get("causality") == "output":
+            outputs.add(str(i))
+            assert sv.get("initial") == "exact" and sv[0].get("start") is not None
+    unknowns = root.findall("ModelStructure/Outputs/Unknown")
+    assert {u.get("index") for u in unknowns} == outputs
+    assert all(u.get("dependencies") == "" for u in unknowns)
+
+
+def test_script_module_names_are_unique_and_prefixed(built_fmus):
+    modules = [_md(built_fmus / f"{n}.fmu")[1].decode() for n in NAMES]
+    assert len(set(modules)) == len(modules)
+    assert all(m.startswith("gptc_") for m in modules)
+
+
+def test_plant_default_run_is_the_open_loop_response(built_fmus):
+    """u = 0, x(0) = (2, 1, 0), d = sin t:  x3 = 1 - cos t, x2 = 1 + t - sin t,
+    x1 = 1 + t + t^2/2 + cos t."""
+    r = simulate_fmu(str(built_fmus / "ChainPlant.fmu"))
+    t = r["time"]
+    assert t[-1] == pytest.approx(10.0)
+    assert np.max(np.abs(r["x3"] - (1 - np.cos(t)))) < 1e-9
+    assert np.max(np.abs(r["x2"] - (1 + t - np.sin(t)))) < 1e-9
+    assert np.max(np.abs(r["x1"] - (1 + t + t ** 2 / 2 + np.cos(t)))) < 1e-9
+    assert np.max(np.abs(r["d"] - np.sin(t))) < 1e-12
+
+
+def test_observer_default_run_converges_within_T1(built_fmus):
+    """Constant x_n, no input: d = 0; the initial error beta*e_hat0 = 1 vanishes before T1 = 1."""
+    r = simulate_fmu(str(built_fmus / "PTObserver.fmu"))
+    early = r["d_hat"][(r["time"] > 0.0) & (r["time"] < 0.01)]
+    assert np.max(np.abs(early)) > 0.5
+    assert np.max(np.abs(r["d_hat"][r["time"] >= 1.0])) < 1e-9
+
+
+def test_controller_default_run_follows_the_envelope(built_fmus):
+    """Constant input x1 = 0.05: rho(0) = 5, rho(t >= T) = 0.1, then e1 = tan(pi/4) = 1."""
+    r = simulate_fmu(str(built_fmus / "GPTController.fmu"))
+    late = r["time"] > 3.0 + 1e-3
+    assert r["rho"][1] == pytest.approx(5.0)
+    assert np.all(r["rho"][late] == 0.1)
+    assert np.allclose(r["e1"][late], 1.0, rtol=1e-14)
+    assert np.all(np.diff(r["rho"][1:]) <= 0)
+
+
+def test_fmpy_simulate_command_runs(built_fmus, tmp_path):
+    out = tmp_path / "plant.csv"
+    proc = subprocess.run([sys.executable, "-m", "fmpy", "simulate",
+                           str(built_fmus / "ChainPlant.fmu"), "--output-file", str(out)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    last = out.read_text().splitlines()[-1].split(",")
+    assert float(last[0]) == 10.0 and math.isclose(float(last[1]), 61 + math.cos(10),
+                                                   rel_tol=1e-9)
