@@ -49,7 +49,7 @@ class GPTController(GptcSlave):
         self.output("e1", 0.0, "1", "transformed error e1 = tan(pi Delta1 / (2 rho)) (eq. 19)")
         self.model = None
 
-    def exit_initialization_mode(self):
+    def initialize(self):
         if not 1 <= self.n <= N_MAX:
             raise ValueError(f"parameter n must lie in 1..{N_MAX}, got {self.n}")
         if not self.eps > 0.0:
@@ -59,7 +59,7 @@ class GPTController(GptcSlave):
         law = PTLaw(self.alpha, self.T, self.p, self.q, self.mu, N=self.n, eps=self.eps)
         self.model = ControllerModel(self.n, law, PerformanceFunction(self.rho0, self.rhoT, self.T))
 
-    def do_step(self, current_time, step_size):
+    def step(self, current_time, step_size):
         n = self.n
         xs = [f"x{i}" for i in range(1, n + 1)]
         refs = ["x1d"] + [f"x1d_d{k}" for k in range(1, n + 1)]
@@ -69,4 +69,3 @@ class GPTController(GptcSlave):
         self.u = result.u
         self.u_cmd = result.u / self.b
         self.delta1, self.rho, self.e1 = result.delta1, result.rho, result.errors[0]
-        return True

@@ -16,6 +16,7 @@ from typing import Callable, Dict, Optional
 from xml.etree.ElementTree import Element, SubElement
 
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
 
 # FMI 2.0 BaseUnit exponents (kg, m, s, A, K, mol, cd, rad) of every unit the FMUs use.
 _UNITS: Dict[str, Dict[str, int]] = {
@@ -52,13 +53,50 @@ class UnitReal(Real):
 
 
 class GptcSlave(Fmi2Slave):
-    """pythonfmu slave with unit-annotated variables and exact output start values."""
+    """pythonfmu slave with unit-annotated variables and exact output start values.
+
+    Subclasses implement :meth:`initialize` (build the core model from the parameters) and
+    :meth:`step`.  No Python exception may cross into pythonfmu: it turns one into fmi2Fatal and
+    leaves the interpreter in a state where the host process later crashes in garbage
+    collection (measured with pythonfmu 0.7).  So an exception is logged with status Error
+    and the step returns False (fmi2Discard, with the message in the log); a failure while
+    initialising is logged at fmi2ExitInitializationMode and makes every later step fail the
+    same way.
+    """
 
     author = "gptc project"
     license = "MIT"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
+        self._failure: Optional[str] = None
+
+    def initialize(self) -> None:
+        """Build the core model from the parameters (at fmi2ExitInitializationMode)."""
+
+    def step(self, current_time: float, step_size: float) -> None:
+        raise NotImplementedError
+
+    def exit_initialization_mode(self):
+        try:
+            self.initialize()
+        except Exception as exc:
+            self._fail(exc)
+
+    def do_step(self, current_time, step_size):
+        if self._failure is not None:
+            self.log(self._failure, Fmi2Status.error)
+            return False
+        try:
+            self.step(current_time, step_size)
+        except Exception as exc:
+            self._fail(exc)
+            return False
+        return True
+
+    def _fail(self, exc: Exception) -> None:
+        self._failure = f"{type(exc).__name__}: {exc}"
+        self.log(self._failure, Fmi2Status.error)
 
     # -- declaration helpers ------------------------------------------------------------
     def parameter(self, name: str, start: float, unit: str, description: str) -> None:

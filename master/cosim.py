@@ -24,6 +24,7 @@ value references batched into one fmi2GetReal / fmi2SetReal per component and st
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 import logging
 import math
@@ -68,6 +69,7 @@ class _Instance:
         self.name = comp.name
         self.comp = comp
         self.messages: List[str] = []
+        self.errors = 0  # messages logged with status Error or Fatal
         self.time = float("nan")
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, instanceName=comp.name,
                              modelIdentifier=md.coSimulation.modelIdentifier)
@@ -78,6 +80,7 @@ class _Instance:
         lines = [ln.strip() for ln in message.splitlines() if ln.strip()]
         line = f"[{label}] {self.name} t={self.time:.6g}: {' | '.join(lines)}"
         self.messages.append(lines[-1] if lines else label)
+        self.errors += status >= 3
         log.log(logging.WARNING if status in (1, 2) else logging.DEBUG, line)
 
     def instantiate(self):
@@ -117,7 +120,7 @@ class _Instance:
         self.fmu.fmi2GetReal(self.fmu.component, self.out_vr, self.n_out, self.out_val)
         return self.out_val[:]
 
-    def failure(self, what: str, exc: Exception) -> SimulationError:
+    def failure(self, what: str, exc: Optional[Exception]) -> SimulationError:
         detail = "; ".join(self.messages[-3:]) or str(exc)
         return SimulationError(f"component {self.name!r}: {what} at t = {self.time:.6g} failed: "
                                f"{detail}")
@@ -153,18 +156,31 @@ def _callbacks() -> fmi2CallbackFunctions:
     return _CALLBACKS[0]
 
 
+# FMU archives are extracted once per process and their shared libraries never unloaded:
+# unloading a pythonfmu library (dlclose) leaves Python objects behind whose code was in it, and
+# the next garbage collection crashes the process (pythonfmu 0.7; reproduced here by running two
+# co-simulations and an fmpy.simulate_fmu in one process).  The folders go at exit.
+_EXTRACTED: Dict[tuple, str] = {}
+
+
+def _extracted(path) -> str:
+    st = path.stat()
+    key = (str(path), st.st_mtime_ns, st.st_size)
+    if key not in _EXTRACTED:
+        if not _EXTRACTED:
+            atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True)
+                                     for d in _EXTRACTED.values()])
+        _EXTRACTED[key] = extract(str(path), unzipdir=tempfile.mkdtemp(prefix="gptc_fmu_"))
+    return _EXTRACTED[key]
+
+
 def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = None) -> Result:
     """Run the scenario and return the recorded trajectories; raises SimulationError."""
-    names = list(scenario.components)
-    tmpdirs: Dict[str, str] = {}
     instances: Dict[str, _Instance] = {}
     ok = False
     try:
         for name, comp in scenario.components.items():
-            key = str(comp.fmu)
-            if key not in tmpdirs:
-                tmpdirs[key] = extract(key, unzipdir=tempfile.mkdtemp(prefix="gptc_fmu_"))
-            instances[name] = _Instance(comp, tmpdirs[key])
+            instances[name] = _Instance(comp, _extracted(comp.fmu))
         result = _run(scenario, instances, progress)
         ok = True
         return result
@@ -174,13 +190,11 @@ def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = N
                 try:
                     if ok:  # never fmi2Terminate an instance that returned Error or Fatal
                         inst.fmu.terminate()
-                    inst.fmu.freeInstance()
+                    inst.fmu.fmi2FreeInstance(inst.fmu.component)  # library stays loaded
                 except Exception as exc:  # pragma: no cover - report, keep cleaning up
                     log.warning("component %r: cleanup failed: %s", inst.name, exc)
             if _LOG_TARGETS.get(inst.name.encode()) is inst:
                 del _LOG_TARGETS[inst.name.encode()]
-        for d in tmpdirs.values():
-            shutil.rmtree(d, ignore_errors=True)
 
 
 def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
@@ -217,6 +231,8 @@ def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
                             ("fmi2ExitInitializationMode", "exitInitializationMode")):
             for inst in order:
                 getattr(inst.fmu, call)()
+                if inst.errors:  # an FMU may log an error and still return OK here
+                    raise inst.failure(stage, None)
             for _ in order:  # propagate along chains of connections
                 for inst in order:
                     _publish(inst, values, out_slots[inst.name], sc.start)

@@ -33,12 +33,11 @@ class PTObserver(GptcSlave):
         self.output("e_tilde", 0.0, "1/s2", "observer error e_tilde = e - e_hat (eq. 12)")
         self.model = None
 
-    def exit_initialization_mode(self):
+    def initialize(self):
         law = PTLaw(self.alpha1, self.T1, self.p1, self.q1, self.mu1, N=1)
         self.model = ObserverModel(law, self.beta, e_hat0=self.e_hat0)
 
-    def do_step(self, current_time, step_size):
+    def step(self, current_time, step_size):
         self.finite_inputs("x_n", "F", "u")
         self.d_hat = self.model.update(self.x_n, self.F, self.u, step_size)
         self.e_tilde = self.model.e_tilde
-        return True

@@ -49,7 +49,7 @@ class ChainPlant(GptcSlave):
         self.model = None
         self.t0 = 0.0
 
-    def exit_initialization_mode(self):
+    def initialize(self):
         if not 1 <= self.n <= N_MAX:
             raise ValueError(f"parameter n must lie in 1..{N_MAX}, got {self.n}")
         dist = Disturbance(**{name: getattr(self, f"d_{name}") for name, *_ in _DISTURBANCE})
@@ -60,11 +60,10 @@ class ChainPlant(GptcSlave):
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.t0 = start_time
 
-    def do_step(self, current_time, step_size):
+    def step(self, current_time, step_size):
         self.finite_inputs("u")
         self.model.step(current_time, step_size, self.u)
         self._publish(current_time + step_size)
-        return True
 
     def _publish(self, t):
         for i, value in enumerate(self.model.x, start=1):

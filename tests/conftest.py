@@ -9,6 +9,19 @@ sys.path.insert(0, str(ROOT))
 from master import build  # noqa: E402
 
 
+@pytest.fixture(autouse=True, scope="session")
+def keep_fmu_libraries_loaded():
+    """fmpy.simulate_fmu unloads the FMU's library after the run; for pythonfmu libraries that
+    crashes the next garbage collection of the process (see master.cosim).  The tests run many
+    FMUs in one process, so they keep libraries loaded, as the master does."""
+    from fmpy.fmi1 import _FMU
+
+    original = _FMU.freeLibrary
+    _FMU.freeLibrary = lambda self: None
+    yield
+    _FMU.freeLibrary = original
+
+
 @pytest.fixture(scope="session")
 def built_fmus():
     """The FMUs in fmus/, which must be built from the current sources."""
