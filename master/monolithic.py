@@ -50,19 +50,19 @@ def run_chain_loop(sc: Scenario) -> Result:
             or list(sc.components) != ["observer", "controller", "plant"]:
         raise ValueError("the monolithic reference covers the Sec. 4.1 loop in Gauss-Seidel "
                          "order observer, controller, plant only")
-    P, O, C = (_values(sc, c) for c in ("plant", "observer", "controller"))
+    P, Ob, C = (_values(sc, c) for c in ("plant", "observer", "controller"))
 
     dist = Disturbance(**{k[2:]: P[k] for k in P if k.startswith("d_")})
     plant = ChainPlant(n, P["b"], [P[f"x{i}_0"] for i in range(1, n + 1)], dist, P["substeps"])
-    observer = PTObserver(PTLaw(O["alpha1"], O["T1"], O["p1"], O["q1"], O["mu1"], N=1),
-                          O["beta"], e_hat0=O["e_hat0"])
+    observer = PTObserver(PTLaw(Ob["alpha1"], Ob["T1"], Ob["p1"], Ob["q1"], Ob["mu1"], N=1),
+                          Ob["beta"], e_hat0=Ob["e_hat0"])
     nc = C["n"]
     controller = GPTController(nc, PTLaw(C["alpha"], C["T"], C["p"], C["q"], C["mu"], N=nc,
                                          eps=C["eps"]),
                                PerformanceFunction(C["rho0"], C["rhoT"], C["T"]))
     ref = [C["x1d"]] + [C[f"x1d_d{k}"] for k in range(1, nc + 1)]
 
-    out = {("observer", k): O[k] for k in ("d_hat", "e_tilde")}
+    out = {("observer", k): Ob[k] for k in ("d_hat", "e_tilde")}
     out.update({("controller", k): C[k] for k in ("u", "u_cmd", "delta1", "rho", "e1")})
 
     def plant_outputs(t):
@@ -81,7 +81,7 @@ def run_chain_loop(sc: Scenario) -> Result:
     data[0] = [sc.start] + [out[key] for key in sc.record]
     for k in range(sc.n_steps):
         t = sc.start + k * h
-        out[("observer", "d_hat")] = observer.update(plant.x[n - 1], O["F"],
+        out[("observer", "d_hat")] = observer.update(plant.x[n - 1], Ob["F"],
                                                      out[("controller", "u")], h)
         out[("observer", "e_tilde")] = observer.e_tilde
         r = controller.control(t, plant.x[:nc], ref, C["F"], out[("observer", "d_hat")])

@@ -1,0 +1,41 @@
+"""Co-simulation of a Sec. 4.1 scenario against the monolithic reference loop over the same core
+code, same step, measured side by side in one run (best of N, alternating):
+
+    python benchmarks/bench_cosim_vs_monolithic.py [scenarios/sec41_case_a.json] [--repeat 3]
+
+Prints the seconds of each and the ratio co-simulation / monolithic, and the per-step cost of
+the master (the difference, divided by the number of macro-steps)."""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from master import cosim, monolithic, scenario  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", nargs="?", default=ROOT / "scenarios" / "sec41_case_a.json")
+    parser.add_argument("--repeat", type=int, default=3)
+    args = parser.parse_args()
+    sc = scenario.load(args.scenario)
+    best = {"cosim": float("inf"), "monolithic": float("inf")}
+    for _ in range(args.repeat):
+        for name, fn in (("cosim", cosim.simulate), ("monolithic", monolithic.run_chain_loop)):
+            t0 = time.perf_counter()
+            fn(sc)
+            best[name] = min(best[name], time.perf_counter() - t0)
+    overhead = (best["cosim"] - best["monolithic"]) / sc.n_steps * 1e6
+    print(f"{Path(args.scenario).name}: {sc.n_steps} steps, best of {args.repeat}")
+    print(f"  co-simulation  {best['cosim']:.3f} s")
+    print(f"  monolithic     {best['monolithic']:.3f} s")
+    print(f"  ratio          {best['cosim'] / best['monolithic']:.2f}")
+    print(f"  master overhead per macro-step (3 FMUs): {overhead:.1f} us")
+
+
+if __name__ == "__main__":
+    main()
