@@ -30,7 +30,10 @@ class GPTController(GptcSlave):
         self.parameter("mu", 1.0, "1", "gain mu of u_pt (> 0)")
         self.parameter("rho0", 5.0, "1", "envelope rho(0) (eq. 16), > rhoT")
         self.parameter("rhoT", 0.1, "1", "envelope rho(t >= T) (eq. 16), > 0")
-        self.parameter("b", 100.0, "1", "plant input gain: u_cmd = u / b")
+        self.parameter("b", 100.0, "1", "plant input gain: u_cmd = u / (b * unit_scale)")
+        self.parameter("unit_scale", 1.0, "1",
+                       "chain units per plant unit (180/pi: plant in rad, chain in deg); "
+                       "x_i and x1d inputs are in plant units")
         self.parameter("eps", 1e-6, "1",
                        "regularisation width of sig(e)^k in the derivatives (0 < eps)")
         for i in range(1, N_MAX + 1):
@@ -43,8 +46,8 @@ class GPTController(GptcSlave):
         self.input("F", 0.0, "1/s3", "known dynamics F1 (x_n' = F1 + u1 + d)")
         self.input("d_hat", 0.0, "1/s3", "disturbance estimate d_hat")
         self.output("u", 0.0, "1/s3", "control u1 of eq. 34 (chain input)")
-        self.output("u_cmd", 0.0, "1/s3", "plant input u1 / b")
-        self.output("delta1", 0.0, "1", "tracking error Delta1 = x1 - x1d (eq. 18)")
+        self.output("u_cmd", 0.0, "1/s3", "plant input u1 / (b * unit_scale), in plant units")
+        self.output("delta1", 0.0, "1", "tracking error Delta1 = x1 - x1d (eq. 18), chain units")
         self.output("rho", 5.0, "1", "envelope rho(t) at the sample time (eq. 16)")
         self.output("e1", 0.0, "1", "transformed error e1 = tan(pi Delta1 / (2 rho)) (eq. 19)")
         self.model = None
@@ -56,6 +59,8 @@ class GPTController(GptcSlave):
             raise ValueError(f"parameter eps must be > 0, got {self.eps!r}")
         if self.b == 0.0:
             raise ValueError("parameter b must be non-zero")
+        if not self.unit_scale > 0.0:
+            raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
         law = PTLaw(self.alpha, self.T, self.p, self.q, self.mu, N=self.n, eps=self.eps)
         self.model = ControllerModel(self.n, law, PerformanceFunction(self.rho0, self.rhoT, self.T))
 
@@ -64,8 +69,9 @@ class GPTController(GptcSlave):
         xs = [f"x{i}" for i in range(1, n + 1)]
         refs = ["x1d"] + [f"x1d_d{k}" for k in range(1, n + 1)]
         self.finite_inputs(*xs, *refs, "F", "d_hat")
-        result = self.model.control(current_time, [getattr(self, v) for v in xs],
-                                    [getattr(self, v) for v in refs], self.F, self.d_hat)
+        k = self.unit_scale
+        result = self.model.control(current_time, [k * getattr(self, v) for v in xs],
+                                    [k * getattr(self, v) for v in refs], self.F, self.d_hat)
         self.u = result.u
-        self.u_cmd = result.u / self.b
+        self.u_cmd = result.u / (self.b * k)
         self.delta1, self.rho, self.e1 = result.delta1, result.rho, result.errors[0]

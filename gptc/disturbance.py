@@ -35,6 +35,19 @@ class Disturbance:
             raise ValueError(f"disturbance parameter d_pulse_width must be >= 0, "
                              f"got {self.pulse_width!r}")
 
+    def jet(self, t: float, degree: int) -> list:
+        """Normalised Taylor coefficients of d at t (the pulse contributes to the value only)."""
+        out = [self(t)] + [0.0] * degree
+        for k in range(1, degree + 1):
+            fk = math.factorial(k)
+            if self.sin_amp:  # d^k/dt^k sin(w t + p) = w^k sin(w t + p + k pi/2)
+                out[k] += self.sin_amp * self.sin_freq ** k * math.sin(
+                    self.sin_freq * t + self.sin_phase + k * math.pi / 2) / fk
+            if self.cos_amp:
+                out[k] += self.cos_amp * self.cos_freq ** k * math.cos(
+                    self.cos_freq * t + self.cos_phase + k * math.pi / 2) / fk
+        return out
+
     def __call__(self, t: float) -> float:
         d = self.const
         if self.sin_amp:

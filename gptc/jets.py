@@ -15,6 +15,9 @@ derivatives, the reference's jet carries x1d', x1d'', ..., the envelope's jet ca
 next derivatives that eqs. 23-34 write out.
 
 All operands of a binary operation must have the same length; callers truncate with slicing.
+The coefficients may also be sympy expressions (the elementary functions then dispatch to
+sympy): :mod:`gptc.aircraft_symbolic` derives the feedback linearisation by evaluating the one
+model implementation on symbols.
 """
 
 from __future__ import annotations
@@ -23,6 +26,24 @@ import math
 from typing import List, Sequence
 
 Jet = List[float]
+
+
+def _elementary(name: str):
+    fn = getattr(math, name)
+
+    def call(v):
+        try:
+            return fn(v)
+        except TypeError:  # a symbolic coefficient
+            import sympy
+
+            return getattr(sympy, name)(v)
+
+    call.__name__ = name
+    return call
+
+
+_sin, _cos, _tan, _exp = (_elementary(n) for n in ("sin", "cos", "tan", "exp"))
 
 
 def const(value: float, degree: int) -> Jet:
@@ -80,7 +101,7 @@ def div(a: Sequence[float], b: Sequence[float]) -> Jet:
 
 def exp(a: Sequence[float]) -> Jet:
     """exp(a): k y_k = sum_(j=1..k) j a_j y_(k-j)."""
-    y = [math.exp(a[0])]
+    y = [_exp(a[0])]
     for k in range(1, len(a)):
         y.append(sum(j * a[j] * y[k - j] for j in range(1, k + 1)) / k)
     return y
@@ -99,10 +120,20 @@ def power(a: Sequence[float], c: float) -> Jet:
 def tan_sec2(a: Sequence[float]) -> tuple[Jet, Jet]:
     """(tan(a), sec^2(a)) together, from tan' = sec^2 = 1 + tan^2:
     k t_k = sum_(j=1..k) j a_j s_(k-j),   s = 1 + t^2."""
-    t0 = math.tan(a[0])
+    t0 = _tan(a[0])
     t = [t0]
     s = [1.0 + t0 * t0]
     for k in range(1, len(a)):
         t.append(sum(j * a[j] * s[k - j] for j in range(1, k + 1)) / k)
         s.append(sum(t[j] * t[k - j] for j in range(k + 1)))
     return t, s
+
+
+def sin_cos(a: Sequence[float]) -> tuple[Jet, Jet]:
+    """(sin(a), cos(a)) together: k s_k = sum_j j a_j c_(k-j),  k c_k = -sum_j j a_j s_(k-j)."""
+    s = [_sin(a[0])]
+    c = [_cos(a[0])]
+    for k in range(1, len(a)):
+        s.append(sum(j * a[j] * c[k - j] for j in range(1, k + 1)) / k)
+        c.append(-sum(j * a[j] * s[k - j] for j in range(1, k + 1)) / k)
+    return s, c

@@ -1,7 +1,9 @@
 """Build the project's FMUs from source into fmus/:  python master/build.py [--dest DIR]
 
-Each FMU bundles its pythonfmu script, the mathematics package ``gptc`` and the adapter package
-``gptc_fmi`` in its resources, plus ``resources/gptc_build_info.json`` holding the SHA-256 digest of
+First the aircraft's feedback linearisation is derived symbolically into
+``gptc/_aircraft_generated.py`` (when stale).  Each FMU bundles its pythonfmu script, the
+mathematics package ``gptc`` (with that generated module) and the adapter package ``gptc_fmi`` in
+its resources, plus ``resources/gptc_build_info.json`` holding the SHA-256 digest of
 those sources; :func:`stale_fmus` (and the test suite) compare it with the working tree.
 """
 
@@ -32,6 +34,8 @@ BLOCKS = (
     Block("ChainPlant", "plant_fmu/gptc_chain_plant.py"),
     Block("PTObserver", "observer_fmu/gptc_pt_observer.py"),
     Block("GPTController", "controller_fmu/gptc_gpt_controller.py"),
+    Block("AircraftPlant", "plant_fmu/gptc_aircraft_plant.py"),
+    Block("FeedbackLinearization", "controller_fmu/gptc_feedback_linearization.py"),
 )
 
 
@@ -91,6 +95,10 @@ def main(argv: List[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.dest.mkdir(parents=True, exist_ok=True)
     sys.path.insert(0, str(ROOT))  # the scripts import gptc and gptc_fmi while being built
+    from gptc import aircraft_symbolic
+
+    aircraft_symbolic.load()  # F, B and the vector field, derived symbolically (if stale)
+    print(f"generated {aircraft_symbolic.TARGET.relative_to(ROOT)}")
     for block in BLOCKS:
         print(f"built {build(block, args.dest)}")
     return 0

@@ -32,7 +32,7 @@ import shutil
 import tempfile
 import time as _time
 from dataclasses import dataclass
-from typing import Callable, Dict, List, Optional
+from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 from fmpy import extract
@@ -70,6 +70,7 @@ class _Instance:
         self.comp = comp
         self.messages: List[str] = []
         self.errors = 0  # messages logged with status Error or Fatal
+        self.warnings: List[str] = []
         self.time = float("nan")
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, instanceName=comp.name,
                              modelIdentifier=md.coSimulation.modelIdentifier)
@@ -81,6 +82,8 @@ class _Instance:
         line = f"[{label}] {self.name} t={self.time:.6g}: {' | '.join(lines)}"
         self.messages.append(lines[-1] if lines else label)
         self.errors += status >= 3
+        if status in (1, 2):
+            self.warnings.append(f"{self.name}: {lines[-1] if lines else label}")
         log.log(logging.WARNING if status in (1, 2) else logging.DEBUG, line)
 
     def instantiate(self):
@@ -120,10 +123,12 @@ class _Instance:
         self.fmu.fmi2GetReal(self.fmu.component, self.out_vr, self.n_out, self.out_val)
         return self.out_val[:]
 
-    def failure(self, what: str, exc: Optional[Exception]) -> SimulationError:
+    def failure(self, what: str, exc: Optional[Exception],
+                warnings: Sequence[str] = ()) -> SimulationError:
         detail = "; ".join(self.messages[-3:]) or str(exc)
+        note = f" (earlier warnings: {'; '.join(warnings[:4])})" if warnings else ""
         return SimulationError(f"component {self.name!r}: {what} at t = {self.time:.6g} failed: "
-                               f"{detail}")
+                               f"{detail}{note}")
 
 
 # fmpy's logger proxy (which formats the variadic FMI message) keeps one Python callback per
@@ -264,7 +269,8 @@ def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
                     inst.fmu.doStep(t, h)
                     _publish(inst, values, out_slots[inst.name], t + h)
         except FMICallException as exc:
-            raise inst.failure(exc.function, exc) from None
+            raise inst.failure(exc.function, exc,
+                               [w for i in order for w in i.warnings]) from None
         data[k + 1, 0] = t + h
         data[k + 1, 1:] = [values[i] for i in rec]
         if progress is not None and _time.monotonic() - last_report > 1.0:

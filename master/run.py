@@ -24,15 +24,14 @@ def _progress(fraction: float) -> None:
         print(f"\r  {100 * fraction:5.1f} %", end=end, file=sys.stderr, flush=True)
 
 
-def envelope_of(sc: scenario.Scenario):
-    """The performance function of the component named "controller", if it has one."""
+def envelope_of(sc: scenario.Scenario, name: str = "controller"):
+    """The performance function of the named controller component, if it has one."""
     from gptc.performance import PerformanceFunction
 
-    comp = sc.components.get("controller")
+    comp = sc.components.get(name)
     if comp is None or not {"rho0", "rhoT", "T"} <= set(comp.variables):
         return None
-    value = {n: comp.parameters.get(n, comp.variables[n].start) for n in ("rho0", "rhoT", "T")}
-    return PerformanceFunction(*(float(value[n]) for n in ("rho0", "rhoT", "T")))
+    return PerformanceFunction(*(_start(sc, name, n) for n in ("rho0", "rhoT", "T")))
 
 
 def main(argv=None) -> int:
@@ -58,12 +57,32 @@ def main(argv=None) -> int:
     output = args.output or Path(args.scenario.stem + ".csv")
     results.write_csv(result, output)
     print(f"wrote {output} ({result.data.shape[0]} rows, {len(result.names) - 1} variables)")
+    print_summary(result)
     if args.plot:
-        from master.plotting import plot_chain_loop
+        from master import plotting
 
-        plot_chain_loop(result, args.plot, envelope_of(sc), title=sc.description)
+        if "plant.alpha" in result.names:
+            commands = {ch: _start(sc, f"ctl_{ch}", "x1d") for ch in ("alpha", "beta", "bank")}
+            plotting.plot_aircraft_loop(result, args.plot, envelope_of(sc, "ctl_alpha"),
+                                        commands, title=sc.description)
+        else:
+            plotting.plot_chain_loop(result, args.plot, envelope_of(sc), title=sc.description)
         print(f"wrote {args.plot}")
     return 0
+
+
+def _start(sc, component, variable):
+    comp = sc.components[component]
+    return float(comp.parameters.get(variable, comp.variables[variable].start))
+
+
+def print_summary(result) -> None:
+    """Max |value| of every recorded variable, and when it occurred."""
+    print(f"{'variable':<28} {'max |value|':>14} {'at t':>9}")
+    for i, name in enumerate(result.names[1:], start=1):
+        col = result.data[:, i]
+        k = int(abs(col).argmax())
+        print(f"{name:<28} {abs(col[k]):14.6g} {result.data[k, 0]:9.4g}")
 
 
 if __name__ == "__main__":

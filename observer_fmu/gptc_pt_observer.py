@@ -26,7 +26,9 @@ class PTObserver(GptcSlave):
         self.parameter("beta", 1.0, "1/s", "gain beta of the auxiliary system (eq. 9, > 0)")
         self.parameter("e_hat0", 1.0, "1/s2",
                        "initial e_hat (eq. 11): the first estimates are off by beta*e_hat0")
-        self.input("x_n", 0.0, "1/s2", "measured highest chain state x_n")
+        self.parameter("unit_scale", 1.0, "1",
+                       "chain units per plant unit of x_n (180/pi: x_n in rad/s2, chain in deg)")
+        self.input("x_n", 0.0, "1/s2", "measured highest chain state x_n, in plant units")
         self.input("F", 0.0, "1/s3", "known dynamics F1 held over the elapsed step")
         self.input("u", 0.0, "1/s3", "chain input u1 held over the elapsed step")
         self.output("d_hat", 0.0, "1/s3", "disturbance estimate d_hat (eq. 10)")
@@ -35,9 +37,11 @@ class PTObserver(GptcSlave):
 
     def initialize(self):
         law = PTLaw(self.alpha1, self.T1, self.p1, self.q1, self.mu1, N=1)
+        if not self.unit_scale > 0.0:
+            raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
         self.model = ObserverModel(law, self.beta, e_hat0=self.e_hat0)
 
     def step(self, current_time, step_size):
         self.finite_inputs("x_n", "F", "u")
-        self.d_hat = self.model.update(self.x_n, self.F, self.u, step_size)
+        self.d_hat = self.model.update(self.unit_scale * self.x_n, self.F, self.u, step_size)
         self.e_tilde = self.model.e_tilde

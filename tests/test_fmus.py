@@ -109,3 +109,15 @@ def test_fmpy_simulate_command_runs(built_fmus, tmp_path):
     last = out.read_text().splitlines()[-1].split(",")
     assert float(last[0]) == 10.0 and math.isclose(float(last[1]), 61 + math.cos(10),
                                                    rel_tol=1e-9)
+
+
+def test_aircraft_plant_default_run_is_the_open_loop_response(built_fmus):
+    """Zero commands and rates at alpha = 16.42 deg: only the pitch moment acts at t = 0, so
+    alpha'' = wz' = qbar S L (Cmz_alpha alpha + Cmz0) / Jzz and beta'' = 0 (Table 2 values)."""
+    r = simulate_fmu(str(built_fmus / "AircraftPlant.fmu"))
+    alpha0 = math.radians(16.42)
+    Q = 1.0e4 * 2.0 * 6.0
+    expected = Q * (0.045 * alpha0 + 0.036) / 8000.0
+    assert r["alpha_d2"][0] == pytest.approx(expected, rel=1e-4)
+    assert r["time"][-1] == pytest.approx(2.0)
+    assert r["alpha"][-1] > r["alpha"][0] + 0.5  # the trim moment pitches it up, unopposed

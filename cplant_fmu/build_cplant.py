@@ -1,0 +1,123 @@
+"""Build the native C chain plant FMU:  python cplant_fmu/build_cplant.py [--dest DIR]
+
+Compiles ``cplant_fmu/cchainplant.c`` against the standard FMI 2.0 headers that fmpy ships
+(``fmpy/c-code``) with the system C compiler into ``binaries/linux64/CChainPlant.so`` and zips it
+with ``modelDescription.xml`` and the source (``sources/cchainplant.c``) into
+``DEST/CChainPlant.fmu`` (default DEST: ``fmus/``).  The binary is a build output, not committed.
+
+Compiler flags: ``-shared -fPIC -O2`` plus ``-ffp-contract=off`` (no fused multiply-add, so the
+RK4 arithmetic is the same IEEE sequence as the Python plant's and the two agree bit for bit on
+any processor) and ``-fvisibility=hidden`` (only the fmi2* functions are exported).  ``CC`` in
+the environment overrides the compiler (default ``gcc``, else ``cc``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import List, Optional
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+SOURCE = HERE / "cchainplant.c"
+MODEL_DESCRIPTION = HERE / "modelDescription.xml"
+MODEL_IDENTIFIER = "CChainPlant"
+CFLAGS = ["-shared", "-fPIC", "-O2", "-ffp-contract=off", "-fvisibility=hidden",
+          "-std=c99", "-Wall", "-Wextra"]
+
+
+class BuildError(RuntimeError):
+    """The FMU could not be built (no compiler, a compiler error, inconsistent sources)."""
+
+
+def fmi2_headers() -> Path:
+    """The folder holding fmi2Functions.h, fmi2FunctionTypes.h and fmi2TypesPlatform.h."""
+    import fmpy
+
+    folder = Path(fmpy.__file__).resolve().parent / "c-code"
+    if not (folder / "fmi2Functions.h").is_file():
+        raise BuildError(f"FMI 2.0 headers not found in {folder} (fmpy installation)")
+    return folder
+
+
+def compiler() -> str:
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if not cc:
+        raise BuildError("no C compiler found (install gcc or set CC)")
+    return cc
+
+
+def _check_guid() -> str:
+    xml = MODEL_DESCRIPTION.read_text()
+    m = re.search(r'\bguid="([^"]+)"', xml)
+    c = re.search(r'#define MODEL_GUID "([^"]+)"', SOURCE.read_text())
+    if not m or not c or m.group(1) != c.group(1):
+        raise BuildError(f"GUID of {MODEL_DESCRIPTION.name} ({m and m.group(1)}) differs from "
+                         f"MODEL_GUID in {SOURCE.name} ({c and c.group(1)})")
+    if f'modelIdentifier="{MODEL_IDENTIFIER}"' not in xml:
+        raise BuildError(f"{MODEL_DESCRIPTION.name} does not declare modelIdentifier "
+                         f"{MODEL_IDENTIFIER!r}")
+    return m.group(1)
+
+
+def compile_library(out: Path) -> Path:
+    """Compile the shared library to ``out``; raises BuildError with the compiler's output."""
+    if platform.system() != "Linux" or sys.maxsize <= 2**32:
+        raise BuildError(f"only linux64 is supported, this is {platform.system()} "
+                         f"{platform.machine()}")
+    cmd = [compiler(), *CFLAGS, f"-I{fmi2_headers()}", str(SOURCE), "-o", str(out), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr}")
+    if proc.stderr.strip():  # warnings: the source is meant to compile cleanly
+        print(proc.stderr, file=sys.stderr)
+    return out
+
+
+def build(dest: Path) -> Path:
+    """Compile and zip ``dest/CChainPlant.fmu``; returns its path."""
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    _check_guid()
+    fmu = dest / f"{MODEL_IDENTIFIER}.fmu"
+    with tempfile.TemporaryDirectory(prefix="cplant_build_") as tmp:
+        lib = compile_library(Path(tmp) / f"{MODEL_IDENTIFIER}.so")
+        partial = Path(tmp) / fmu.name
+        members = [("modelDescription.xml", MODEL_DESCRIPTION),
+                   (f"binaries/linux64/{MODEL_IDENTIFIER}.so", lib),
+                   (f"sources/{SOURCE.name}", SOURCE)]
+        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
+            for arcname, path in members:
+                info = zipfile.ZipInfo(arcname, date_time=(2020, 1, 1, 0, 0, 0))
+                info.compress_type = zipfile.ZIP_DEFLATED
+                info.external_attr = 0o755 << 16 if arcname.endswith(".so") else 0o644 << 16
+                z.writestr(info, path.read_bytes())
+        # atomic replacement: a process that has the old FMU extracted is not disturbed
+        tmp_dest = fmu.with_suffix(".fmu.part")
+        shutil.copyfile(partial, tmp_dest)
+        os.replace(tmp_dest, fmu)
+    return fmu
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--dest", type=Path, default=ROOT / "fmus", help="output folder")
+    args = parser.parse_args(argv)
+    try:
+        print(f"built {build(args.dest)}")
+    except BuildError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,330 @@
+"""Run a scenario of this project in a third-party FMI host and write the result CSV.
+
+    python interop/hosts.py HOST SCENARIO.json [--stop T] [--output out.csv]
+
+HOST is one of
+
+- ``libcosim``          libcosim (PyPI ``libcosimpy``), fixed-step algorithm: Jacobi;
+- ``ecos``              ecos (PyPI ``ecospy``), every FMU in this process: Jacobi;
+- ``ecos-proxy``        ecos, every FMU in its own ``proxyfmu`` process (a non-Python host
+                        process: needs libpython preloaded, done here through LD_PRELOAD);
+- ``container``         an FMU container built by fmu-manipulation-toolbox (``fmucontainer``)
+                        in sequential mode, i.e. Gauss-Seidel in the scenario's order, simulated
+                        by ``fmpy.simulate_fmu``;
+- ``container-jacobi``  the same container in its default (parallel, mono-thread) mode: Jacobi.
+
+The scenario is read and validated by ``master.scenario`` (components, parameters, connections,
+record, step); the CSV has the layout of ``master/run.py``'s (``time``, then
+``component.variable``), so results compare column by column with the master's.  Host messages
+are printed on stderr; ``--log FILE`` keeps them.
+
+Run every host in a process of its own (the tests do): several pythonfmu FMUs share one Python
+interpreter per process, and the hosts unload FMU libraries when they finish, which a pythonfmu
+library does not survive in every case.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import io
+import json
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import zipfile
+from pathlib import Path
+from typing import Dict, List, Optional
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+from master import results, scenario  # noqa: E402
+from master.cosim import Result  # noqa: E402
+
+HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi")
+
+
+# -- the environment a non-Python host process needs -------------------------------------------
+
+def libpython() -> Path:
+    """The shared libpython of this interpreter (the one a pythonfmu FMU must be given in a
+    process that is not Python: pythonfmu's binary leaves the Py* symbols unresolved)."""
+    names = [sysconfig.get_config_var(v) for v in ("INSTSONAME", "LDLIBRARY")]
+    dirs = [sysconfig.get_config_var(v) for v in ("LIBDIR", "LIBPL")]
+    dirs += [str(Path(sys.base_prefix) / "lib")]
+    for d in filter(None, dirs):
+        for n in filter(None, names):
+            p = Path(d) / n
+            if p.is_file() and ".so" in p.name:
+                return p
+    raise FileNotFoundError(f"no shared libpython for {sys.version.split()[0]} found "
+                            f"(looked for {names} in {dirs}); install the libpython3.X package "
+                            f"or use a Python built with --enable-shared")
+
+
+def host_env(base: Optional[Dict[str, str]] = None, pythonpath: List[str] = ()) -> Dict[str, str]:
+    """Environment for a non-Python host process that loads pythonfmu FMUs: libpython in
+    LD_PRELOAD, extra folders in PYTHONPATH (only needed when an FMU script imports packages
+    that it does not bundle in its resources; this project's FMUs bundle all they import)."""
+    env = dict(os.environ if base is None else base)
+    pre = [str(libpython())] + [p for p in env.get("LD_PRELOAD", "").split(":") if p]
+    env["LD_PRELOAD"] = ":".join(dict.fromkeys(pre))
+    if pythonpath:
+        env["PYTHONPATH"] = os.pathsep.join([*map(str, pythonpath),
+                                             *filter(None, [env.get("PYTHONPATH")])])
+    return env
+
+
+# -- scenario helpers ---------------------------------------------------------------------------
+
+def load(path: Path, stop: Optional[float] = None, algorithm: Optional[str] = None
+         ) -> scenario.Scenario:
+    data = json.loads(Path(path).read_text())
+    if stop is not None:
+        data["experiment"]["stop"] = stop
+    if algorithm is not None:
+        data["algorithm"] = algorithm
+    return scenario.from_dict(data, base=Path(path).resolve().parent, path=Path(path))
+
+
+def _vr(sc: scenario.Scenario, comp: str, var: str) -> int:
+    return sc.components[comp].variables[var].valueReference
+
+
+def _typed(sc: scenario.Scenario, comp: str, var: str, value):
+    kind = sc.components[comp].variables[var].type
+    return int(value) if kind in ("Integer", "Enumeration") else \
+        bool(value) if kind == "Boolean" else float(value)
+
+
+def _names(sc: scenario.Scenario) -> List[str]:
+    return ["time"] + [f"{c}.{v}" for c, v in sc.record]
+
+
+# -- libcosim -----------------------------------------------------------------------------------
+
+def run_libcosim(sc: scenario.Scenario) -> Result:
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy.CosimSlave import CosimLocalSlave
+    from libcosimpy._internal import libcosimc
+
+    log_output_level(CosimLogLevel.DEBUG if os.environ.get("GPTC_HOST_DEBUG") else
+                     CosimLogLevel.WARNING)
+    step_ns = round(sc.step * 1e9)
+    if abs(step_ns * 1e-9 - sc.step) > 1e-15:
+        raise ValueError(f"libcosim counts time in ns: step {sc.step} is not a whole number of ns")
+    ex = CosimExecution.from_step_size(step_ns)
+    slaves, index = [], {}
+    for name, comp in sc.components.items():
+        slaves.append(CosimLocalSlave(str(comp.fmu), name))
+        index[name] = ex.add_local_slave(slaves[-1])
+        if index[name] < 0:
+            raise RuntimeError(f"libcosim could not add {name}: {_libcosim_error()}")
+    for name, comp in sc.components.items():
+        for var, value in comp.parameters.items():
+            v = _typed(sc, name, var, value)
+            set_initial = ex.integer_initial_value if isinstance(v, int) else ex.real_initial_value
+            if not set_initial(index[name], _vr(sc, name, var), v):
+                raise RuntimeError(f"libcosim: initial value {name}.{var}: {_libcosim_error()}")
+    for c1, v1, c2, v2 in sc.connections:
+        # (returns libcosimc's status code: 0 on success)
+        if ex.connect_real_variables(index[c1], _vr(sc, c1, v1), index[c2], _vr(sc, c2, v2)) != 0:
+            raise RuntimeError(f"libcosim: connection {c1}.{v1} -> {c2}.{v2}: "
+                               f"{_libcosim_error()}")
+    obs = CosimObserver.create_time_series(buffer_size=sc.n_steps + 10)
+    ex.add_observer(obs)
+    for c, v in sc.record:
+        obs.start_time_series(index[c], _vr(sc, c, v), CosimVariableType.REAL)
+    steps_done = 0
+    for _ in range(sc.n_steps):  # one at a time: a failing step is reported with its time
+        if not ex.step(1):
+            raise RuntimeError(f"libcosim step {steps_done + 1} (t = "
+                               f"{sc.start + steps_done * sc.step:.6g}) failed: "
+                               f"{_libcosim_error()}")
+        steps_done += 1
+    # cosim_observer_slave_get_real_samples, called directly: libcosimpy's wrapper drops the
+    # sample of step 0 (the values after initialisation)
+    get = libcosimc().cosim_observer_slave_get_real_samples
+    n = sc.n_steps + 1
+    get.restype = ctypes.c_int64
+    get.argtypes = [ctypes.c_void_p, ctypes.c_int, ctypes.c_uint32, ctypes.c_int64, ctypes.c_size_t,
+                    ctypes.c_double * n, ctypes.c_int64 * n, ctypes.c_int64 * n]
+    data = np.empty((n, 1 + len(sc.record)))
+    for j, (c, v) in enumerate(sc.record, start=1):
+        values, steps, times = (ctypes.c_double * n)(), (ctypes.c_int64 * n)(), (ctypes.c_int64 * n)()
+        got = get(ctypes.cast(obs.ptr(), ctypes.c_void_p), index[c], _vr(sc, c, v), 0, n, values,
+                  steps, times)
+        if got != n or list(steps) != list(range(n)):
+            raise RuntimeError(f"libcosim observer returned {got} samples of {c}.{v}, expected {n}")
+        data[:, j] = values[:]
+        data[:, 0] = [sc.start + t * 1e-9 for t in times]
+    del ex, obs, slaves
+    return Result(_names(sc), data)
+
+
+def _libcosim_error() -> str:
+    from libcosimpy._internal import get_last_error_message
+
+    return get_last_error_message()
+
+
+# -- ecos ---------------------------------------------------------------------------------------
+
+def _proxyfmu_workdir() -> Path:
+    """ecos starts ``./proxyfmu`` from the current folder (or next to the executable, i.e. the
+    Python interpreter): a temporary folder with an executable copy of the one ecospy ships
+    (its wheel installs the binaries without the execute bit)."""
+    import ecospy
+
+    src = Path(ecospy.__file__).parent / "binaries" / "proxyfmu"
+    work = Path(tempfile.mkdtemp(prefix="gptc_ecos_"))
+    shutil.copy2(src, work / "proxyfmu")
+    (work / "proxyfmu").chmod(0o755)
+    return work
+
+
+def run_ecos(sc: scenario.Scenario, proxy: bool = False) -> Result:
+    from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
+
+    EcosLib.set_log_level("debug" if os.environ.get("GPTC_HOST_DEBUG") else "warn")
+    cwd, work = os.getcwd(), None
+    if proxy:
+        os.environ.update(host_env())  # inherited by the proxyfmu processes ecos starts
+        work = _proxyfmu_workdir()
+        os.chdir(work)
+    try:
+        ss = EcosSimulationStructure()
+        params = {}
+        for name, comp in sc.components.items():
+            uri = f"proxyfmu://localhost?file={comp.fmu}" if proxy else str(comp.fmu)
+            ss.add_model(name, uri)
+            params.update({f"{name}::{var}": _typed(sc, name, var, value)
+                           for var, value in comp.parameters.items()})
+        if params:
+            ss.add_parameter_set("scenario", params)
+        for c1, v1, c2, v2 in sc.connections:
+            ss.make_real_connection(f"{c1}::{v1}", f"{c2}::{v2}")
+        sim = EcosSimulation(structure=ss, step_size=sc.step)
+        ids = [f"{c}::{v}" for c, v in sc.record]
+        data = np.empty((sc.n_steps + 1, 1 + len(ids)))
+        sim.init(sc.start, "scenario" if params else None)
+        data[0] = [sim.get_time()] + [sim.get_real(i) for i in ids]
+        for k in range(sc.n_steps):
+            sim.step(1)
+            data[k + 1] = [sim.get_time()] + [sim.get_real(i) for i in ids]
+            if not np.all(np.isfinite(data[k + 1])):
+                raise RuntimeError(f"ecos: non-finite output at t = {data[k + 1, 0]:.6g}")
+        sim.terminate()
+        sim.free()
+        ss.free()
+    finally:
+        os.chdir(cwd)
+        if work is not None:
+            shutil.rmtree(work, ignore_errors=True)
+    return Result(_names(sc), data)
+
+
+# -- FMU container (fmu-manipulation-toolbox) -------------------------------------------------
+
+def container_description(sc: scenario.Scenario, sequential: bool = True) -> dict:
+    """The fmucontainer JSON of the scenario: FMUs in the scenario's (Gauss-Seidel) order, its
+    links, start values and the recorded variables as container outputs ``comp.var``."""
+    files = {name: f"{name}_fmu.fmu" for name in sc.components}  # not {name}.fmu: the container
+    # names its link variables after the file stem, which would clash with outputs "comp.var"
+    return {
+        "name": "Sec41Loop.fmu",
+        "step_size": sc.step,
+        "sequential": sequential,
+        "mt": False,
+        "auto_link": False, "auto_input": False, "auto_output": False,
+        "auto_parameter": False, "auto_local": False,
+        "fmu": [files[name] for name in sc.components],
+        "link": [[files[c1], v1, files[c2], v2] for c1, v1, c2, v2 in sc.connections],
+        "output": [[files[c], v, f"{c}.{v}"] for c, v in sc.record],
+        "start": [[files[name], var, value] for name, comp in sc.components.items()
+                  for var, value in comp.parameters.items()],
+    }
+
+
+def build_container(sc: scenario.Scenario, folder: Path, sequential: bool = True) -> Path:
+    """Build the container FMU in folder (copies of the scenario's FMUs go there too); returns
+    its path.  fmucontainer's own messages are printed on stderr."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for name, comp in sc.components.items():
+        shutil.copyfile(comp.fmu, folder / f"{name}_fmu.fmu")
+    desc = container_description(sc, sequential)
+    (folder / "loop.json").write_text(json.dumps(desc, indent=1))
+    exe = Path(sys.executable).parent / "fmucontainer"
+    cmd = [str(exe) if exe.exists() else "fmucontainer", "-container", "loop.json",
+           "-fmu-directory", str(folder)]
+    proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
+    sys.stderr.write(proc.stdout + proc.stderr)
+    fmu = folder / desc["name"]
+    if proc.returncode != 0 or not fmu.is_file():
+        raise RuntimeError(f"fmucontainer failed ({proc.returncode}): {proc.stdout}{proc.stderr}")
+    return fmu
+
+
+def run_container(sc: scenario.Scenario, sequential: bool = True) -> Result:
+    from fmpy import simulate_fmu
+
+    with tempfile.TemporaryDirectory(prefix="gptc_container_") as tmp:
+        fmu = build_container(sc, Path(tmp), sequential)
+        names = [f"{c}.{v}" for c, v in sc.record]
+        r = simulate_fmu(str(fmu), start_time=sc.start, stop_time=sc.stop,
+                         output_interval=sc.step, output=names, validate=False)
+    return Result(["time"] + names, np.column_stack([r[n] for n in ["time"] + names]))
+
+
+# -- command line -------------------------------------------------------------------------------
+
+def run(host: str, sc: scenario.Scenario) -> Result:
+    if host == "libcosim":
+        return run_libcosim(sc)
+    if host in ("ecos", "ecos-proxy"):
+        return run_ecos(sc, proxy=host == "ecos-proxy")
+    if host in ("container", "container-jacobi"):
+        return run_container(sc, sequential=host == "container")
+    raise ValueError(f"unknown host {host!r}, expected one of {', '.join(HOSTS)}")
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("host", choices=HOSTS)
+    parser.add_argument("scenario", type=Path)
+    parser.add_argument("--stop", type=float, help="override experiment.stop")
+    parser.add_argument("--output", type=Path, help="result CSV (default: <scenario>_<host>.csv)")
+    args = parser.parse_args(argv)
+    try:
+        sc = load(args.scenario, stop=args.stop)
+    except scenario.ScenarioError as exc:
+        for line in exc.problems:
+            print(f"error: {args.scenario}: {line}", file=sys.stderr)
+        return 2
+    try:
+        result = run(args.host, sc)
+    except Exception as exc:  # report the host's failure as one line
+        print(f"error: {args.host}: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 1
+    output = args.output or Path(f"{args.scenario.stem}_{args.host}.csv")
+    results.write_csv(result, output)
+    print(f"wrote {output} ({result.data.shape[0]} rows, {len(result.names) - 1} variables)")
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # leave without the interpreter's teardown: the hosts unload pythonfmu libraries, after
+    # which a garbage collection can crash (the result is written and flushed by now)
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

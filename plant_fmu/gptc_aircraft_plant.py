@@ -1,0 +1,115 @@
+"""FMU AircraftPlant: attitude dynamics of the aerospace aircraft with first-order servos
+(Sec. 2.2, eqs. 3-6, Table 2), in SI units (radians).
+
+A thin pythonfmu adapter over :class:`gptc.aircraft.Aircraft`.  Its parameters are the TRUE
+vehicle (a scenario sets them apart from the nominal ones of FeedbackLinearization).  Input: the
+servo commands delta_c, held over each step and integrated with RK4.  Outputs at each
+communication point: sigma = (alpha, beta, bank) with their exact first, second and third time
+derivatives (the chain states x1, x2, x3 of each channel and, for diagnosis, x3' with the held
+delta_c), the body rates and the deflections.  Optional deflection and rate limits (beyond the
+paper; 0 = off) saturate the command and log a warning when they first act on an axis.
+"""
+
+from pythonfmu import DefaultExperiment
+from pythonfmu.enums import Fmi2Status
+
+from gptc.aircraft import Aircraft
+from gptc.disturbance import Disturbance
+from gptc_fmi.slave import GptcSlave
+from gptc_fmi.vehicle import declare_vehicle, vehicle_of
+
+ANGLES = ("alpha", "beta", "bank")
+RATES = ("wx", "wy", "wz")
+SERVOS = ("dx", "dy", "dz")
+_MOMENT_TERMS = (("const", "N.m"), ("sin_amp", "N.m"), ("sin_freq", "rad/s"),
+                 ("sin_phase", "rad"), ("cos_amp", "N.m"), ("cos_freq", "rad/s"),
+                 ("cos_phase", "rad"), ("pulse_amp", "N.m"), ("pulse_start", "s"),
+                 ("pulse_width", "s"))
+_INITIAL = {"alpha": 0.28658, "beta": 0.0, "bank": 0.83881}  # 16.42 deg, 0, 48.06 deg
+
+
+class AircraftPlant(GptcSlave):
+    description = "Aerospace aircraft attitude dynamics with first-order servos (Sec. 2.2, eqs. 3-6)"
+    default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=1e-3)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        declare_vehicle(self, "true")
+        self.int_parameter("substeps", 2, "RK4 sub-steps per communication step")
+        self.parameter("delta_max", 0.0, "rad", "deflection limit |delta| (0 = off)")
+        self.parameter("delta_rate_max", 0.0, "rad/s", "deflection rate limit (0 = off)")
+        for name in ANGLES:
+            self.parameter(f"{name}_0", _INITIAL[name], "rad", f"initial {name}")
+        for name in RATES:
+            self.parameter(f"{name}_0", 0.0, "rad/s", f"initial body rate {name}")
+        for name in SERVOS:
+            self.parameter(f"{name}_0", 0.0, "rad", f"initial deflection {name}")
+        for axis in "xyz":
+            for term, unit in _MOMENT_TERMS:
+                self.parameter(f"Md{axis}_{term}", 1.0 if term.endswith("freq") else 0.0, unit,
+                               f"external moment Md{axis}: {term.replace('_', ' ')}")
+        for name in SERVOS:
+            self.input(f"{name}_c", 0.0, "rad", f"servo command {name}_c (eq. 5)")
+        for name in ANGLES:
+            self.output(name, _INITIAL[name], "rad", f"attitude angle {name} (chain x1)")
+            for k, unit in ((1, "rad/s"), (2, "rad/s2"), (3, "rad/s3")):
+                what = "chain x%d" % (k + 1) if k < 3 else "x3' with the held delta_c (truth)"
+                self.output(f"{name}_d{k}", 0.0, unit, f"d^{k} {name}/dt^{k} ({what})")
+        for name in RATES:
+            self.output(name, 0.0, "rad/s", f"body rate {name}")
+        for name in SERVOS:
+            self.output(name, 0.0, "rad", f"deflection {name}")
+        for axis in "xyz":
+            self.output(f"Md{axis}", 0.0, "N.m", f"external moment Md{axis}(t) (truth)")
+        self.model = None
+        self.t0 = 0.0
+        self.applied = [0.0, 0.0, 0.0]
+        self.limited = set()
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self.t0 = start_time
+
+    def initialize(self):
+        if not self.substeps >= 1:
+            raise ValueError(f"parameter substeps must be >= 1, got {self.substeps}")
+        for name in ("delta_max", "delta_rate_max"):
+            if not getattr(self, name) >= 0.0:
+                raise ValueError(f"parameter {name} must be >= 0 (0 = off), got {getattr(self, name)!r}")
+        moments = [Disturbance(**{term: getattr(self, f"Md{axis}_{term}") for term, _ in _MOMENT_TERMS})
+                   for axis in "xyz"]
+        self.model = Aircraft(vehicle_of(self), moments)
+        self.x = [getattr(self, f"{n}_0") for n in ANGLES + RATES + SERVOS]
+        self._publish(self.t0)
+
+    def step(self, current_time, step_size):
+        self.finite_inputs(*(f"{n}_c" for n in SERVOS))
+        self.applied = [self._limit(i, current_time) for i in range(3)]
+        self.x = self.model.step(current_time, step_size, self.x, self.applied, self.substeps)
+        self._publish(current_time + step_size)
+
+    def _limit(self, i, t):
+        """The command actually applied on axis i: rate limit (on the initial servo rate of the
+        step, conservative), then deflection limit."""
+        cmd, delta = getattr(self, f"{SERVOS[i]}_c"), self.x[6 + i]
+        limited = cmd
+        r = self.delta_rate_max * self.model.p.tau
+        if r > 0.0:
+            limited = delta + max(-r, min(r, limited - delta))
+        if self.delta_max > 0.0:
+            limited = max(-self.delta_max, min(self.delta_max, limited))
+        if limited != cmd and SERVOS[i] not in self.limited:
+            self.limited.add(SERVOS[i])
+            self.log(f"{SERVOS[i]}: servo limit active from t = {t:.6g} s "
+                     f"(command {cmd:.6g} rad, applied {limited:.6g} rad)", Fmi2Status.warning)
+        return limited
+
+    def _publish(self, t):
+        jets = self.model.taylor(t, self.x, self.applied, 3)
+        for i, name in enumerate(ANGLES):
+            setattr(self, name, jets[i][0])
+            for k, factor in ((1, 1.0), (2, 2.0), (3, 6.0)):
+                setattr(self, f"{name}_d{k}", factor * jets[i][k])
+        for i, name in enumerate(RATES + SERVOS):
+            setattr(self, name, self.x[3 + i])
+        for axis, m in zip("xyz", self.model.md):
+            setattr(self, f"Md{axis}", m(t))
