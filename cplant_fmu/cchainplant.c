@@ -4,6 +4,11 @@
  *     x1' = x2, ..., x_(n-1)' = x_n,  x_n' = b u + d(t),   n = 1..5
  *     d(t) = const + A_s sin(w_s t + phi_s) + A_c cos(w_c t + phi_c) + A_p [t_p <= t < t_p + w_p]
  *
+ * optionally with an unmatched disturbance d_u(t) (a constant, a sine and a pulse) added to one
+ * upper equation x_i' = x_(i+1) + d_u(t) (i = du_eq, 1 <= i < n; 0 = off) and a state jump
+ * x <- x + kick at the start of the step from the first communication point t_k >= kick_time
+ * (t_k >= kick_time - h/2).
+ *
  * A C port of gptc/chain.py, gptc/disturbance.py and plant_fmu/gptc_chain_plant.py (the Python
  * FMU ChainPlant): the same model variables and value references, the same numerics in the same
  * floating-point operation order (classical RK4 with `substeps` sub-steps per communication step,
@@ -13,8 +18,9 @@
  * Semantics (as the Python FMU):
  * - parameters (variability fixed) may be set after fmi2Instantiate and in initialisation mode;
  *   they are validated at fmi2ExitInitializationMode (n in 1..5, b finite and non-zero,
- *   substeps >= 1, the disturbance parameters and x_i_0 (i <= n) finite, d_pulse_width >= 0);
- *   a violation is logged (status Error, naming the parameter) and returns fmi2Error;
+ *   substeps >= 1, du_eq in 0..n-1, the disturbance parameters, x_i_0 and kick_x_i (i <= n) and
+ *   kick_time finite, d_pulse_width >= 0, du_pulse_width >= 0); a violation is logged (status
+ *   Error, naming the parameter) and returns fmi2Error;
  * - the input u is sampled at the start of fmi2DoStep and held over the step; a non-finite u is
  *   an error (logged, fmi2Error);
  * - the outputs x1..xn and d are published at fmi2ExitInitializationMode (d at the start time
@@ -22,8 +28,8 @@
  *   change on fmi2SetReal, hence dependencies="" in <ModelStructure>.  Outputs x_i with i > n
  *   keep their start values (2, 1, 0, 0, 0), exactly as the Python FMU does;
  * - fmi2GetFMUstate / fmi2SetFMUstate / fmi2FreeFMUstate and (de)serialisation capture the
- *   complete instance state (variable values, chain state, time, mode); a serialised state is
- *   a raw image with a header (magic, version, size) and is valid for this build only.
+ *   complete instance state (variable values, chain state, time, mode, jump done); a
+ *   serialised state is a raw image with a header (magic, version, size), valid for this build.
  */
 
 #include <math.h>
@@ -38,7 +44,7 @@
 #define MODEL_GUID "{f853f844-aad1-4c7d-8882-356d5f3c7c7d}"
 #define N_MAX 5
 
-/* Value references (identical to fmus/ChainPlant.fmu).  Integers: n = 0, substeps = 2; every
+/* Value references (identical to fmus/ChainPlant.fmu).  Integers: n, substeps, du_eq; every
  * other reference below N_VR is a Real. */
 enum {
     VR_N = 0, VR_B = 1, VR_SUBSTEPS = 2,
@@ -46,35 +52,56 @@ enum {
     VR_D_CONST = 8, VR_D_SIN_AMP = 9, VR_D_SIN_FREQ = 10, VR_D_SIN_PHASE = 11,
     VR_D_COS_AMP = 12, VR_D_COS_FREQ = 13, VR_D_COS_PHASE = 14,
     VR_D_PULSE_AMP = 15, VR_D_PULSE_START = 16, VR_D_PULSE_WIDTH = 17,
-    VR_U = 18,
-    VR_X1 = 19, /* .. VR_X5 = 23 */
-    VR_D = 24,
-    N_VR = 25
+    VR_DU_EQ = 18,
+    VR_DU_CONST = 19, VR_DU_SIN_AMP = 20, VR_DU_SIN_FREQ = 21,
+    VR_DU_PULSE_AMP = 22, VR_DU_PULSE_START = 23, VR_DU_PULSE_WIDTH = 24,
+    VR_KICK_TIME = 25,
+    VR_KICK_X1 = 26, /* .. VR_KICK_X5 = 30 */
+    VR_U = 31,
+    VR_X1 = 32, /* .. VR_X5 = 36 */
+    VR_D = 37,
+    N_VR = 38
 };
 
 static const char *const VAR_NAMES[N_VR] = {
     "n", "b", "substeps", "x1_0", "x2_0", "x3_0", "x4_0", "x5_0",
     "d_const", "d_sin_amp", "d_sin_freq", "d_sin_phase", "d_cos_amp", "d_cos_freq",
     "d_cos_phase", "d_pulse_amp", "d_pulse_start", "d_pulse_width",
+    "du_eq", "du_const", "du_sin_amp", "du_sin_freq", "du_pulse_amp", "du_pulse_start",
+    "du_pulse_width", "kick_time", "kick_x1", "kick_x2", "kick_x3", "kick_x4", "kick_x5",
     "u", "x1", "x2", "x3", "x4", "x5", "d"};
 
-/* Start values of the Reals, indexed by value reference (entries 0 and 2 are the Integers). */
+/* Start values of the Reals, indexed by value reference (the Integers' entries are unused). */
 static const double REAL_START[N_VR] = {
-    0.0, 100.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0,
-    0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0,
-    0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.0};
+    0.0, 100.0, 0.0, 2.0, 1.0, 0.0, 0.0, 0.0,         /* n b substeps x1_0..x5_0 */
+    0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, /* d_* */
+    0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0,                /* du_eq du_* */
+    0.0, 0.0, 0.0, 0.0, 0.0, 0.0,                     /* kick_time kick_x1..5 */
+    0.0, 2.0, 1.0, 0.0, 0.0, 0.0, 0.0};               /* u x1..x5 d */
 #define N_START 3
 #define SUBSTEPS_START 10
+#define DU_EQ_START 0
+
+/* The ten coefficients of a disturbance, in the order of gptc.disturbance.Disturbance (and of
+ * the value references d_const .. d_pulse_width). */
+enum { D_CONST, D_SIN_AMP, D_SIN_FREQ, D_SIN_PHASE, D_COS_AMP, D_COS_FREQ, D_COS_PHASE,
+       D_PULSE_AMP, D_PULSE_START, D_PULSE_WIDTH, N_D };
 
 typedef enum {
     MODE_INSTANTIATED = 1, MODE_INITIALIZATION = 2, MODE_STEPPING = 3, MODE_TERMINATED = 4,
     MODE_ERROR = 5
 } Mode;
 
+static const char *const MODE_NAMES[] = {
+    "", "before fmi2EnterInitializationMode", "in initialization mode",
+    "after fmi2ExitInitializationMode", "after fmi2Terminate", "after an error"};
+
 /* Everything an FMU state holds: plain data, so a state is a copy of this struct. */
 typedef struct {
     double real[N_VR];      /* Real variables by value reference */
-    int n, substeps;        /* the Integer parameters */
+    int n, substeps, du_eq; /* the Integer parameters */
+    double du[N_D];         /* the unmatched disturbance d_u as a Disturbance (from du_*) */
+    int kicked;             /* the state jump is done (or there is none) */
     double x[N_MAX];        /* chain state (first n used) */
     double start_time;      /* from fmi2SetupExperiment */
     double time;            /* last communication point reached */
@@ -90,7 +117,7 @@ typedef struct {
 } Instance;
 
 #define STATE_MAGIC 0x53504343u /* "CCPS" */
-#define STATE_VERSION 1u
+#define STATE_VERSION 2u
 typedef struct {
     unsigned int magic, version;
     unsigned long long size;
@@ -149,7 +176,7 @@ static int allowed(Instance *c, const char *function, int modes) {
     if (c->s.mode == MODE_ERROR)
         log_error(c, "%s: not allowed after an error (only fmi2FreeInstance is)", function);
     else
-        log_error(c, "%s: not allowed in this state (mode %d)", function, c->s.mode);
+        log_error(c, "%s: not allowed %s", function, MODE_NAMES[c->s.mode]);
     return 0;
 }
 
@@ -159,25 +186,28 @@ static int allowed(Instance *c, const char *function, int modes) {
 /* ------------------------------------------------------------------------------------------ */
 /* the model: gptc/disturbance.py and gptc/chain.py                                            */
 
-static double disturbance(const State *s, double t) {
-    const double *r = s->real;
-    double d = r[VR_D_CONST];
-    if (r[VR_D_SIN_AMP] != 0.0)
-        d += r[VR_D_SIN_AMP] * sin(r[VR_D_SIN_FREQ] * t + r[VR_D_SIN_PHASE]);
-    if (r[VR_D_COS_AMP] != 0.0)
-        d += r[VR_D_COS_AMP] * cos(r[VR_D_COS_FREQ] * t + r[VR_D_COS_PHASE]);
-    if (r[VR_D_PULSE_AMP] != 0.0 && r[VR_D_PULSE_START] <= t
-        && t < r[VR_D_PULSE_START] + r[VR_D_PULSE_WIDTH])
-        d += r[VR_D_PULSE_AMP];
+/* Disturbance.__call__ */
+static double disturbance(const double p[N_D], double t) {
+    double d = p[D_CONST];
+    if (p[D_SIN_AMP] != 0.0)
+        d += p[D_SIN_AMP] * sin(p[D_SIN_FREQ] * t + p[D_SIN_PHASE]);
+    if (p[D_COS_AMP] != 0.0)
+        d += p[D_COS_AMP] * cos(p[D_COS_FREQ] * t + p[D_COS_PHASE]);
+    if (p[D_PULSE_AMP] != 0.0 && p[D_PULSE_START] <= t && t < p[D_PULSE_START] + p[D_PULSE_WIDTH])
+        d += p[D_PULSE_AMP];
     return d;
 }
 
-/* right-hand side: (x2, ..., xn, b u + d(t)) */
+static double matched(const State *s, double t) { return disturbance(&s->real[VR_D_CONST], t); }
+
+/* right-hand side ChainPlant._f: (x2, ..., xn, b u + d(t)), plus d_u(t) in equation du_eq */
 static void rhs(const State *s, double t, const double *x, double bu, double *k) {
     int i, n = s->n;
     for (i = 0; i + 1 < n; i++)
         k[i] = x[i + 1];
-    k[n - 1] = bu + disturbance(s, t);
+    k[n - 1] = bu + matched(s, t);
+    if (s->du_eq)
+        k[s->du_eq - 1] += disturbance(s->du, t);
 }
 
 /* Advance the chain from t to t + h with u held (classical RK4, `substeps` sub-steps), with the
@@ -210,7 +240,7 @@ static void publish(State *s, double t) {
     int i;
     for (i = 0; i < s->n; i++)
         s->real[VR_X1 + i] = s->x[i];
-    s->real[VR_D] = disturbance(s, t);
+    s->real[VR_D] = matched(s, t);
 }
 
 /* Parameter checks of plant_fmu/gptc_chain_plant.py, gptc/disturbance.py and gptc/chain.py;
@@ -233,6 +263,17 @@ static int validate(Instance *c) {
                   s->real[VR_D_PULSE_WIDTH]);
         problems++;
     }
+    for (vr = VR_DU_CONST; vr <= VR_DU_PULSE_WIDTH; vr++)
+        if (!isfinite(s->real[vr])) {
+            log_error(c, "ValueError: unmatched disturbance parameter %s must be a finite "
+                      "number, got %g", VAR_NAMES[vr], s->real[vr]);
+            problems++;
+        }
+    if (s->real[VR_DU_PULSE_WIDTH] < 0.0) {
+        log_error(c, "ValueError: unmatched disturbance parameter du_pulse_width must be >= 0, "
+                  "got %.17g", s->real[VR_DU_PULSE_WIDTH]);
+        problems++;
+    }
     if (!isfinite(s->real[VR_B]) || s->real[VR_B] == 0.0) {
         log_error(c, "ValueError: parameter b must be a finite non-zero number, got %.17g",
                   s->real[VR_B]);
@@ -249,6 +290,23 @@ static int validate(Instance *c) {
                       s->real[VR_X1_0 + i]);
             problems++;
         }
+    if (s->n >= 1 && s->n <= N_MAX && (s->du_eq < 0 || s->du_eq >= s->n)) {
+        log_error(c, "ValueError: parameter du_eq must be 0 (off) or an equation 1..%d, got %d",
+                  s->n - 1, s->du_eq);
+        problems++;
+    }
+    /* (the Python plant does not check these: a NaN there gives NaN states or no jump) */
+    if (!isfinite(s->real[VR_KICK_TIME])) {
+        log_error(c, "ValueError: parameter kick_time must be finite, got %g",
+                  s->real[VR_KICK_TIME]);
+        problems++;
+    }
+    for (i = 0; i < s->n && i < N_MAX; i++)
+        if (!isfinite(s->real[VR_KICK_X1 + i])) {
+            log_error(c, "ValueError: parameter kick_x%d must be finite, got %g", i + 1,
+                      s->real[VR_KICK_X1 + i]);
+            problems++;
+        }
     return problems;
 }
 
@@ -257,6 +315,7 @@ static void set_defaults(State *s) {
     memcpy(s->real, REAL_START, sizeof s->real);
     s->n = N_START;
     s->substeps = SUBSTEPS_START;
+    s->du_eq = DU_EQ_START;
     s->mode = MODE_INSTANTIATED;
 }
 
@@ -354,6 +413,21 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
         return fail(c);
     for (i = 0; i < N_MAX; i++)
         c->s.x[i] = i < c->s.n ? c->s.real[VR_X1_0 + i] : 0.0;
+    /* d_u = Disturbance(const, sin_amp, sin_freq, pulse_amp, pulse_start, pulse_width) */
+    c->s.du[D_CONST] = c->s.real[VR_DU_CONST];
+    c->s.du[D_SIN_AMP] = c->s.real[VR_DU_SIN_AMP];
+    c->s.du[D_SIN_FREQ] = c->s.real[VR_DU_SIN_FREQ];
+    c->s.du[D_SIN_PHASE] = 0.0;
+    c->s.du[D_COS_AMP] = 0.0;
+    c->s.du[D_COS_FREQ] = 1.0;
+    c->s.du[D_COS_PHASE] = 0.0;
+    c->s.du[D_PULSE_AMP] = c->s.real[VR_DU_PULSE_AMP];
+    c->s.du[D_PULSE_START] = c->s.real[VR_DU_PULSE_START];
+    c->s.du[D_PULSE_WIDTH] = c->s.real[VR_DU_PULSE_WIDTH];
+    c->s.kicked = 1;
+    for (i = 0; i < c->s.n; i++)
+        if (c->s.real[VR_KICK_X1 + i] != 0.0)
+            c->s.kicked = 0;
     c->s.time = c->s.start_time;
     publish(&c->s, c->s.start_time);
     c->s.mode = MODE_STEPPING;
@@ -379,7 +453,9 @@ fmi2Status fmi2Reset(fmi2Component comp) {
 /* ------------------------------------------------------------------------------------------ */
 /* getting and setting values                                                                  */
 
-static int is_integer_vr(fmi2ValueReference vr) { return vr == VR_N || vr == VR_SUBSTEPS; }
+static int is_integer_vr(fmi2ValueReference vr) {
+    return vr == VR_N || vr == VR_SUBSTEPS || vr == VR_DU_EQ;
+}
 
 static int is_real_vr(fmi2ValueReference vr) { return vr < N_VR && !is_integer_vr(vr); }
 
@@ -410,6 +486,8 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
             value[i] = c->s.n;
         else if (vr[i] == VR_SUBSTEPS)
             value[i] = c->s.substeps;
+        else if (vr[i] == VR_DU_EQ)
+            value[i] = c->s.du_eq;
         else {
             log_error(c, "fmi2GetInteger: no Integer variable with value reference %u", vr[i]);
             return fail(c);
@@ -497,8 +575,10 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
             return fail(c);
         if (vr[i] == VR_N)
             c->s.n = value[i];
-        else
+        else if (vr[i] == VR_SUBSTEPS)
             c->s.substeps = value[i];
+        else
+            c->s.du_eq = value[i];
     }
     return fmi2OK;
 }
@@ -638,7 +718,7 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serialized
     }
     memcpy(copy, serializedState + sizeof header, sizeof *copy);
     if (copy->mode < MODE_INSTANTIATED || copy->mode > MODE_ERROR || copy->n < 0
-        || copy->n > N_MAX) {
+        || copy->n > N_MAX || copy->du_eq < 0 || copy->du_eq >= N_MAX) {
         if (*FMUstate == NULL)
             free(copy);
         log_error(c, "fmi2DeSerializeFMUstate: corrupt state");
@@ -692,6 +772,13 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
     if (!isfinite(u)) {
         log_error(c, "ValueError: input u is not finite: %g", u);
         return fail(c);
+    }
+    if (!c->s.kicked && currentCommunicationPoint >= c->s.real[VR_KICK_TIME]
+                                                     - communicationStepSize / 2) {
+        int i; /* the jump, at the start of the step from the first t_k >= kick_time */
+        for (i = 0; i < c->s.n; i++)
+            c->s.x[i] = c->s.x[i] + c->s.real[VR_KICK_X1 + i];
+        c->s.kicked = 1;
     }
     chain_step(&c->s, currentCommunicationPoint, communicationStepSize, u);
     c->s.time = currentCommunicationPoint + communicationStepSize;

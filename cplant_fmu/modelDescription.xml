@@ -94,36 +94,75 @@
 		<ScalarVariable name="d_pulse_width" valueReference="17" description="disturbance: duration of the rectangular pulse" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0" unit="s"/>
 		</ScalarVariable>
-		<ScalarVariable name="u" valueReference="18" description="plant input u (x_n' = b*u + d), held over the step" causality="input" variability="continuous">
-			<Real start="0" unit="1/s3"/>
+		<ScalarVariable name="du_eq" valueReference="18" description="equation i of the unmatched disturbance x_i' = x_(i+1) + d_u (0 = off)" causality="parameter" variability="fixed" initial="exact">
+			<Integer start="0"/>
 		</ScalarVariable>
-		<ScalarVariable name="x1" valueReference="19" description="chain state x1 = d^0x1/dt^0 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
-			<Real start="2" unit="1"/>
+		<ScalarVariable name="du_const" valueReference="19" description="unmatched disturbance: constant term of d_u" causality="parameter" variability="fixed" initial="exact">
+			<Real start="0" unit="1/s"/>
 		</ScalarVariable>
-		<ScalarVariable name="x2" valueReference="20" description="chain state x2 = d^1x1/dt^1 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
-			<Real start="1" unit="1/s"/>
+		<ScalarVariable name="du_sin_amp" valueReference="20" description="unmatched disturbance: amplitude of a sine term of d_u" causality="parameter" variability="fixed" initial="exact">
+			<Real start="0" unit="1/s"/>
 		</ScalarVariable>
-		<ScalarVariable name="x3" valueReference="21" description="chain state x3 = d^2x1/dt^2 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
+		<ScalarVariable name="du_sin_freq" valueReference="21" description="unmatched disturbance: angular frequency of the sine term of d_u" causality="parameter" variability="fixed" initial="exact">
+			<Real start="1" unit="rad/s"/>
+		</ScalarVariable>
+		<ScalarVariable name="du_pulse_amp" valueReference="22" description="unmatched disturbance: height of a rectangular pulse of d_u" causality="parameter" variability="fixed" initial="exact">
+			<Real start="0" unit="1/s"/>
+		</ScalarVariable>
+		<ScalarVariable name="du_pulse_start" valueReference="23" description="unmatched disturbance: start time of the pulse of d_u" causality="parameter" variability="fixed" initial="exact">
+			<Real start="0" unit="s"/>
+		</ScalarVariable>
+		<ScalarVariable name="du_pulse_width" valueReference="24" description="unmatched disturbance: duration of the pulse of d_u" causality="parameter" variability="fixed" initial="exact">
+			<Real start="0" unit="s"/>
+		</ScalarVariable>
+		<ScalarVariable name="kick_time" valueReference="25" description="time of the state jump x &lt;- x + kick (if any)" causality="parameter" variability="fixed" initial="exact">
+			<Real start="0" unit="s"/>
+		</ScalarVariable>
+		<ScalarVariable name="kick_x1" valueReference="26" description="jump of x1 at kick_time" causality="parameter" variability="fixed" initial="exact">
+			<Real start="0" unit="1"/>
+		</ScalarVariable>
+		<ScalarVariable name="kick_x2" valueReference="27" description="jump of x2 at kick_time" causality="parameter" variability="fixed" initial="exact">
+			<Real start="0" unit="1/s"/>
+		</ScalarVariable>
+		<ScalarVariable name="kick_x3" valueReference="28" description="jump of x3 at kick_time" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0" unit="1/s2"/>
 		</ScalarVariable>
-		<ScalarVariable name="x4" valueReference="22" description="chain state x4 = d^3x1/dt^3 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
+		<ScalarVariable name="kick_x4" valueReference="29" description="jump of x4 at kick_time" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0" unit="1/s3"/>
 		</ScalarVariable>
-		<ScalarVariable name="x5" valueReference="23" description="chain state x5 = d^4x1/dt^4 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
+		<ScalarVariable name="kick_x5" valueReference="30" description="jump of x5 at kick_time" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0" unit="1/s4"/>
 		</ScalarVariable>
-		<ScalarVariable name="d" valueReference="24" description="disturbance d(t) acting on x_n' (truth)" causality="output" variability="continuous" initial="exact">
+		<ScalarVariable name="u" valueReference="31" description="plant input u (x_n' = b*u + d), held over the step" causality="input" variability="continuous">
+			<Real start="0" unit="1/s3"/>
+		</ScalarVariable>
+		<ScalarVariable name="x1" valueReference="32" description="chain state x1 = d^0x1/dt^0 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
+			<Real start="2" unit="1"/>
+		</ScalarVariable>
+		<ScalarVariable name="x2" valueReference="33" description="chain state x2 = d^1x1/dt^1 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
+			<Real start="1" unit="1/s"/>
+		</ScalarVariable>
+		<ScalarVariable name="x3" valueReference="34" description="chain state x3 = d^2x1/dt^2 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
+			<Real start="0" unit="1/s2"/>
+		</ScalarVariable>
+		<ScalarVariable name="x4" valueReference="35" description="chain state x4 = d^3x1/dt^3 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
+			<Real start="0" unit="1/s3"/>
+		</ScalarVariable>
+		<ScalarVariable name="x5" valueReference="36" description="chain state x5 = d^4x1/dt^4 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
+			<Real start="0" unit="1/s4"/>
+		</ScalarVariable>
+		<ScalarVariable name="d" valueReference="37" description="disturbance d(t) acting on x_n' (truth)" causality="output" variability="continuous" initial="exact">
 			<Real start="0" unit="1/s3"/>
 		</ScalarVariable>
 	</ModelVariables>
 	<ModelStructure>
 		<Outputs>
-			<Unknown index="20" dependencies=""/>
-			<Unknown index="21" dependencies=""/>
-			<Unknown index="22" dependencies=""/>
-			<Unknown index="23" dependencies=""/>
-			<Unknown index="24" dependencies=""/>
-			<Unknown index="25" dependencies=""/>
+			<Unknown index="33" dependencies=""/>
+			<Unknown index="34" dependencies=""/>
+			<Unknown index="35" dependencies=""/>
+			<Unknown index="36" dependencies=""/>
+			<Unknown index="37" dependencies=""/>
+			<Unknown index="38" dependencies=""/>
 		</Outputs>
 	</ModelStructure>
 </fmiModelDescription>

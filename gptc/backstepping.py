@@ -48,9 +48,11 @@ class GPTController:
     """Global predefined-time controller for a chain of order n >= 1 (Sec. 3.3)."""
 
     def __init__(self, n: int, law: PTLaw, envelope: PerformanceFunction):
+        """``law`` is u_pt (a :class:`PTLaw` with N = n); any object with ``__call__`` and
+        ``jet`` works (the FAPTC baseline passes :class:`gptc.laws.LinearLaw`)."""
         if not (isinstance(n, int) and n >= 1):
             raise ValueError(f"parameter n (chain order) must be an integer >= 1, got {n!r}")
-        if law.N != n:
+        if isinstance(law, PTLaw) and law.N != n:
             raise ValueError(f"the law must sum N = n = {n} errors (eq. 36), got N = {law.N}")
         self.n = n
         self.law = law

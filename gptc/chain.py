@@ -1,5 +1,9 @@
 """The integrator-chain plant of Sec. 4.1:  x1' = x2, ..., x_(n-1)' = x_n,  x_n' = b u + d(t).
 
+Optionally an unmatched disturbance d_u(t) enters one upper equation, x_i' = x_(i+1) + d_u(t)
+(1 <= i < n), and :meth:`kick` makes the state jump (both beyond the paper: they test the "global"
+claim of Remarks 5-6 with perturbations the observer cannot cancel).
+
 The input u is held constant over a communication step (zero-order hold) and the state is
 advanced with classical fixed-step RK4 using ``substeps`` sub-steps; d(t) is evaluated at the
 RK4 stage times.  For a chain with u held and d polynomial of degree <= 0 RK4 is exact; for
@@ -18,7 +22,8 @@ class ChainPlant:
     """State and RK4 stepping of the order-n chain."""
 
     def __init__(self, n: int, b: float, x0: Sequence[float], disturbance: Disturbance,
-                 substeps: int = 10):
+                 substeps: int = 10, unmatched_eq: int = 0,
+                 unmatched: Disturbance = Disturbance()):
         if not (isinstance(n, int) and n >= 1):
             raise ValueError(f"parameter n (chain order) must be an integer >= 1, got {n!r}")
         if not (isinstance(b, (int, float)) and math.isfinite(b) and b != 0.0):
@@ -30,11 +35,22 @@ class ChainPlant:
         for i, v in enumerate(x0, start=1):
             if not math.isfinite(v):
                 raise ValueError(f"parameter x{i}_0 must be finite, got {v!r}")
+        if not (isinstance(unmatched_eq, int) and 0 <= unmatched_eq < n):
+            raise ValueError(f"parameter du_eq must be 0 (off) or an equation 1..{n - 1}, "
+                             f"got {unmatched_eq!r}")
         self.n, self.b, self.substeps, self.d = n, float(b), substeps, disturbance
+        self.unmatched_eq, self.du = unmatched_eq, unmatched
         self.x: List[float] = [float(v) for v in x0]
 
     def _f(self, t: float, x: Sequence[float], bu: float) -> List[float]:
-        return list(x[1:]) + [bu + self.d(t)]
+        dx = list(x[1:]) + [bu + self.d(t)]
+        if self.unmatched_eq:
+            dx[self.unmatched_eq - 1] += self.du(t)
+        return dx
+
+    def kick(self, dx: Sequence[float]) -> None:
+        """x <- x + dx (a state jump)."""
+        self.x = [a + b for a, b in zip(self.x, dx)]
 
     def step(self, t: float, h: float, u: float) -> List[float]:
         """Advance the state from t to t + h with u held; returns the new state."""

@@ -126,3 +126,21 @@ def settling_time(law: PTLaw, e0: float, e_end: float = 0.0) -> float:
         return math.sqrt(law.p) + law.mu * math.sqrt(law.q) * (e * e / 2.0) ** (law.alpha / 2.0)
 
     return (1.0 / w(e_end) - 1.0 / w(e0)) * 2.0 * law.T * math.sqrt(law.p) / math.pi
+
+
+@dataclass(frozen=True)
+class LinearLaw:
+    """The linear law u(e) = -k e: exponential, not predefined-time, convergence.  Used by the
+    FAPTC baseline (:mod:`gptc.baselines`) in place of u_pt inside the same backstepping."""
+
+    k: float
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.k, (int, float)) and math.isfinite(self.k) and self.k > 0.0):
+            raise ValueError(f"parameter k must be a finite number > 0, got {self.k!r}")
+
+    def __call__(self, e: float) -> float:
+        return -self.k * e
+
+    def jet(self, e: jets.Jet) -> jets.Jet:
+        return jets.scale(e, -self.k)

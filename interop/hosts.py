@@ -16,7 +16,7 @@ HOST is one of
 The scenario is read and validated by ``master.scenario`` (components, parameters, connections,
 record, step); the CSV has the layout of ``master/run.py``'s (``time``, then
 ``component.variable``), so results compare column by column with the master's.  Host messages
-are printed on stderr; ``--log FILE`` keeps them.
+are printed on stderr (set GPTC_HOST_DEBUG=1 for the hosts' debug logging).
 
 Run every host in a process of its own (the tests do): several pythonfmu FMUs share one Python
 interpreter per process, and the hosts unload FMU libraries when they finish, which a pythonfmu
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import ctypes
-import io
 import json
 import os
 import shutil
@@ -35,7 +34,6 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
-import zipfile
 from pathlib import Path
 from typing import Dict, List, Optional
 
@@ -120,6 +118,8 @@ def run_libcosim(sc: scenario.Scenario) -> Result:
 
     log_output_level(CosimLogLevel.DEBUG if os.environ.get("GPTC_HOST_DEBUG") else
                      CosimLogLevel.WARNING)
+    if sc.start != 0.0:
+        raise ValueError("libcosimpy's CosimExecution.from_step_size starts at t = 0")
     step_ns = round(sc.step * 1e9)
     if abs(step_ns * 1e-9 - sc.step) > 1e-15:
         raise ValueError(f"libcosim counts time in ns: step {sc.step} is not a whole number of ns")
@@ -145,13 +145,10 @@ def run_libcosim(sc: scenario.Scenario) -> Result:
     ex.add_observer(obs)
     for c, v in sc.record:
         obs.start_time_series(index[c], _vr(sc, c, v), CosimVariableType.REAL)
-    steps_done = 0
-    for _ in range(sc.n_steps):  # one at a time: a failing step is reported with its time
+    for k in range(sc.n_steps):  # one at a time: a failing step is reported with its time
         if not ex.step(1):
-            raise RuntimeError(f"libcosim step {steps_done + 1} (t = "
-                               f"{sc.start + steps_done * sc.step:.6g}) failed: "
-                               f"{_libcosim_error()}")
-        steps_done += 1
+            raise RuntimeError(f"libcosim step {k + 1} (t = {sc.start + k * sc.step:.6g}) "
+                               f"failed: {_libcosim_error()}")
     # cosim_observer_slave_get_real_samples, called directly: libcosimpy's wrapper drops the
     # sample of step 0 (the values after initialisation)
     get = libcosimc().cosim_observer_slave_get_real_samples
@@ -199,7 +196,8 @@ def run_ecos(sc: scenario.Scenario, proxy: bool = False) -> Result:
     EcosLib.set_log_level("debug" if os.environ.get("GPTC_HOST_DEBUG") else "warn")
     cwd, work = os.getcwd(), None
     if proxy:
-        os.environ.update(host_env())  # inherited by the proxyfmu processes ecos starts
+        if not os.environ.get("GPTC_HOST_NO_PRELOAD"):  # (set only to show that it is needed)
+            os.environ.update(host_env())  # inherited by the proxyfmu processes ecos starts
         work = _proxyfmu_workdir()
         os.chdir(work)
     try:
@@ -256,9 +254,9 @@ def container_description(sc: scenario.Scenario, sequential: bool = True) -> dic
     }
 
 
-def build_container(sc: scenario.Scenario, folder: Path, sequential: bool = True) -> Path:
+def build_container(sc: scenario.Scenario, folder: Path, sequential: bool = True):
     """Build the container FMU in folder (copies of the scenario's FMUs go there too); returns
-    its path.  fmucontainer's own messages are printed on stderr."""
+    its path and fmucontainer's messages (which report loops of links, for instance)."""
     folder.mkdir(parents=True, exist_ok=True)
     for name, comp in sc.components.items():
         shutil.copyfile(comp.fmu, folder / f"{name}_fmu.fmu")
@@ -268,18 +266,18 @@ def build_container(sc: scenario.Scenario, folder: Path, sequential: bool = True
     cmd = [str(exe) if exe.exists() else "fmucontainer", "-container", "loop.json",
            "-fmu-directory", str(folder)]
     proc = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
-    sys.stderr.write(proc.stdout + proc.stderr)
-    fmu = folder / desc["name"]
+    fmu, log = folder / desc["name"], proc.stdout + proc.stderr
     if proc.returncode != 0 or not fmu.is_file():
-        raise RuntimeError(f"fmucontainer failed ({proc.returncode}): {proc.stdout}{proc.stderr}")
-    return fmu
+        raise RuntimeError(f"fmucontainer failed ({proc.returncode}): {log}")
+    return fmu, log
 
 
 def run_container(sc: scenario.Scenario, sequential: bool = True) -> Result:
     from fmpy import simulate_fmu
 
     with tempfile.TemporaryDirectory(prefix="gptc_container_") as tmp:
-        fmu = build_container(sc, Path(tmp), sequential)
+        fmu, log = build_container(sc, Path(tmp), sequential)
+        sys.stderr.write(log)
         names = [f"{c}.{v}" for c, v in sc.record]
         r = simulate_fmu(str(fmu), start_time=sc.start, stop_time=sc.stop,
                          output_interval=sc.step, output=names, validate=False)

@@ -36,6 +36,8 @@ BLOCKS = (
     Block("GPTController", "controller_fmu/gptc_gpt_controller.py"),
     Block("AircraftPlant", "plant_fmu/gptc_aircraft_plant.py"),
     Block("FeedbackLinearization", "controller_fmu/gptc_feedback_linearization.py"),
+    Block("FAPTCController", "controller_fmu/gptc_faptc_controller.py"),
+    Block("NATCCController", "controller_fmu/gptc_natcc_controller.py"),
 )
 
 
@@ -101,6 +103,10 @@ def main(argv: List[str] | None = None) -> int:
     print(f"generated {aircraft_symbolic.TARGET.relative_to(ROOT)}")
     for block in BLOCKS:
         print(f"built {build(block, args.dest)}")
+    sys.path.insert(0, str(ROOT / "cplant_fmu"))
+    import build_cplant  # the C chain plant (issue 5): compiled with the system C compiler
+
+    print(f"built {build_cplant.build(args.dest)}")
     return 0
 
 

@@ -85,6 +85,8 @@ def run_chain_loop(sc: Scenario) -> Result:
     _check(sc, expected, ["observer", "controller", "plant"])
     P, Ob, C = (_values(sc, c) for c in ("plant", "observer", "controller"))
 
+    if P["du_eq"] or any(P[f"kick_x{i}"] for i in range(1, 6)):
+        raise ValueError("the monolithic reference has no unmatched disturbance or state kick")
     dist = Disturbance(**{k[2:]: P[k] for k in P if k.startswith("d_")})
     plant = ChainPlant(n, P["b"], [P[f"x{i}_0"] for i in range(1, n + 1)], dist, P["substeps"])
     observer, controller, ref = _observer(Ob), _controller(C), _reference(C)
@@ -143,8 +145,9 @@ def run_aircraft_loop(sc: Scenario) -> Result:
                          for a in "xyz"])
     fl = FeedbackLinearization(AircraftParameters(**{k: FL[k] for k in vehicle}),
                                FL["max_abs_beta"])
-    if P["delta_max"] or P["delta_rate_max"]:
-        raise ValueError("the monolithic reference has no servo limits")
+    if P["delta_max"] or P["delta_rate_max"] or any(P[k] for k in P if k.startswith("kick_")
+                                                     and k != "kick_time"):
+        raise ValueError("the monolithic reference has no servo limits or state kicks")
     observers = {ch: _observer(Ob[ch]) for ch in CHANNELS}
     controllers = {ch: _controller(C[ch]) for ch in CHANNELS}
     refs = {ch: _reference(C[ch]) for ch in CHANNELS}

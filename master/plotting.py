@@ -117,3 +117,68 @@ def lumped_disturbance(result: Result, channel: str, unit_scale: float = 180.0 /
     demanded sigma''' (the controller's u_cmd) over the same step (eqs. 7-8)."""
     return unit_scale * (result.column(f"plant.{channel}_d3")
                          - result.column(f"ctl_{channel}.u_cmd"))
+
+
+def plot_comparison(runs: dict, controllers: list, path: str | Path, title: str = "") -> Path:
+    """Figs. 2-7 / 8-13 style overlay: per channel, Delta1 with the envelope, |Delta1| on a log
+    scale, and u, one line per controller."""
+    fig, axes = plt.subplots(3, len(controllers), figsize=(5.5 * len(controllers), 9),
+                             sharex=True, squeeze=False)
+    for j, name in enumerate(controllers):
+        for label, r in runs.items():
+            if r is None:
+                continue
+            t = r.column("time")[1:]
+            t = t - (t[1] - t[0])
+            d = r.column(f"{name}.delta1")[1:]
+            axes[0, j].plot(t, d, lw=1.1, label=label)
+            axes[1, j].semilogy(t, np.abs(d) + 1e-300, lw=1.0, label=label)
+            axes[2, j].plot(t, r.column(f"{name}.u")[1:], lw=1.0, label=label)
+        some = next(r for r in runs.values() if r is not None)
+        t = some.column("time")[1:]
+        t = t - (t[1] - t[0])
+        rho = some.column(f"{name}.rho")[1:]
+        axes[0, j].plot(t, rho, "k--", lw=0.8, label="+-rho")
+        axes[0, j].plot(t, -rho, "k--", lw=0.8)
+        axes[1, j].set_ylim(1e-13, None)
+        axes[0, j].set_title(name)
+        axes[0, j].set_ylabel("Delta1")
+        axes[1, j].set_ylabel("|Delta1|")
+        axes[2, j].set_ylabel("u")
+        axes[2, j].set_xlabel("time / s")
+        for ax in axes[:, j]:
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=7, loc="upper right")
+    if title:
+        fig.suptitle(textwrap.fill(title, 160), fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_sensitivity(rows: list, path: str | Path) -> Path:
+    """Achieved settling time against the predefined time T, one point per initial condition."""
+    fig, ax = plt.subplots(figsize=(6, 4))
+    Ts = sorted({r["T"] for r in rows})
+    for key, marker, label in (("t_settle_1e-6", "o", "|x1| < 1e-6"),
+                               ("t_in_rhoT", "x", "|x1| < rhoT")):
+        done = [r for r in rows if r[key] is not None]
+        ax.plot([r["T"] for r in done], [r[key] for r in done], marker, ms=4, label=label)
+    failed = [r for r in rows if r.get("failure")]
+    if failed:
+        ax.plot([r["T"] for r in failed], [r["T"] for r in failed], "rv", ms=7,
+                label="envelope reached (run stopped)")
+    ax.plot([0, max(Ts)], [0, max(Ts)], "k--", lw=0.9, label="t = T")
+    ax.set_xlabel("predefined time T / s")
+    ax.set_ylabel("achieved settling time / s")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path

@@ -48,6 +48,11 @@ class AircraftPlant(GptcSlave):
             for term, unit in _MOMENT_TERMS:
                 self.parameter(f"Md{axis}_{term}", 1.0 if term.endswith("freq") else 0.0, unit,
                                f"external moment Md{axis}: {term.replace('_', ' ')}")
+        self.parameter("kick_time", 0.0, "s", "time of the state jump (if any)")
+        for name in ANGLES:
+            self.parameter(f"kick_{name}", 0.0, "rad", f"jump of {name} at kick_time")
+        for name in RATES:
+            self.parameter(f"kick_{name}", 0.0, "rad/s", f"jump of {name} at kick_time")
         for name in SERVOS:
             self.input(f"{name}_c", 0.0, "rad", f"servo command {name}_c (eq. 5)")
         for name in ANGLES:
@@ -79,10 +84,15 @@ class AircraftPlant(GptcSlave):
                    for axis in "xyz"]
         self.model = Aircraft(vehicle_of(self), moments)
         self.x = [getattr(self, f"{n}_0") for n in ANGLES + RATES + SERVOS]
+        self.kick = [getattr(self, f"kick_{n}") for n in ANGLES + RATES] + [0.0] * 3
+        self.kicked = not any(self.kick)
         self._publish(self.t0)
 
     def step(self, current_time, step_size):
         self.finite_inputs(*(f"{n}_c" for n in SERVOS))
+        if not self.kicked and current_time >= self.kick_time - step_size / 2:
+            self.x = [a + b for a, b in zip(self.x, self.kick)]  # from the first t_k >= kick_time
+            self.kicked = True
         self.applied = [self._limit(i, current_time) for i in range(3)]
         self.x = self.model.step(current_time, step_size, self.x, self.applied, self.substeps)
         self._publish(current_time + step_size)

@@ -26,6 +26,15 @@ _DISTURBANCE = (
     ("pulse_width", 0.0, "s", "duration of the rectangular pulse"),
 )
 
+_UNMATCHED = (
+    ("const", 0.0, "1/s", "constant term of d_u"),
+    ("sin_amp", 0.0, "1/s", "amplitude of a sine term of d_u"),
+    ("sin_freq", 1.0, "rad/s", "angular frequency of the sine term of d_u"),
+    ("pulse_amp", 0.0, "1/s", "height of a rectangular pulse of d_u"),
+    ("pulse_start", 0.0, "s", "start time of the pulse of d_u"),
+    ("pulse_width", 0.0, "s", "duration of the pulse of d_u"),
+)
+
 
 class ChainPlant(GptcSlave):
     description = "Integrator chain x1' = x2, ..., x_n' = b*u + d(t) of Sec. 4.1 (RK4 inside each step)"
@@ -41,6 +50,13 @@ class ChainPlant(GptcSlave):
             self.parameter(f"x{i}_0", x0[i - 1], chain_unit(i), f"initial value of x{i}")
         for name, start, unit, text in _DISTURBANCE:
             self.parameter(f"d_{name}", start, unit, f"disturbance: {text}")
+        self.int_parameter("du_eq", 0, "equation i of the unmatched disturbance x_i' = x_(i+1) + "
+                                       "d_u (0 = off)")
+        for name, start, unit, text in _UNMATCHED:
+            self.parameter(f"du_{name}", start, unit, f"unmatched disturbance: {text}")
+        self.parameter("kick_time", 0.0, "s", "time of the state jump x <- x + kick (if any)")
+        for i in range(1, N_MAX + 1):
+            self.parameter(f"kick_x{i}", 0.0, chain_unit(i), f"jump of x{i} at kick_time")
         self.input("u", 0.0, "1/s3", "plant input u (x_n' = b*u + d), held over the step")
         for i in range(1, N_MAX + 1):
             self.output(f"x{i}", x0[i - 1], chain_unit(i),
@@ -54,7 +70,10 @@ class ChainPlant(GptcSlave):
             raise ValueError(f"parameter n must lie in 1..{N_MAX}, got {self.n}")
         dist = Disturbance(**{name: getattr(self, f"d_{name}") for name, *_ in _DISTURBANCE})
         x0 = [getattr(self, f"x{i}_0") for i in range(1, self.n + 1)]
-        self.model = ChainModel(self.n, self.b, x0, dist, self.substeps)
+        unmatched = Disturbance(**{name: getattr(self, f"du_{name}") for name, *_ in _UNMATCHED})
+        self.model = ChainModel(self.n, self.b, x0, dist, self.substeps, self.du_eq, unmatched)
+        self.kick = [getattr(self, f"kick_x{i}") for i in range(1, self.n + 1)]
+        self.kicked = not any(self.kick)
         self._publish(self.t0)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
@@ -62,6 +81,9 @@ class ChainPlant(GptcSlave):
 
     def step(self, current_time, step_size):
         self.finite_inputs("u")
+        if not self.kicked and current_time >= self.kick_time - step_size / 2:
+            self.model.kick(self.kick)  # at the start of the step from the first t_k >= kick_time
+            self.kicked = True
         self.model.step(current_time, step_size, self.u)
         self._publish(current_time + step_size)
 

@@ -1,0 +1,68 @@
+"""The FMU interface shared by the chain controllers (GPTController, FAPTCController,
+NATCCController): same parameters where they apply, same inputs and outputs, so a scenario swaps
+one for another by changing the FMU path only."""
+
+from gptc.performance import PerformanceFunction
+
+from .slave import GptcSlave, chain_unit
+
+N_MAX = 5
+
+
+class ChainControllerSlave(GptcSlave):
+    """Subclasses declare their own gains in ``declare_gains`` and build ``self.model`` (an object
+    with ``control(t, x, ref, F, d_hat) -> gptc.backstepping.ControlResult``) in ``build``."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.int_parameter("n", 3, f"chain order (1..{N_MAX})")
+        self.parameter("T", 3.0, "s", "predefined time T (of the law and of rho)")
+        self.declare_gains()
+        self.parameter("rho0", 5.0, "1", "envelope rho(0) (eq. 16), > rhoT")
+        self.parameter("rhoT", 0.1, "1", "envelope rho(t >= T) (eq. 16), > 0")
+        self.parameter("b", 100.0, "1", "plant input gain: u_cmd = u / (b * unit_scale)")
+        self.parameter("unit_scale", 1.0, "1",
+                       "chain units per plant unit (180/pi: plant in rad, chain in deg); "
+                       "x_i and x1d inputs are in plant units")
+        for i in range(1, N_MAX + 1):
+            self.input(f"x{i}", 0.05 if i == 1 else 0.0, chain_unit(i),
+                       f"chain state x{i} (used when n >= {i})")
+        self.input("x1d", 0.0, "1", "reference x1d")
+        for k in range(1, N_MAX + 1):
+            self.input(f"x1d_d{k}", 0.0, chain_unit(k + 1),
+                       f"reference derivative d^{k}x1d/dt^{k} (used when n >= {max(k - 1, 1)})")
+        self.input("F", 0.0, "1/s3", "known dynamics F1 (x_n' = F1 + u1 + d)")
+        self.input("d_hat", 0.0, "1/s3", "disturbance estimate d_hat")
+        self.output("u", 0.0, "1/s3", "control u1 (chain input, chain units)")
+        self.output("u_cmd", 0.0, "1/s3", "plant input u1 / (b * unit_scale), in plant units")
+        self.output("delta1", 0.0, "1", "tracking error Delta1 = x1 - x1d (eq. 18), chain units")
+        self.output("rho", 5.0, "1", "envelope rho(t) at the sample time (eq. 16)")
+        self.output("e1", 0.0, "1", "transformed error e1 = tan(pi Delta1 / (2 rho)) (eq. 19)")
+        self.model = None
+
+    def declare_gains(self) -> None:
+        raise NotImplementedError
+
+    def build(self, envelope: PerformanceFunction):
+        raise NotImplementedError
+
+    def initialize(self):
+        if not 1 <= self.n <= N_MAX:
+            raise ValueError(f"parameter n must lie in 1..{N_MAX}, got {self.n}")
+        if self.b == 0.0:
+            raise ValueError("parameter b must be non-zero")
+        if not self.unit_scale > 0.0:
+            raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
+        self.model = self.build(PerformanceFunction(self.rho0, self.rhoT, self.T))
+
+    def step(self, current_time, step_size):
+        n = self.n
+        xs = [f"x{i}" for i in range(1, n + 1)]
+        refs = ["x1d"] + [f"x1d_d{k}" for k in range(1, n + 1)]
+        self.finite_inputs(*xs, *refs, "F", "d_hat")
+        k = self.unit_scale
+        result = self.model.control(current_time, [k * getattr(self, v) for v in xs],
+                                    [k * getattr(self, v) for v in refs], self.F, self.d_hat)
+        self.u = result.u
+        self.u_cmd = result.u / (self.b * k)
+        self.delta1, self.rho, self.e1 = result.delta1, result.rho, result.errors[0]

@@ -1,0 +1,154 @@
+"""Compare the proposed controller with the FAPTC and NATCC baselines on a scenario:
+
+    python master/compare.py scenarios/sec41_case_a.json [--out-dir DIR]
+
+The scenario is run once per controller: every component whose FMU is GPTController.fmu gets
+FAPTCController.fmu or NATCCController.fmu from the same folder instead (the interface is the
+same; parameters the baseline does not have are dropped and listed).  Writes DIR/metrics.csv,
+DIR/metrics.md (per controller and channel, see :mod:`master.metrics`) and DIR/overlay.png
+(errors with the envelope, |error| on a log scale, u).  For a scenario with a late perturbation
+(a plant ``kick_*`` or an unmatched pulse ``du_pulse_start``), the reconvergence time after it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Dict, List, Optional
+
+if __package__ in (None, ""):
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from master import cosim, scenario  # noqa: E402
+from master.metrics import TrackingMetrics, tracking_metrics  # noqa: E402
+
+VARIANTS = {"GPT (proposed)": "GPTController.fmu", "FAPTC": "FAPTCController.fmu",
+            "NATCC": "NATCCController.fmu"}
+METRIC_VARS = ("delta1", "rho", "u", "u_cmd")
+
+
+def controllers_of(data: dict) -> List[str]:
+    return [name for name, c in data["components"].items()
+            if Path(c["fmu"]).name == VARIANTS["GPT (proposed)"]]
+
+
+def perturbation_time(data: dict) -> Optional[float]:
+    """t0 of a late perturbation in the plant's parameters, if any."""
+    p = data["components"].get("plant", {}).get("parameters", {})
+    if any(v for k, v in p.items() if k.startswith("kick_") and k != "kick_time"):
+        return float(p.get("kick_time", 0.0))
+    if p.get("du_eq") and p.get("du_pulse_amp"):
+        return float(p.get("du_pulse_start", 0.0))
+    return None
+
+
+def variant(data: dict, fmu_name: str, base: Path) -> tuple[dict, Dict[str, List[str]]]:
+    """The scenario with the controllers swapped, and the parameters dropped per component."""
+    new = copy.deepcopy(data)
+    dropped = {}
+    record = list(new.get("record", []))
+    for name in controllers_of(data):
+        comp = new["components"][name]
+        comp["fmu"] = str(Path(comp["fmu"]).with_name(fmu_name))
+        from fmpy import read_model_description
+
+        fmu_path = (base / comp["fmu"]).resolve()
+        if not fmu_path.is_file():
+            raise scenario.ScenarioError([f"components.{name}.fmu: the baseline FMU "
+                                          f"{fmu_path} does not exist"])
+        md = read_model_description(str(fmu_path), validate=False)
+        known = {v.name for v in md.modelVariables}
+        params = comp.get("parameters", {})
+        dropped[name] = sorted(set(params) - known)
+        comp["parameters"] = {k: v for k, v in params.items() if k in known}
+        record += [f"{name}.{v}" for v in METRIC_VARS if f"{name}.{v}" not in record]
+    new["record"] = record
+    return new, dropped
+
+
+def compare(path: Path, out_dir: Path) -> List[dict]:
+    data = json.loads(path.read_text())
+    base = path.parent
+    names = controllers_of(data)
+    if not names:
+        raise scenario.ScenarioError([f"components: no component uses "
+                                      f"{VARIANTS['GPT (proposed)']}"])
+    t0 = perturbation_time(data)
+    rows, runs = [], {}
+    for label, fmu in VARIANTS.items():
+        vdata, dropped = variant(data, fmu, base)
+        sc = scenario.from_dict(vdata, base=base, path=path)
+        failure = None
+        try:
+            result = cosim.simulate(sc)
+        except cosim.SimulationError as exc:
+            failure, result = str(exc), getattr(exc, "partial", None)
+        runs[label] = result
+        for name in names:
+            params = {**{v.name: v.start for v in sc.components[name].variables.values()},
+                      **sc.components[name].parameters}
+            row = {"controller": label, "channel": name, "failure": failure or "",
+                   "dropped_parameters": " ".join(dropped[name])}
+            if result is not None:
+                m = tracking_metrics(result, name, float(params["T"]), float(params["rhoT"]), t0)
+                row.update(m.as_dict())
+            rows.append(row)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_tables(rows, out_dir)
+    from master.plotting import plot_comparison
+
+    plot_comparison(runs, names, out_dir / "overlay.png", title=data.get("description", ""))
+    return rows
+
+
+FIELDS = ["controller", "channel"] + list(TrackingMetrics.__dataclass_fields__) + \
+    ["failure", "dropped_parameters"]
+
+
+def _fmt(v) -> str:
+    if v is None or v == "":
+        return "-"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def write_tables(rows: List[dict], out_dir: Path) -> None:
+    with open(out_dir / "metrics.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k, "") for k in FIELDS})
+    cols = [c for c in FIELDS if c not in ("failure", "dropped_parameters")]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]
+    notes = [f"- {r['controller']} / {r['channel']}: {r['failure']}" for r in rows if r["failure"]]
+    (out_dir / "metrics.md").write_text("\n".join(lines + ([""] + notes if notes else [])) + "\n")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", type=Path)
+    parser.add_argument("--out-dir", type=Path, help="default: out/compare/<scenario stem>")
+    args = parser.parse_args(argv)
+    out = args.out_dir or Path("out") / "compare" / args.scenario.stem
+    try:
+        rows = compare(args.scenario, out)
+    except scenario.ScenarioError as exc:
+        for line in exc.problems:
+            print(f"error: {args.scenario}: {line}", file=sys.stderr)
+        return 2
+    print((out / "metrics.md").read_text(), end="")
+    print(f"wrote {out / 'metrics.csv'}, {out / 'metrics.md'}, {out / 'overlay.png'}")
+    return 0 if rows else 1
+
+
+if __name__ == "__main__":
+    from master.process import hard_exit
+
+    hard_exit(main())
