@@ -14,8 +14,10 @@ d/dt x_id is the total derivative along the chain (eqs. 23, 27-30, 32-33: partia
 x_j, x1d^(j), rho^(j) times x_(j+1), x1d^(j+1), rho^(j+1)).  It is computed exactly by evaluating the
 laws on jets (:mod:`gptc.jets`): x1 carries the jet (x1, x2, ..., x_n), the reference
 (x1d, ..., x1d^(n)) and the envelope (rho, ..., rho^(n)); x_id is then a jet of degree n - i + 1
-whose first coefficient is d/dt x_id.  No symbolic expression is built, nothing is re-derived at
-run time, and the cost grows polynomially with n (a symbolic expansion grows ~5x per order).
+whose first coefficient is d/dt x_id.  Nothing is re-derived at run time, and the cost grows
+polynomially with n (a symbolic expansion of the laws grows ~5x per order).  For speed, the same
+jet arithmetic traced once on symbols is compiled into straight-line code
+(:mod:`gptc.backstepping_codegen`, at build time, n <= 5); the jet path remains the reference.
 
 With V_n = sum e_i^2 / 2 the design gives V_n' = sum e_i u_pt(e_i) (eq. 35) when d_hat = d, and
 the Lemma 1 bound (eqs. 36-38): every e_i, hence Delta1, reaches 0 before T.  u_pt uses N = n and
@@ -30,7 +32,7 @@ from typing import List, Sequence
 
 from . import jets
 from .laws import PTLaw
-from .performance import PerformanceFunction, tan_transform_jet
+from .performance import PerformanceFunction, check_envelope, tan_transform_jet
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,11 @@ class GPTController:
         self.n = n
         self.law = law
         self.envelope = envelope
+        self._compiled = None
+        if isinstance(law, PTLaw):  # straight-line code generated from control_jets, if built
+            from .backstepping_codegen import compiled
+
+            self._compiled = compiled(n)
 
     def control(self, t: float, x: Sequence[float], ref: Sequence[float], F: float = 0.0,
                 d_hat: float = 0.0) -> ControlResult:
@@ -66,28 +73,38 @@ class GPTController:
         if len(x) != n or len(ref) != n + 1:
             raise ValueError(f"need {n} states and {n + 1} reference derivatives, "
                              f"got {len(x)} and {len(ref)}")
-        U = self.law.jet
-        x1 = jets.from_derivatives(x)                   # degree n-1
-        r = jets.from_derivatives(ref)                  # degree n
         rho = self.envelope.jet(t, n)                   # degree n
-        rho_n, rho_dot = rho[:n], jets.deriv(rho)       # degree n-1
-        delta1 = jets.sub(x1, r[:n])
-        e1, sec2 = tan_transform_jet(delta1, rho_n)
-        k1 = jets.scale(jets.div(sec2, rho_n), math.pi / 2.0)
-        k2 = jets.scale(jets.div(jets.mul(jets.mul(delta1, rho_dot), sec2),
-                                 jets.mul(rho_n, rho_n)), math.pi / 2.0)
-        xd = jets.add(jets.div(jets.add(U(e1), k2), k1), jets.deriv(r))  # x2d, degree n-1
-        errors, virtual = [e1[0]], []
-        if n == 1:
-            u = xd[0] - F - d_hat
+        check_envelope(x[0] - ref[0], rho[0])
+        if self._compiled is not None:
+            law = self.law
+            u, errors, virtual = self._compiled(x, ref, rho, F, d_hat, law.a, law.b, law.c,
+                                                law.alpha, law.eps)
         else:
-            cross = jets.mul(k1, e1)
-            for i in range(2, n + 1):                     # e_i has degree n - i
-                m = n - i + 1
-                e_i = jets.sub(jets.from_derivatives(x[i - 1:]), xd[:m])
-                virtual.append(xd[0])
-                errors.append(e_i[0])
-                xd = jets.add(jets.sub(U(e_i), cross[:m]), jets.deriv(xd))  # x_(i+1)d (u1 + F + d_hat at i = n)
-                cross = e_i
-            u = xd[0] - F - d_hat
-        return ControlResult(u=u, delta1=delta1[0], rho=rho[0], errors=errors, virtual=virtual)
+            u, errors, virtual = control_jets(n, x, ref, rho, F, d_hat, self.law.jet)
+        return ControlResult(u=u, delta1=x[0] - ref[0], rho=rho[0], errors=errors,
+                             virtual=virtual)
+
+
+def control_jets(n: int, x: Sequence, ref: Sequence, rho: Sequence, F, d_hat, U):
+    """Eqs. 18-34 on jets: (u1, [e1..en], [x2d..xnd]) from the states, the reference
+    derivatives, the envelope's jet rho (degree n) and the law's jet function U.  Pure
+    arithmetic (it also runs on sympy symbols: :mod:`gptc.backstepping_codegen` traces it)."""
+    x1 = jets.from_derivatives(x)                   # degree n-1
+    r = jets.from_derivatives(ref)                  # degree n
+    rho_n, rho_dot = list(rho[:n]), jets.deriv(rho)  # degree n-1
+    delta1 = jets.sub(x1, r[:n])
+    e1, sec2 = tan_transform_jet(delta1, rho_n)     # eq. 19
+    k1 = jets.scale(jets.div(sec2, rho_n), math.pi / 2.0)
+    k2 = jets.scale(jets.div(jets.mul(jets.mul(delta1, rho_dot), sec2),
+                             jets.mul(rho_n, rho_n)), math.pi / 2.0)
+    xd = jets.add(jets.div(jets.add(U(e1), k2), k1), jets.deriv(r))  # x2d, degree n-1
+    errors, virtual = [e1[0]], []
+    cross = jets.mul(k1, e1)
+    for i in range(2, n + 1):                     # e_i has degree n - i
+        m = n - i + 1
+        e_i = jets.sub(jets.from_derivatives(x[i - 1:]), xd[:m])
+        virtual.append(xd[0])
+        errors.append(e_i[0])
+        xd = jets.add(jets.sub(U(e_i), cross[:m]), jets.deriv(xd))  # x_(i+1)d; at i = n: u1 + F + d_hat
+        cross = e_i
+    return xd[0] - F - d_hat, errors, virtual

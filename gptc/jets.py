@@ -53,7 +53,7 @@ def const(value: float, degree: int) -> Jet:
 
 def from_derivatives(derivs: Sequence[float]) -> Jet:
     """Jet from plain derivatives [f, f', f'', ...] (divides the k-th by k!)."""
-    return [float(d) / math.factorial(k) for k, d in enumerate(derivs)]
+    return [d / math.factorial(k) for k, d in enumerate(derivs)]
 
 
 def to_derivatives(jet: Sequence[float]) -> List[float]:

@@ -79,9 +79,15 @@ class PTLaw:
     def jet(self, e: jets.Jet) -> jets.Jet:
         """u_pt applied to a jet of e: the exact time derivatives of u_pt(e(t)); needs eps > 0
         unless e_0 != 0."""
-        lo = sig_jet(e, 1.0 - self.alpha, self.eps)
-        hi = sig_jet(e, 1.0 + self.alpha, self.eps)
-        return [-self.a * x - self.b * y - self.c * z for x, y, z in zip(e, lo, hi)]
+        return pt_jet(e, self.a, self.b, self.c, self.alpha, self.eps)
+
+
+def pt_jet(e: jets.Jet, a, b, c, alpha, eps) -> jets.Jet:
+    """-a e - b sig_eps(e)^(1-alpha) - c sig_eps(e)^(1+alpha) on a jet (coefficients may be
+    symbols: the code generator traces it)."""
+    lo = sig_jet(e, 1 - alpha, eps)
+    hi = sig_jet(e, 1 + alpha, eps)
+    return [-a * x - b * y - c * z for x, y, z in zip(e, lo, hi)]
 
 
 def sig(e: float, k: float, eps: float = 0.0) -> float:
@@ -94,9 +100,9 @@ def sig(e: float, k: float, eps: float = 0.0) -> float:
 def sig_jet(e: jets.Jet, k: float, eps: float) -> jets.Jet:
     """Jet of sig_eps(e)^k = e (e^2 + eps^2)^((k-1)/2) (exact derivatives of any order)."""
     g = jets.shift(jets.mul(e, e), eps * eps)
-    if g[0] == 0.0:
+    if g[0] == 0:
         raise ZeroDivisionError("sig(e)^k has no derivatives at e = 0 without regularisation")
-    return jets.mul(e, jets.power(g, (k - 1.0) / 2.0))
+    return jets.mul(e, jets.power(g, (k - 1) / 2))
 
 
 def check_law_parameters(**params: float) -> None:

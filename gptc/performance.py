@@ -66,18 +66,24 @@ class EnvelopeViolation(ArithmeticError):
     """The tracking error reached the envelope: |Delta1| >= rho, where tan in eq. 19 is singular."""
 
 
+def check_envelope(delta1: float, rho: float) -> None:
+    """Raise EnvelopeViolation when |Delta1| >= rho (the tan of eq. 19 is singular there)."""
+    if not abs(delta1) < rho:
+        raise EnvelopeViolation(f"tracking error |Delta1| = {abs(delta1):.6g} reached the "
+                                f"envelope rho = {rho:.6g}")
+
+
 def tan_transform_jet(delta1: jets.Jet, rho: jets.Jet) -> tuple[jets.Jet, jets.Jet]:
     """e1 = tan(pi Delta1 / (2 rho)) (eq. 19) on jets, with sec^2 of the same angle.
 
     Returns (e1, s) where s = sec^2(pi Delta1 / (2 rho)) = 1 + e1^2, the factor of k1 and k2 in
-    eq. 21.  Raises EnvelopeViolation when |Delta1| >= rho (e1 -> +-infinity there, Remark 4).
+    eq. 21.  Defined for |Delta1| < rho (e1 -> +-infinity at the envelope, Remark 4): callers
+    check with :func:`check_envelope` first.  Pure arithmetic (it also runs on symbols).
     """
-    if not abs(delta1[0]) < rho[0]:
-        raise EnvelopeViolation(f"tracking error |Delta1| = {abs(delta1[0]):.6g} reached the "
-                                f"envelope rho = {rho[0]:.6g}")
     return jets.tan_sec2(jets.scale(jets.div(delta1, rho), math.pi / 2.0))
 
 
 def tan_transform(delta1: float, rho: float) -> float:
     """e1 = tan(pi Delta1 / (2 rho)) (eq. 19), defined for |Delta1| < rho."""
+    check_envelope(delta1, rho)
     return tan_transform_jet([delta1], [rho])[0][0]

@@ -1,7 +1,8 @@
 """Build the project's FMUs from source into fmus/:  python master/build.py [--dest DIR]
 
 First the aircraft's feedback linearisation is derived symbolically into
-``gptc/_aircraft_generated.py`` (when stale).  Each FMU bundles its pythonfmu script, the
+``gptc/_aircraft_generated.py`` and the controller's jet arithmetic is compiled into
+``gptc/_backstepping_generated.py`` (each when stale).  Each FMU bundles its pythonfmu script, the
 mathematics package ``gptc`` (with that generated module) and the adapter package ``gptc_fmi`` in
 its resources, plus ``resources/gptc_build_info.json`` holding the SHA-256 digest of
 those sources; :func:`stale_fmus` (and the test suite) compare it with the working tree.
@@ -97,10 +98,12 @@ def main(argv: List[str] | None = None) -> int:
     args = parser.parse_args(argv)
     args.dest.mkdir(parents=True, exist_ok=True)
     sys.path.insert(0, str(ROOT))  # the scripts import gptc and gptc_fmi while being built
-    from gptc import aircraft_symbolic
+    from gptc import aircraft_symbolic, backstepping_codegen
 
     aircraft_symbolic.load()  # F, B and the vector field, derived symbolically (if stale)
     print(f"generated {aircraft_symbolic.TARGET.relative_to(ROOT)}")
+    backstepping_codegen.ensure()  # straight-line controller code, n = 1..4 (if stale)
+    print(f"generated {backstepping_codegen.TARGET.relative_to(ROOT)}")
     for block in BLOCKS:
         print(f"built {build(block, args.dest)}")
     sys.path.insert(0, str(ROOT / "cplant_fmu"))

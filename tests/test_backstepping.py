@@ -138,3 +138,30 @@ def test_closed_pure_chain_obeys_eq35_and_converges_before_T(n, x0):
 def test_error_on_envelope_raises():
     with pytest.raises(EnvelopeViolation):
         controller(3).control(0.0, [5.0, 0.0, 0.0], [0.0] * 4)
+
+
+def test_generated_code_equals_the_jet_path():
+    """The straight-line code traced from control_jets (gptc.backstepping_codegen) gives the same
+    u, errors and virtual laws as the jet arithmetic, to rounding, for n = 1..4; it is fresh."""
+    import random
+
+    from gptc import backstepping_codegen
+    from gptc.backstepping import control_jets
+
+    assert backstepping_codegen._module() is not None, "run python master/build.py"
+    rng = random.Random(5)
+    for n in range(1, backstepping_codegen.N_MAX + 1):
+        c = controller(n, env=WIDE)
+        assert c._compiled is not None
+        law = c.law
+        for _ in range(20):
+            t = rng.uniform(0.0, 4.0)
+            x = [rng.uniform(-0.5, 0.5) for _ in range(n)]
+            ref = [rng.uniform(-0.2, 0.2) for _ in range(n + 1)]
+            rho = WIDE.jet(t, n)
+            F, d_hat = rng.uniform(-1, 1), rng.uniform(-1, 1)
+            got = c._compiled(x, ref, rho, F, d_hat, law.a, law.b, law.c, law.alpha, law.eps)
+            want = control_jets(n, x, ref, rho, F, d_hat, law.jet)
+            assert got[0] == pytest.approx(want[0], rel=1e-11, abs=1e-11)
+            assert got[1] == pytest.approx(want[1], rel=1e-11, abs=1e-11)
+            assert got[2] == pytest.approx(want[2], rel=1e-11, abs=1e-11)
