@@ -1,7 +1,8 @@
-"""Co-simulation of a Sec. 4.1 scenario against the monolithic reference loop over the same core
-code, same step, measured side by side in one run (best of N, alternating):
+"""Co-simulation of a scenario (Sec. 4.1 chain or Sec. 4.2 aircraft) against the monolithic
+reference loop over the same core code, same step, measured side by side in one run (best of
+N, alternating):
 
-    python benchmarks/bench_cosim_vs_monolithic.py [scenarios/sec41_case_a.json] [--repeat 3]
+    python benchmarks/bench_cosim_vs_monolithic.py [scenarios/sec42_aircraft.json] [--repeat 3]
 
 Prints the seconds of each and the ratio co-simulation / monolithic, and the per-step cost of
 the master (the difference, divided by the number of macro-steps)."""
@@ -24,8 +25,10 @@ def main() -> None:
     args = parser.parse_args()
     sc = scenario.load(args.scenario)
     best = {"cosim": float("inf"), "monolithic": float("inf")}
+    reference = monolithic.run_aircraft_loop if "plant.alpha" in \
+        [f"{c}.{v}" for c, v in sc.record] else monolithic.run_chain_loop
     for _ in range(args.repeat):
-        for name, fn in (("cosim", cosim.simulate), ("monolithic", monolithic.run_chain_loop)):
+        for name, fn in (("cosim", cosim.simulate), ("monolithic", reference)):
             t0 = time.perf_counter()
             fn(sc)
             best[name] = min(best[name], time.perf_counter() - t0)
@@ -34,7 +37,7 @@ def main() -> None:
     print(f"  co-simulation  {best['cosim']:.3f} s")
     print(f"  monolithic     {best['monolithic']:.3f} s")
     print(f"  ratio          {best['cosim'] / best['monolithic']:.2f}")
-    print(f"  master overhead per macro-step (3 FMUs): {overhead:.1f} us")
+    print(f"  master overhead per macro-step ({len(sc.components)} FMUs): {overhead:.1f} us")
 
 
 if __name__ == "__main__":

@@ -94,6 +94,7 @@ class Aircraft:
             raise ValueError("need three moment disturbances (Mdx, Mdy, Mdz)")
         self.p = params
         self.md = list(moments)
+        self._vector_field = None
         det = params.Jxx * params.Jyy - params.Jxy ** 2
         # J^-1 of [[Jxx, -Jxy, 0], [-Jxy, Jyy, 0], [0, 0, Jzz]]
         self.Jinv = ((params.Jyy / det, params.Jxy / det, 0.0),
@@ -134,6 +135,14 @@ class Aircraft:
                for d, c in zip((dx, dy, dz), delta_c)]
         return [al_d, be_d, bank_d] + w_d + d_d
 
+    def _field(self):
+        """The generated vector field, loaded once per model."""
+        if self._vector_field is None:
+            from .aircraft_symbolic import load
+
+            self._vector_field = load().vector_field
+        return self._vector_field
+
     def taylor(self, t: float, x: Sequence[float], delta_c: Sequence[float],
                degree: int) -> List[jets.Jet]:
         """Jets of degree `degree` of the nine states at t (Taylor-series method)."""
@@ -148,9 +157,7 @@ class Aircraft:
              substeps: int) -> List[float]:
         """RK4 over [t, t + h] with delta_c held, on the vector field generated from
         :meth:`rhs` (:mod:`gptc.aircraft_symbolic`; the same equations, ~8x faster)."""
-        from .aircraft_symbolic import load
-
-        field = load().vector_field
+        field = self._field()
         p, md = self.p, self.md
         dt = h / substeps
         x = list(x)

@@ -102,6 +102,30 @@ class GptcSlave(Fmi2Slave):
             return False
         return True
 
+    # -- fast value access (pythonfmu's get_real/set_real check each variable's class: ~40 % of
+    #    the adapter's cost per step in the aircraft loop, measured with cProfile) -------------
+    def _accessors(self):
+        if getattr(self, "_real_get", None) is None:
+            reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}
+            self._real_get = {vr: v.getter for vr, v in reals.items()}
+            self._real_set = {vr: v.setter for vr, v in reals.items() if v.setter is not None}
+        return self._real_get, self._real_set
+
+    def get_real(self, vrs):
+        getters = self._accessors()[0]
+        try:
+            return [float(getters[vr]()) for vr in vrs]
+        except KeyError as exc:
+            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Real!")
+
+    def set_real(self, vrs, values):
+        setters = self._accessors()[1]
+        try:
+            for vr, value in zip(vrs, values):
+                setters[vr](value)
+        except KeyError as exc:
+            raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real!")
+
     def _fail(self, exc: Exception) -> None:
         self._failure = f"{type(exc).__name__}: {exc}"
         self.log(self._failure, Fmi2Status.error)
