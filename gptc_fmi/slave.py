@@ -126,6 +126,27 @@ class GptcSlave(Fmi2Slave):
         except KeyError as exc:
             raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real!")
 
+    # -- FMU state (fmi2GetFMUstate / SetFMUstate / Serialize): pythonfmu saves only the
+    #    registered variables; the internal state of the core model goes along -------------
+    def internal_state(self) -> dict:
+        """JSON-serialisable internal state beyond the registered variables (subclasses)."""
+        return {}
+
+    def restore_internal(self, state: dict) -> None:
+        """Inverse of :meth:`internal_state` (subclasses)."""
+
+    def _get_fmu_state(self):
+        state = super()._get_fmu_state()
+        state["__gptc_internal__"] = {"failure": self._failure, **self.internal_state()}
+        return state
+
+    def _set_fmu_state(self, state):
+        state = dict(state)
+        internal = dict(state.pop("__gptc_internal__", {}))
+        super()._set_fmu_state(state)
+        self._failure = internal.pop("failure", None)
+        self.restore_internal(internal)
+
     def _fail(self, exc: Exception) -> None:
         self._failure = f"{type(exc).__name__}: {exc}"
         self.log(self._failure, Fmi2Status.error)

@@ -68,7 +68,8 @@ def build(block: Block, dest: Path) -> Path:
         info.write_text(json.dumps({"block": block.name, "sources_sha256": source_digest(block)},
                                    indent=1))
         fmu = FmuBuilder.build_FMU(ROOT / block.script, dest=dest / f"{block.name}.fmu",
-                                   project_files=[ROOT / p for p in PACKAGES] + [info])
+                                   project_files=[ROOT / p for p in PACKAGES] + [info],
+                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
     return Path(fmu)
 
 

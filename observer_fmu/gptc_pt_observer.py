@@ -41,6 +41,14 @@ class PTObserver(GptcSlave):
             raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
         self.model = ObserverModel(law, self.beta, e_hat0=self.e_hat0)
 
+    def internal_state(self):
+        m = self.model
+        return {k: getattr(m, k) for k in ("started", "xhat", "e", "e_tilde", "d_hat")}
+
+    def restore_internal(self, state):
+        for k, v in state.items():
+            setattr(self.model, k, v)
+
     def step(self, current_time, step_size):
         self.finite_inputs("x_n", "F", "u")
         self.d_hat = self.model.update(self.unit_scale * self.x_n, self.F, self.u, step_size)

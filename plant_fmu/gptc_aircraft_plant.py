@@ -113,6 +113,14 @@ class AircraftPlant(GptcSlave):
                      f"(command {cmd:.6g} rad, applied {limited:.6g} rad)", Fmi2Status.warning)
         return limited
 
+    def internal_state(self):
+        return {"x": list(self.x), "applied": list(self.applied), "kicked": self.kicked,
+                "limited": sorted(self.limited)}
+
+    def restore_internal(self, state):
+        self.x, self.applied = list(state["x"]), list(state["applied"])
+        self.kicked, self.limited = state["kicked"], set(state["limited"])
+
     def _publish(self, t):
         jets = self.model.taylor(t, self.x, self.applied, 3)
         for i, name in enumerate(ANGLES):

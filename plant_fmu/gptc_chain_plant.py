@@ -87,6 +87,13 @@ class ChainPlant(GptcSlave):
         self.model.step(current_time, step_size, self.u)
         self._publish(current_time + step_size)
 
+    def internal_state(self):
+        return {"x": list(self.model.x), "kicked": self.kicked}
+
+    def restore_internal(self, state):
+        self.model.x = list(state["x"])
+        self.kicked = state["kicked"]
+
     def _publish(self, t):
         for i, value in enumerate(self.model.x, start=1):
             setattr(self, f"x{i}", value)
