@@ -6,6 +6,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -121,3 +122,15 @@ def test_aircraft_plant_default_run_is_the_open_loop_response(built_fmus):
     assert r["alpha_d2"][0] == pytest.approx(expected, rel=1e-4)
     assert r["time"][-1] == pytest.approx(2.0)
     assert r["alpha"][-1] > r["alpha"][0] + 0.5  # the trim moment pitches it up, unopposed
+
+
+@pytest.mark.parametrize("name", NAMES + ["CChainPlant"])
+def test_fmutool_check_is_clean(built_fmus, name):
+    """fmu-manipulation-toolbox's conformity and semantic checks."""
+    fmutool = Path(sys.executable).with_name("fmutool")
+    proc = subprocess.run([str(fmutool), "-input", str(built_fmus / f"{name}.fmu"), "-check"],
+                          capture_output=True, text=True, timeout=120)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out
+    assert "seems to be compliant with FMI-2.0" in out and "No semantic error" in out, out
+    assert "ERROR" not in out and "WARNING" not in out, out
