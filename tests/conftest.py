@@ -30,3 +30,21 @@ def built_fmus():
         pytest.fail("FMUs not built from the current sources (run python master/build.py): "
                     + "; ".join(stale.values()))
     return ROOT / "fmus"
+
+
+_EXIT_STATUS = []
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS.append(int(exitstatus))
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """Leave without interpreter finalisation once pytest has reported: a process that ran
+    several pythonfmu co-simulations can abort in the FMU libraries' C++ static destructors at
+    exit ("corrupted double-linked list", about one exit in six; see master/process.py)."""
+    if _EXIT_STATUS:
+        from master.process import hard_exit
+
+        hard_exit(_EXIT_STATUS[-1])
