@@ -18,6 +18,17 @@ from gptc.performance import PerformanceFunction  # noqa: E402
 from .cosim import Result  # noqa: E402
 
 
+def _save(fig, path: str | Path, title: str = "", dpi: int = 90) -> Path:
+    if title:
+        fig.suptitle(textwrap.fill(title, 160), fontsize=8)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def plot_chain_loop(result: Result, path: str | Path, envelope: Optional[PerformanceFunction],
                     title: str = "") -> Path:
     """Write a PNG with one panel per quantity; columns that the run did not record are skipped."""
@@ -46,12 +57,7 @@ def plot_chain_loop(result: Result, path: str | Path, envelope: Optional[Perform
     axes[-1].set_xlabel("time / s")
     if title:
         axes[0].set_title(title)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi=110)
 
 
 def plot_aircraft_loop(result: Result, path: str | Path, envelope: Optional[PerformanceFunction],
@@ -101,14 +107,7 @@ def plot_aircraft_loop(result: Result, path: str | Path, envelope: Optional[Perf
             axes[row, j].legend(loc="upper left", fontsize=7)
     for j in range(3):
         axes[-1, j].set_xlabel("time / s")
-    if title:
-        fig.suptitle(textwrap.fill(title, 160), fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def lumped_disturbance(result: Result, channel: str, unit_scale: float = 180.0 / np.pi):
@@ -149,14 +148,7 @@ def plot_comparison(runs: dict, controllers: list, path: str | Path, title: str 
         for ax in axes[:, j]:
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=7, loc="upper right")
-    if title:
-        fig.suptitle(textwrap.fill(title, 160), fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def plot_sensitivity(rows: list, path: str | Path) -> Path:
@@ -176,9 +168,4 @@ def plot_sensitivity(rows: list, path: str | Path) -> Path:
     ax.set_ylabel("achieved settling time / s")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi=100)
