@@ -19,7 +19,14 @@ holds every output after the sweep that advanced to t_(k+1), i.e. what each FMU 
 communication point (a discrete block's output there is the value it held over the last step).
 
 Nothing here is specific to pythonfmu: the master uses only the FMI 2.0 API through fmpy, with
-value references batched into one fmi2GetReal / fmi2SetReal per component and step.
+value references batched into one fmi2GetReal / fmi2SetReal per component and step.  In the step
+loop the master calls the C functions fmpy loaded (fmpy's per-call Python wrapper costs about a
+third of the master's time per call) and checks each status itself; with ``fmi_logging`` it goes
+through fmpy's wrappers, which trace every call to the ``gptc.fmi`` logger.
+
+Failures raise SimulationError naming the component, the call or variable and the time; its
+``partial`` attribute holds the rows computed before the failure (every value finite), or None
+when the run failed before the first communication point.
 """
 
 from __future__ import annotations
@@ -48,8 +55,15 @@ log = logging.getLogger("gptc.master")
 _STATUS = ["OK", "WARNING", "DISCARD", "ERROR", "FATAL", "PENDING"]
 
 
+fmi_log = logging.getLogger("gptc.fmi")
+_OK_STATUS = 1  # fmi2OK, fmi2Warning; Discard, Error, Fatal, Pending stop the run
+
+
 class SimulationError(Exception):
-    """A run failed; the message names the component, the FMI call or variable and the time."""
+    """A run failed; the message names the component, the FMI call or variable and the time.
+    ``partial``: the Result up to the last communication point reached (None if none)."""
+
+    partial: Optional["Result"] = None
 
 
 @dataclass
@@ -64,7 +78,7 @@ class Result:
 class _Instance:
     """One FMU instance with its batched value references."""
 
-    def __init__(self, comp: Component, unzipdir: str):
+    def __init__(self, comp: Component, unzipdir: str, fmi_logging: bool = False):
         md = comp.model_description
         self.name = comp.name
         self.comp = comp
@@ -72,9 +86,17 @@ class _Instance:
         self.errors = 0  # messages logged with status Error or Fatal
         self.warnings: List[str] = []
         self.time = float("nan")
+        tracer = self._trace if fmi_logging else None
         self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, instanceName=comp.name,
-                             modelIdentifier=md.coSimulation.modelIdentifier)
+                             modelIdentifier=md.coSimulation.modelIdentifier,
+                             fmiCallLogger=tracer)
         self.instantiated = False
+        raw = getattr(self.fmu, "_functions", None) if not fmi_logging else None
+        names = ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")
+        if raw and all(n in raw for n in names):  # the C functions, argtypes set by fmpy
+            self._set_real, self._get_real, self._do_step = (raw[n] for n in names)
+        else:  # fmpy's wrappers (they raise FMICallException themselves)
+            self._set_real, self._get_real, self._do_step = (getattr(self.fmu, n) for n in names)
 
     def log(self, status: int, message: str) -> None:
         label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
@@ -85,6 +107,9 @@ class _Instance:
         if status in (1, 2):
             self.warnings.append(f"{self.name}: {lines[-1] if lines else label}")
         log.log(logging.WARNING if status in (1, 2) else logging.DEBUG, line)
+
+    def _trace(self, message: str) -> None:
+        fmi_log.info("[FMI] %s t=%.6g: %s", self.name, self.time, message)
 
     def instantiate(self):
         _LOG_TARGETS[self.name.encode()] = self
@@ -115,13 +140,22 @@ class _Instance:
     def set_inputs(self, values: List[float]):
         if self.n_in:
             self.in_val[:] = values
-            self.fmu.fmi2SetReal(self.fmu.component, self.in_vr, self.n_in, self.in_val)
+            status = self._set_real(self.fmu.component, self.in_vr, self.n_in, self.in_val)
+            if status > _OK_STATUS:
+                raise FMICallException(function="fmi2SetReal", status=status)
 
     def get_outputs(self) -> List[float]:
         if not self.n_out:
             return []
-        self.fmu.fmi2GetReal(self.fmu.component, self.out_vr, self.n_out, self.out_val)
+        status = self._get_real(self.fmu.component, self.out_vr, self.n_out, self.out_val)
+        if status > _OK_STATUS:
+            raise FMICallException(function="fmi2GetReal", status=status)
         return self.out_val[:]
+
+    def do_step(self, t: float, h: float):
+        status = self._do_step(self.fmu.component, t, h, 1)  # noSetFMUStatePriorToCurrentPoint
+        if status > _OK_STATUS:
+            raise FMICallException(function="fmi2DoStep", status=status)
 
     def failure(self, what: str, exc: Optional[Exception],
                 warnings: Sequence[str] = ()) -> SimulationError:
@@ -179,13 +213,16 @@ def _extracted(path) -> str:
     return _EXTRACTED[key]
 
 
-def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = None) -> Result:
-    """Run the scenario and return the recorded trajectories; raises SimulationError."""
+def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = None,
+             fmi_logging: bool = False) -> Result:
+    """Run the scenario and return the recorded trajectories; raises SimulationError (with the
+    rows computed so far in ``partial``).  fmi_logging: trace every FMI call (logger
+    ``gptc.fmi``, level INFO)."""
     instances: Dict[str, _Instance] = {}
     ok = False
     try:
         for name, comp in scenario.components.items():
-            instances[name] = _Instance(comp, _extracted(comp.fmu))
+            instances[name] = _Instance(comp, _extracted(comp.fmu), fmi_logging)
         result = _run(scenario, instances, progress)
         ok = True
         return result
@@ -248,6 +285,7 @@ def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
     data = np.empty((sc.n_steps + 1, 1 + len(rec)))
     data[0, 0] = sc.start
     data[0, 1:] = [values[i] for i in rec]
+    names = ["time"] + [f"{c}.{v}" for c, v in sc.record]
     jacobi = sc.algorithm == "jacobi"
     wall0, last_report = _time.monotonic(), _time.monotonic()
     h = sc.step
@@ -259,18 +297,22 @@ def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
                     inst.set_inputs([values[i] for i in sources[inst.name]])
                 for inst in order:
                     inst.time = t
-                    inst.fmu.doStep(t, h)
+                    inst.do_step(t, h)
                 for inst in order:
                     _publish(inst, values, out_slots[inst.name], t + h)
             else:
                 for inst in order:
                     inst.time = t
                     inst.set_inputs([values[i] for i in sources[inst.name]])
-                    inst.fmu.doStep(t, h)
+                    inst.do_step(t, h)
                     _publish(inst, values, out_slots[inst.name], t + h)
         except FMICallException as exc:
-            raise inst.failure(exc.function, exc,
-                               [w for i in order for w in i.warnings]) from None
+            error = inst.failure(exc.function, exc, [w for i in order for w in i.warnings])
+            error.partial = Result(names, data[:k + 1].copy())
+            raise error from None
+        except (SimulationError, KeyboardInterrupt) as exc:
+            exc.partial = Result(names, data[:k + 1].copy())
+            raise
         data[k + 1, 0] = t + h
         data[k + 1, 1:] = [values[i] for i in rec]
         if progress is not None and _time.monotonic() - last_report > 1.0:
@@ -278,7 +320,7 @@ def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
             progress((k + 1) / sc.n_steps)
     if progress is not None and _time.monotonic() - wall0 > 1.0:
         progress(1.0)
-    return Result(["time"] + [f"{c}.{v}" for c, v in sc.record], data)
+    return Result(names, data)
 
 
 def _publish(inst: _Instance, values: List[float], slots: List[int], t: float) -> None:

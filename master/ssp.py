@@ -172,18 +172,40 @@ def from_ssd(root: ET.Element) -> dict:
 
 def load(path: Path) -> Tuple[dict, Path]:
     """(scenario dict, base folder of its FMU paths) from an .ssp (extracted to a temporary
-    folder that lives as long as the process) or an .ssd next to its resources."""
+    folder that lives as long as the process) or an .ssd next to its resources.  Raises
+    ScenarioError (naming the file and the problem) for an unreadable package or SSD."""
+    from .scenario import ScenarioError
+
     path = Path(path)
+    if not path.is_file():
+        raise ScenarioError([f"scenario: cannot read {path}: no such file"])
     if path.suffix == ".ssp":
+        if not zipfile.is_zipfile(path):
+            raise ScenarioError([f"scenario: {path} is not an SSP package (not a zip archive)"])
         folder = Path(tempfile.mkdtemp(prefix="gptc_ssp_"))
-        with zipfile.ZipFile(path) as z:
-            z.extractall(folder)
         import atexit
         import shutil
 
         atexit.register(shutil.rmtree, folder, True)
-        return from_ssd(ET.parse(folder / "SystemStructure.ssd").getroot()), folder
-    return from_ssd(ET.parse(path).getroot()), path.parent
+        with zipfile.ZipFile(path) as z:
+            if "SystemStructure.ssd" not in z.namelist():
+                raise ScenarioError([f"scenario: {path}: the package has no SystemStructure.ssd"])
+            z.extractall(folder)
+        ssd, base = folder / "SystemStructure.ssd", folder
+    else:
+        ssd, base = path, path.parent
+    try:
+        root = ET.parse(ssd).getroot()
+    except ET.ParseError as exc:
+        raise ScenarioError([f"scenario: {path}: SystemStructure.ssd is not valid XML: "
+                             f"{exc}"]) from None
+    if root.tag != _q("ssd:SystemStructureDescription") or root.find("ssd:System", NS) is None:
+        raise ScenarioError([f"scenario: {path}: not an SSP 1.0 SystemStructureDescription "
+                             f"with a System (root element {root.tag!r})"])
+    try:
+        return from_ssd(root), base
+    except (TypeError, ValueError, IndexError) as exc:
+        raise ScenarioError([f"scenario: {path}: unreadable SSD element: {exc}"]) from None
 
 
 def main(argv=None) -> int:

@@ -1,0 +1,319 @@
+"""Monte-Carlo and parameter sweeps of a scenario on Dask:
+
+    python master/sweep.py SWEEP.json [--scheduler ADDRESS] [--workers N] [--out DIR]
+    python master/sweep.py SWEEP.json --rerun-failed DIR/table.csv [--out DIR]
+
+SWEEP.json names a base scenario (relative to the sweep file) and grids or distributions over
+its parameters ("component.parameter": {"grid": [...]}, {"uniform": [lo, hi]},
+{"normal": [mean, sd]}, {"choice": [...]}, or a plain value); see docs/sweep.md.  Every case is
+one full co-simulation (master.cosim) in a Dask worker process: a LocalCluster with one
+single-threaded worker process per core by default (FMUs hold the GIL, so a process per worker),
+or the workers of an existing scheduler.  Writes DIR/table.csv (one row per case: parameters,
+status, error, run time, the tracking metrics of master.metrics per controller channel; also
+table.parquet when pyarrow is installed), DIR/summary.md / summary.json (success rate: ran,
+envelope kept and settled by T) and DIR/settling.png (settling-time distribution).
+
+A failed case (invalid values, an FMU error, a divergence, a worker process that died) is a row
+with status "failed" and its error; the sweep goes on.  ``--rerun-failed TABLE`` runs again the
+failed cases of TABLE and the cases missing from it (an interrupted sweep) and writes the merged
+table.  Exit status: 0 every case ran, 1 some case failed (the table is written all the same),
+2 invalid sweep file, table or options (one line per problem naming the field), 130 interrupted.
+
+Modules: master.sweep_spec (the sweep file and its cases), master.sweep_worker (one case in a
+worker process, and why it is written as it is), master.sweep_table (table, re-run, summary,
+plot); this module drives the cluster.  The scheduler allows no retry of a task whose worker
+died and at most one case per worker thread is in flight, so a worker that dies in a case makes
+that case (only) a failed row; the results are written before the cluster is closed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import shutil
+import sys
+import tempfile
+import time
+import uuid
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Callable, Dict, List, Optional
+
+if __package__ in (None, ""):  # run as a script: make the project importable
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from master.sweep_spec import Sweep, SweepError, load_sweep, sweep_from_dict  # noqa: E402,F401
+from master.sweep_table import (_partial_writer, _row_out, load_rerun, read_table,  # noqa: E402,F401
+                                write_outputs)
+from master.sweep_worker import _one_line, _worker_check, run_case  # noqa: E402
+
+def preflight(client, sweep: Sweep, wait: float = 30.0) -> List[str]:
+    """Problems of an existing cluster for this sweep (no worker, cannot import the project,
+    FMU paths not visible), one line each naming the worker."""
+    try:
+        client.wait_for_workers(1, timeout=wait)
+    except Exception:
+        return [f"--scheduler: no worker joined the scheduler within {wait:g} s"]
+    fmus = sorted({c["fmu"] for c in sweep.base["components"].values()})
+    try:
+        answers = client.run(_worker_check, fmus)
+    except Exception as exc:
+        return [f"--scheduler: the workers cannot run master.sweep (install this project in "
+                f"their environment): {type(exc).__name__}: {_one_line(exc)}"]
+    return [f"--scheduler: worker {w}: {p}" for w, ps in answers.items() for p in ps]
+
+
+def payload_of(sweep: Sweep, case: int, values: Dict[str, object]) -> dict:
+    return {"case": case, "scenario": sweep.scenario_dict(values),
+            "base": str(sweep.scenario_path.parent), "channels": list(sweep.channels),
+            "settling": sweep.settling, "values": values}
+
+
+@contextmanager
+def local_cluster(n_workers: int):
+    """A LocalCluster of n single-threaded worker processes that allows no retry of a task
+    whose worker died; its scratch folder (dask's and the extracted FMUs) goes at the end."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    scratch = tempfile.mkdtemp(prefix="gptc_sweep_")
+    cluster = client = None
+    try:
+        with dask.config.set({"distributed.scheduler.allowed-failures": 0,
+                              "distributed.worker.daemon": True}):
+            cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=":0", silence_logs=logging.ERROR,
+                                   local_directory=scratch, env={"GPTC_SWEEP_TMP": scratch})
+        client = Client(cluster)
+        yield client
+    finally:
+        _close(client, cluster)
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _close(client, cluster) -> None:
+    """Close quietly: the results are written already, a worker dying at exit changes nothing."""
+    for obj in (client, cluster):
+        if obj is None:
+            continue
+        try:
+            obj.close(timeout=20)
+        except Exception as exc:  # pragma: no cover - depends on how a worker ended
+            print(f"warning: closing the cluster: {type(exc).__name__}: {exc}", file=sys.stderr)
+
+
+class Progress:
+    """A progress bar on stderr (a line per 10 % when stderr is not a terminal)."""
+
+    def __init__(self, total: int, stream=None, enabled: bool = True):
+        self.total, self.stream, self.enabled = total, stream or sys.stderr, enabled
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.t0 = time.monotonic()
+        self.ok = self.failed = 0
+        self.last_decile = -1
+
+    def start(self) -> None:
+        self.t0 = time.monotonic()
+
+    def update(self, status: str) -> None:
+        self.ok += status == "ok"
+        self.failed += status != "ok"
+        if not self.enabled:
+            return
+        done = self.ok + self.failed
+        elapsed = time.monotonic() - self.t0
+        eta = elapsed / done * (self.total - done) if done else float("nan")
+        width = 30
+        fill = int(width * done / max(self.total, 1))
+        line = (f"[{'#' * fill}{'.' * (width - fill)}] {done}/{self.total}  ok {self.ok}  "
+                f"failed {self.failed}  {elapsed:.1f} s  eta {eta:.0f} s")
+        if self.tty:
+            print(f"\r{line}", end="\n" if done == self.total else "", file=self.stream,
+                  flush=True)
+        else:
+            decile = 10 * done // max(self.total, 1)
+            if decile != self.last_decile:
+                self.last_decile = decile
+                print(line, file=self.stream, flush=True)
+
+
+def execute(client, payloads: List[dict], task: Optional[Callable[[dict], dict]] = None,
+            on_row: Optional[Callable[[dict], None]] = None,
+            progress: Optional[Progress] = None) -> List[dict]:
+    """Run the payloads on the cluster, at most one per worker thread in flight (so that a
+    worker that dies is running exactly one case, the one blamed).  Returns one row per payload;
+    a task that did not come back (worker died, cancelled, lost) is a failed row."""
+    from distributed import as_completed
+
+    task = task or run_case
+    token = uuid.uuid4().hex[:8]
+    todo = list(payloads)[::-1]
+    rows: List[dict] = []
+    try:
+        slots = max(1, sum(client.nthreads().values()))
+    except Exception:
+        slots = 1
+    running: Dict[str, dict] = {}
+    ac = as_completed()
+
+    def finish(row):
+        rows.append(row)
+        if on_row is not None:
+            on_row(row)
+        if progress is not None:
+            progress.update(row["status"])
+
+    def submit_next():
+        while todo and len(running) < slots:
+            p = todo.pop()
+            try:
+                fut = client.submit(task, p, key=f"gptc-case-{p['case']}-{token}", pure=False)
+            except Exception as exc:
+                finish(_failed_row(p, f"not run: cannot submit: {type(exc).__name__}: {exc}"))
+                continue
+            running[fut.key] = p
+            ac.add(fut)
+
+    if progress is not None:
+        progress.start()
+    submit_next()
+    for fut in ac:
+        p = running.pop(fut.key)
+        try:
+            row = fut.result()
+        except Exception as exc:
+            name = type(exc).__name__
+            if name == "KilledWorker":
+                msg = (f"the worker process died while running this case ({name}: "
+                       f"{_one_line(exc)})")
+            else:
+                msg = f"the task did not complete: {name}: {_one_line(exc)}"
+            row = _failed_row(p, msg)
+        finally:
+            fut.release()
+        finish(row)
+        submit_next()
+    return rows
+
+
+def _failed_row(payload: dict, message: str) -> dict:
+    return {"case": payload["case"], "status": "failed", "success": False, "error": message,
+            "run_time_s": None, "worker": "", "pid": None}
+
+
+def run_sweep(sweep: Sweep, out: Path, client=None, n_workers: Optional[int] = None,
+              task: Optional[Callable[[dict], dict]] = None, rerun_table: Optional[Path] = None,
+              progress: bool = True) -> List[dict]:
+    """Run the sweep (or, with rerun_table, its failed and missing cases) and write the table,
+    the summary and the plot into OUT.  Uses `client` if given, else a LocalCluster of
+    n_workers processes (default: one per core)."""
+    cases = sweep.cases()
+    keep, todo, attempts = [], list(range(len(cases))), {}
+    if rerun_table is not None:
+        keep, todo, attempts = load_rerun(sweep, Path(rerun_table))
+    out.mkdir(parents=True, exist_ok=True)
+    payloads = [payload_of(sweep, c, cases[c]) for c in todo]
+    partial_path = out / "table.partial.csv"
+    f, add = _partial_writer(sweep, partial_path)
+    for r in keep:
+        add(r)
+    new_rows: List[dict] = []
+
+    def on_row(row):
+        row = _row_out(sweep, row, cases[row["case"]])
+        row["attempt"] = attempts.get(row["case"], 0) + 1
+        new_rows.append(row)
+        add(row)
+
+    bar = Progress(len(payloads), enabled=progress)
+    interrupted = False
+    try:
+        if payloads:
+            if client is not None:
+                execute(client, payloads, task, on_row, bar)
+            else:
+                with local_cluster(n_workers or os.cpu_count() or 1) as own:
+                    execute(own, payloads, task, on_row, bar)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        f.close()
+    rows = keep + new_rows
+    write_outputs(sweep, rows, out)
+    partial_path.unlink(missing_ok=True)
+    if interrupted:
+        raise KeyboardInterrupt(f"{len(rows)} of {len(cases)} cases in {out / 'table.csv'}")
+    return sorted(rows, key=lambda r: r["case"])
+
+
+# --------------------------------------------------------------------------- CLI
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sweep", type=Path, help="sweep JSON file")
+    parser.add_argument("--scheduler", help="address of a running Dask scheduler (its workers "
+                        "must import this project and see the FMU paths)")
+    parser.add_argument("--workers", type=int, help="worker processes of the local cluster "
+                        "(default: one per core)")
+    parser.add_argument("--out", type=Path, help="output folder (default: out/sweep/<sweep "
+                        "stem>, or the folder of the --rerun-failed table)")
+    parser.add_argument("--rerun-failed", type=Path, metavar="TABLE",
+                        help="run the failed and missing cases of TABLE again, write the merged "
+                        "table")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    args = parser.parse_args(argv)
+
+    def fail(problems, code=2):
+        for line in problems:
+            print(f"error: {args.sweep}: {line}", file=sys.stderr)
+        return code
+
+    if args.workers is not None and args.workers < 1:
+        return fail([f"--workers: expected a positive integer, got {args.workers}"])
+    if args.workers is not None and args.scheduler:
+        return fail(["--workers: applies to the local cluster, not with --scheduler"])
+    try:
+        sw = load_sweep(args.sweep)
+    except SweepError as exc:
+        return fail(exc.problems)
+    out = args.out or (args.rerun_failed.parent if args.rerun_failed else
+                       Path("out") / "sweep" / args.sweep.stem)
+    client = None
+    if args.scheduler:
+        try:
+            from distributed import Client
+
+            client = Client(args.scheduler, timeout="20s")
+        except Exception as exc:
+            return fail([f"--scheduler: cannot connect to {args.scheduler}: "
+                         f"{type(exc).__name__}: {exc}"], code=1)
+    if client is not None:
+        problems = preflight(client, sw)
+        if problems:
+            _close(client, None)
+            return fail(problems[:10], code=1)
+    try:
+        rows = run_sweep(sw, out, client=client, n_workers=args.workers,
+                         rerun_table=args.rerun_failed, progress=not args.no_progress)
+    except SweepError as exc:
+        return fail(exc.problems)
+    except KeyboardInterrupt as exc:
+        print(f"interrupted: {exc}; run the rest with --rerun-failed", file=sys.stderr)
+        return 130
+    finally:
+        if client is not None:
+            _close(client, None)
+    print((out / "summary.md").read_text(), end="")
+    print(f"wrote {out / 'table.csv'}, {out / 'summary.md'}, {out / 'summary.json'}, "
+          f"{out / 'settling.png'}" + (f", {out / 'table.parquet'}"
+                                      if (out / "table.parquet").exists() else ""))
+    return 0 if all(r["status"] == "ok" for r in rows) else 1
+
+
+if __name__ == "__main__":
+    from master.process import hard_exit
+    from master.sweep import main as _main  # the importable module's functions, not __main__'s
+
+    hard_exit(_main())
+

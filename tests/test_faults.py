@@ -1,0 +1,147 @@
+"""Faults during a run: the run stops with a message naming the component, the variable or call
+and the simulation time; the rows computed before the fault are kept in <output>.partial.csv
+(every value finite, equal to the same rows of an unfailed run); the result file is never
+written or overwritten by a failed run; FMU log messages and the FMI call trace reach the
+master's log with the component name and the time."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from master import cosim, results, run, scenario
+
+ROOT = Path(__file__).resolve().parent.parent
+KICK = json.loads((ROOT / "scenarios" / "global_pulse_chain_kick.json").read_text())
+
+
+def write_scenario(tmp_path, data, name="s.json"):
+    data = json.loads(json.dumps(data))
+    for comp in data["components"].values():
+        comp["fmu"] = str(ROOT / "fmus" / Path(comp["fmu"]).name)
+    path = tmp_path / name
+    path.write_text(json.dumps(data))
+    return path
+
+
+def big_kick(stop=None):
+    """The late state kick of the global scenario made ten times the envelope rho(t0) = rhoT:
+    the controller's tan transform is singular at the first step after the kick."""
+    data = json.loads(json.dumps(KICK))
+    data["components"]["plant"]["parameters"]["kick_x1"] = 1.0
+    data["experiment"]["stop"] = stop or 6.0
+    return data
+
+
+def main(capsys, *argv):
+    code = run.main([str(a) for a in argv])
+    captured = capsys.readouterr()
+    return code, captured.err.strip().splitlines()
+
+
+def test_envelope_reached_keeps_partial_rows_and_leaves_the_result_alone(tmp_path, capsys,
+                                                                          built_fmus):
+    out = tmp_path / "out.csv"
+    out.write_text("complete result of an earlier run\n")
+    code, err = main(capsys, write_scenario(tmp_path, big_kick()), "--output", out)
+    assert code == 1
+    assert "component 'controller'" in err[0] and "fmi2DoStep" in err[0]
+    assert "t = 5.001" in err[0] and "envelope" in err[0]
+    assert out.read_text() == "complete result of an earlier run\n"
+    partial = results.read_csv(tmp_path / "out.partial.csv")
+    assert str(tmp_path / "out.partial.csv") in err[1]
+    assert np.isfinite(partial.data).all()
+    assert partial.data[-1, 0] == pytest.approx(5.001)  # the kick is visible, the fault is not
+    assert abs(partial.column("plant.x1")[-1]) > 0.9
+    # the rows before the fault are those of the same scenario run (successfully) to t = 5
+    ref = cosim.simulate(scenario.load(write_scenario(tmp_path, big_kick(stop=5.0), "r.json")))
+    assert partial.names == ref.names
+    assert np.array_equal(partial.data[:-1], ref.data)
+
+
+@pytest.mark.parametrize("fmu", ["ChainPlant.fmu", "CChainPlant.fmu"])
+def test_infinite_output_stops_the_run_and_is_never_written(tmp_path, capsys, built_fmus, fmu):
+    data = {"components": {"plant": {"fmu": fmu, "parameters": {
+                "kick_time": 1.0, "kick_x2": 1.79e308, "kick_x3": 1e308}}},
+            "connections": [], "experiment": {"start": 0.0, "stop": 3.0, "step": 0.01},
+            "record": ["plant.x1", "plant.x2", "plant.x3"]}
+    out = tmp_path / "out.csv"
+    code, err = main(capsys, write_scenario(tmp_path, data), "--output", out)
+    assert code == 1
+    assert "component 'plant'" in err[0] and "inf" in err[0] and "t = 1.01" in err[0]
+    assert "diverged" in err[0]
+    assert not out.exists()
+    partial = results.read_csv(tmp_path / "out.partial.csv")
+    assert partial.data.shape[0] == 101 and partial.data[-1, 0] == pytest.approx(1.0)
+    assert np.isfinite(partial.data).all()
+
+
+def test_failure_in_initialisation_writes_nothing(tmp_path, capsys, built_fmus):
+    data = json.loads(json.dumps(KICK))
+    data["components"]["controller"]["parameters"]["alpha"] = 1.5
+    out = tmp_path / "out.csv"
+    code, err = main(capsys, write_scenario(tmp_path, data), "--output", out)
+    assert code == 1 and len(err) == 1 and "alpha" in err[0]
+    assert not out.exists() and not (tmp_path / "out.partial.csv").exists()
+
+
+def test_success_removes_a_stale_partial_file(tmp_path, capsys, built_fmus):
+    data = json.loads(json.dumps(KICK))
+    data["experiment"]["stop"] = 0.1
+    out, partial = tmp_path / "out.csv", tmp_path / "out.partial.csv"
+    partial.write_text("rows of an earlier failed run\n")
+    code, _ = main(capsys, write_scenario(tmp_path, data), "--output", out)
+    assert code == 0 and out.exists() and not partial.exists()
+
+
+def test_fmu_messages_and_fmi_trace_reach_the_log(tmp_path, capsys, built_fmus):
+    log = tmp_path / "run.log"
+    code, err = main(capsys, write_scenario(tmp_path, big_kick(stop=5.003)), "--output",
+                     tmp_path / "o.csv", "--log", log, "--fmi-logging")
+    assert code == 1
+    text = log.read_text().splitlines()
+    # the controller's own error message, with the component name and the simulation time
+    assert any("[ERROR] controller t=5.001" in ln and "EnvelopeViolation" in ln for ln in text)
+    # one traced fmi2DoStep per component and step up to the failure, each with its status
+    steps = [ln for ln in text if "fmi2DoStep(" in ln]
+    for name, n in (("observer", 5002), ("controller", 5002), ("plant", 5001)):
+        assert sum(f"[FMI] {name} t=" in ln for ln in steps) == n, name
+    assert sum("-> OK" in ln for ln in steps) == len(steps) - 1
+    assert any("[FMI] controller t=5.001" in ln and "-> DISCARD" in ln for ln in steps)
+    # no call after the failure but fmi2FreeInstance (never fmi2Terminate after an error)
+    after = text[next(i for i, ln in enumerate(text) if "-> DISCARD" in ln) + 1:]
+    assert not any("fmi2Terminate" in ln for ln in after if "gptc.fmi" in ln)
+    assert sum("fmi2FreeInstance" in ln for ln in after) == 3
+
+
+def test_ssp_package_runs_from_the_command_line(tmp_path, capsys, built_fmus):
+    from master import ssp
+
+    path = ssp.export(ROOT / "scenarios" / "sec41_case_a.json", tmp_path / "a.ssp")
+    code, _ = main(capsys, path, "--output", tmp_path / "ssp.csv")
+    assert code == 0
+    code, _ = main(capsys, ROOT / "scenarios" / "sec41_case_a.json", "--output",
+                   tmp_path / "json.csv")
+    assert code == 0
+    a, b = results.read_csv(tmp_path / "ssp.csv"), results.read_csv(tmp_path / "json.csv")
+    assert a.names == b.names and np.array_equal(a.data, b.data)
+
+
+@pytest.mark.parametrize("content,words", [
+    (b"not a zip", ["not an SSP package"]),
+    (None, ["no SystemStructure.ssd"]),
+])
+def test_bad_ssp_package(tmp_path, capsys, content, words):
+    import zipfile
+
+    path = tmp_path / "bad.ssp"
+    if content is None:
+        with zipfile.ZipFile(path, "w") as z:
+            z.writestr("resources/readme.txt", "no ssd here")
+    else:
+        path.write_bytes(content)
+    code, err = main(capsys, path, "--output", tmp_path / "o.csv")
+    assert code == 2 and len(err) == 1 and str(path) in err[0]
+    assert all(w in err[0] for w in words)
+    assert not (tmp_path / "o.csv").exists()

@@ -1,0 +1,296 @@
+"""Parameter / Monte-Carlo sweeps on Dask (master/sweep.py): a small sweep of Sec. 4.1 case (a)
+on a LocalCluster of two worker processes, checked against in-process runs of the same cases; a
+case outside the envelope recorded with its error; a worker process that dies in a case; the
+re-run of failed cases; the validation of sweep files."""
+
+import copy
+import glob
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import pytest
+
+from master import cosim, scenario
+from master import sweep as sweep_mod
+from master import sweep_worker
+from master.metrics import tracking_metrics
+
+ROOT = Path(__file__).resolve().parent.parent
+CASE_A = ROOT / "scenarios" / "sec41_case_a.json"
+STOP = 4.0  # T = 3 s: the metrics after T are defined
+X1_0 = [2.0, -1.0, 0.5, 6.0]  # 6 is outside the envelope rho0 = 5: that case fails at t = 0
+SWEEP = {"description": "test: Sec. 4.1 (a), x1(0) grid, random disturbance amplitude",
+         "scenario": str(CASE_A), "experiment": {"stop": STOP},
+         "parameters": {"plant.x1_0": {"grid": X1_0},
+                        "plant.d_sin_amp": {"uniform": [0.5, 1.5]},
+                        "controller.T": 3.0},  # a parameter column beside "controller:T"
+         "samples": 1, "seed": 7}
+
+
+def write_sweep(tmp_path: Path, data: dict = SWEEP, name: str = "sweep.json") -> Path:
+    path = tmp_path / name
+    path.write_text(json.dumps(data))
+    return path
+
+
+def same(a, b) -> bool:
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return a == b
+
+
+@pytest.fixture(scope="module")
+def cluster(built_fmus):
+    with sweep_mod.local_cluster(2) as client:
+        client.wait_for_workers(2, timeout=60)
+        yield client
+
+
+@pytest.fixture(scope="module")
+def reference(built_fmus):
+    """In-process runs of the cases of SWEEP (full record, not the sweep's minimal one)."""
+    sw = sweep_mod.sweep_from_dict(copy.deepcopy(SWEEP))
+    base = json.loads(CASE_A.read_text())
+    refs = {}
+    for case, values in enumerate(sw.cases()):
+        data = copy.deepcopy(base)
+        data["experiment"]["stop"] = STOP
+        for key, value in values.items():
+            comp, _, var = key.partition(".")
+            data["components"][comp]["parameters"][var] = value
+        data["record"] += ["controller.delta1"]
+        sc = scenario.from_dict(data, base=CASE_A.parent)
+        try:
+            result = cosim.simulate(sc)
+        except cosim.SimulationError as exc:
+            refs[case] = str(exc)
+        else:
+            refs[case] = tracking_metrics(result, "controller", 3.0, 0.1).as_dict()
+    return refs
+
+
+def check_against_reference(row: dict, ref) -> None:
+    assert row["status"] == "ok", row["error"]
+    for k, v in ref.items():
+        assert same(row[f"controller:{k}"], v), (row["case"], k, row[f"controller:{k}"], v)
+    settle = ref["t_below_1e6"]
+    assert row["controller:settling_time"] == settle
+    assert row["controller:envelope_kept"] is (ref["envelope_left_at"] is None)
+    assert row["success"] is (settle is not None and settle <= 3.0 and
+                              ref["envelope_left_at"] is None)
+
+
+def test_cases_grid_times_seeded_draws(built_fmus):
+    data = copy.deepcopy(SWEEP)
+    data["parameters"]["controller.p"] = {"choice": [0.5, 1.0, 2.0]}
+    data["parameters"]["observer.T1"] = 0.9
+    data["samples"] = 3
+    cases = sweep_mod.sweep_from_dict(data).cases()
+    assert len(cases) == len(X1_0) * 3
+    assert [c["plant.x1_0"] for c in cases] == [x for x in X1_0 for _ in range(3)]
+    assert all(list(c) == list(data["parameters"]) for c in cases)
+    draws = [(c["plant.d_sin_amp"], c["controller.p"]) for c in cases[:3]]
+    assert len(set(draws)) == 3 and all(0.5 <= a <= 1.5 and p in (0.5, 1.0, 2.0)
+                                        for a, p in draws)
+    for i in range(len(X1_0)):  # the same draws at every grid point
+        assert [(c["plant.d_sin_amp"], c["controller.p"]) for c in cases[3 * i:3 * i + 3]] == draws
+    assert all(c["observer.T1"] == 0.9 for c in cases)
+    assert sweep_mod.sweep_from_dict(copy.deepcopy(data)).cases() == cases  # seeded
+    data["seed"] = 8
+    assert sweep_mod.sweep_from_dict(data).cases() != cases
+
+
+def test_sweep_on_cluster_matches_in_process_runs(tmp_path, cluster, reference, capsys):
+    path = write_sweep(tmp_path)
+    out = tmp_path / "out"
+    rc = sweep_mod.main([str(path), "--scheduler", cluster.scheduler.address, "--out", str(out),
+                         "--no-progress"])
+    assert rc == 1  # one case failed, the table is written all the same
+    rows = sweep_mod.read_table(out / "table.csv")
+    assert [r["case"] for r in rows] == [0, 1, 2, 3]
+    assert [r["plant.x1_0"] for r in rows] == X1_0
+    assert all(r["controller.T"] == 3.0 for r in rows)
+    assert [r["controller:T"] for r in rows] == [3.0, 3.0, 3.0, None]
+    for row in rows[:3]:
+        check_against_reference(row, reference[row["case"]])
+        assert row["attempt"] == 1 and row["run_time_s"] > 0 and row["pid"] != os.getpid()
+    bad = rows[3]
+    assert bad["status"] == "failed" and bad["success"] is False
+    assert "component 'controller'" in bad["error"] and "EnvelopeViolation" in bad["error"]
+    assert bad["error"] == reference[3]  # the master's message, as in a single run
+    assert bad["controller:iae"] is None
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["cases"] == 4 and summary["ok"] == 3 and summary["failed"] == 1
+    assert summary["failures"] == {"EnvelopeViolation": [3]}
+    assert summary["success"] == sum(bool(r["success"]) for r in rows)
+    assert (out / "settling.png").stat().st_size > 1000
+    assert not (out / "table.partial.csv").exists()
+    try:
+        import pyarrow.parquet as pq
+    except ImportError:
+        assert not (out / "table.parquet").exists()
+    else:
+        t = pq.read_table(out / "table.parquet")
+        assert t.num_rows == 4 and t.column("plant.x1_0").to_pylist() == X1_0
+    printed = capsys.readouterr().out
+    assert "EnvelopeViolation: 1 (cases 3)" in printed and "table.csv" in printed
+
+
+def crash_in_case_1(payload):
+    """A task whose worker process dies in case 1 (as a crash in an FMU library would)."""
+    if payload["case"] == 1:
+        os._exit(17)
+    return sweep_mod.run_case(payload)
+
+
+def test_dead_worker_recorded_then_rerun_failed(tmp_path, cluster, reference, capsys):
+    path = write_sweep(tmp_path)
+    sw = sweep_mod.load_sweep(path)
+    out = tmp_path / "out"
+    rows = sweep_mod.run_sweep(sw, out, client=cluster, task=crash_in_case_1, progress=False)
+    assert [r["status"] for r in rows] == ["ok", "failed", "ok", "failed"]
+    assert "worker process died while running this case" in rows[1]["error"]
+    assert rows[1]["plant.x1_0"] == X1_0[1]
+    table = out / "table.csv"
+    before = sweep_mod.read_table(table)
+    assert [r["status"] for r in before] == ["ok", "failed", "ok", "failed"]
+
+    cluster.wait_for_workers(2, timeout=60)  # the nanny restarts the dead worker
+    rc = sweep_mod.main([str(path), "--rerun-failed", str(table), "--scheduler",
+                         cluster.scheduler.address, "--no-progress"])
+    assert rc == 1  # case 3 fails again
+    after = sweep_mod.read_table(table)  # default --out: the table's folder
+    assert [r["case"] for r in after] == [0, 1, 2, 3]
+    assert after[0] == before[0] and after[2] == before[2]  # kept as they were
+    check_against_reference(after[1], reference[1])
+    assert after[1]["attempt"] == 2
+    assert after[3]["status"] == "failed" and after[3]["attempt"] == 2
+    assert "EnvelopeViolation" in after[3]["error"]
+    assert "worker process died" not in (out / "summary.md").read_text()
+
+    # a table of another sweep is refused before anything runs
+    other = copy.deepcopy(SWEEP)
+    other["seed"] = 8
+    rc = sweep_mod.main([str(write_sweep(tmp_path, other, "other.json")), "--rerun-failed",
+                         str(table), "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and err and all(ln.startswith("error: ") for ln in err)
+    assert "plant.d_sin_amp" in err[0] and "another sweep" in err[0]
+
+
+def test_default_local_cluster(tmp_path, built_fmus):
+    data = copy.deepcopy(SWEEP)
+    data["experiment"]["stop"] = 0.5
+    data["parameters"] = {"plant.x1_0": {"grid": [1.0, -2.0]}}
+    del data["samples"], data["seed"]
+    before = set(glob.glob(os.path.join(tempfile.gettempdir(), "gptc_sweep_*")))
+    out = tmp_path / "out"
+    rc = sweep_mod.main([str(write_sweep(tmp_path, data)), "--workers", "2", "--out", str(out),
+                         "--no-progress"])
+    assert rc == 0
+    rows = sweep_mod.read_table(out / "table.csv")
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    assert [r["plant.x1_0"] for r in rows] == [1.0, -2.0]
+    assert set(glob.glob(os.path.join(tempfile.gettempdir(), "gptc_sweep_*"))) == before
+
+
+GRID_ONLY = {k: v for k, v in SWEEP.items() if k not in ("samples", "seed")}
+
+
+def params(**p):
+    """SWEEP with other parameters (samples only when one of them is random)."""
+    random = any(isinstance(s, dict) and set(s) & {"uniform", "normal", "choice"}
+                 for s in p.values())
+    return {**(SWEEP if random else GRID_ONLY), "parameters": {k.replace("__", "."): v
+                                                               for k, v in p.items()}}
+
+
+BAD = [
+    ({"parameters": {"plant.x1_0": 1.0}}, "scenario: missing"),
+    ({**SWEEP, "sample": 3}, "sweep: unknown key(s) 'sample'"),
+    (params(**{"plant.x9_0": {"grid": [1.0]}}),
+     "parameters.plant.x9_0: plant (ChainPlant.fmu) has no variable 'x9_0'"),
+    (params(**{"x1_0": {"grid": [1.0]}}),
+     "parameters.x1_0: expected \"component.parameter\""),
+    (params(**{"ctrl.T": {"grid": [1.0]}}),
+     "parameters.ctrl.T: the scenario has no component 'ctrl'"),
+    (params(**{"plant.x1": {"grid": [1.0]}}),
+     "parameters.plant.x1: 'x1' has causality 'output'"),
+    (params(**{"plant.x1_0": {"uniform": [2.0, 1.0]}}),
+     "parameters.plant.x1_0.uniform: expected [low, high] with low < high"),
+    (params(**{"plant.x1_0": {"normal": [0.0, 0.0]}}),
+     "parameters.plant.x1_0.normal: expected [mean, sd] with sd > 0"),
+    (params(**{"plant.n": {"uniform": [1, 3]}}),
+     "parameters.plant.n.uniform: draws real numbers, 'n' is Integer"),
+    (params(**{"plant.n": {"grid": [2, 3.5]}}),
+     "parameters.plant.n.grid: expected an integer (Integer) for 'n' (Integer), got 3.5 (item 1)"),
+    (params(**{"plant.x1_0": {"grid": [1.0, "a"]}}),
+     "parameters.plant.x1_0.grid: expected a finite number"),
+    (params(**{"plant.x1_0": {"grid": []}}),
+     "parameters.plant.x1_0.grid: expected a non-empty list"),
+    (params(**{"plant.x1_0": {"grid": [1.0], "uniform": [0, 1]}}),
+     "parameters.plant.x1_0: expected exactly one of grid, uniform, normal, choice"),
+    (params(**{"plant.x1_0": "2"}),
+     "parameters.plant.x1_0: expected a finite number for 'x1_0' (Real), got '2'"),
+    ({k: v for k, v in SWEEP.items() if k != "samples"}, "samples: missing"),
+    ({**SWEEP, "parameters": {"plant.x1_0": {"grid": [1.0]}}}, "samples: given (1)"),
+    ({**SWEEP, "samples": 0}, "samples: expected a positive integer, got 0"),
+    ({**SWEEP, "seed": -1}, "seed: expected a non-negative integer, got -1"),
+    ({**SWEEP, "settling": "fast"}, "settling: expected one of"),
+    ({**SWEEP, "experiment": {"stpe": 0.1}}, "experiment.stpe: unknown key"),
+    ({**SWEEP, "experiment": {"step": 0.3}},
+     "case 0 (scenario "),
+    ({**SWEEP, "scenario": "nowhere.json"}, "scenario: nowhere.json: scenario: cannot read"),
+]
+
+
+@pytest.mark.parametrize("data,expected", BAD, ids=[e.split(":")[0] for _, e in BAD])
+def test_invalid_sweep_files(tmp_path, built_fmus, capsys, data, expected):
+    path = write_sweep(tmp_path, data)
+    assert sweep_mod.main([str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1, err
+    assert err[0].startswith(f"error: {path}: ") and expected in err[0], err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def test_invalid_json_and_options(tmp_path, built_fmus, capsys):
+    path = tmp_path / "broken.json"
+    path.write_text('{"scenario": ')
+    assert sweep_mod.main([str(path)]) == 2
+    assert "sweep: not valid JSON" in capsys.readouterr().err
+    good = write_sweep(tmp_path)
+    assert sweep_mod.main([str(good), "--workers", "0"]) == 2
+    assert "--workers: expected a positive integer" in capsys.readouterr().err
+    assert sweep_mod.main([str(good), "--rerun-failed", str(tmp_path / "none.csv")]) == 2
+    assert "--rerun-failed: cannot read" in capsys.readouterr().err
+
+
+def test_other_build_of_a_module_is_refused(tmp_path, built_fmus, monkeypatch):
+    """A process keeps the first module of a name: a case whose FMU brings another version of a
+    module that the (worker) process already imported fails with that reason, in-process here."""
+    import zipfile
+
+    monkeypatch.setattr(sweep_worker, "_MODULES_SEEN", {})
+    other = tmp_path / "ChainPlant.fmu"
+    with zipfile.ZipFile(built_fmus / "ChainPlant.fmu") as src, \
+            zipfile.ZipFile(other, "w", zipfile.ZIP_DEFLATED) as dst:
+        for info in src.infolist():
+            data = src.read(info)
+            if info.filename == "resources/gptc_chain_plant.py":
+                data += b"\n# another build\n"
+            dst.writestr(info, data)
+    data = copy.deepcopy(SWEEP)
+    data["experiment"]["stop"] = 0.01
+    sw = sweep_mod.sweep_from_dict(data)
+    payload = sweep_mod.payload_of(sw, 0, sw.cases()[0])
+    row = sweep_mod.run_case(payload)
+    assert row["status"] == "ok", row["error"]
+    payload["scenario"]["components"]["plant"]["fmu"] = str(other)
+    row = sweep_mod.run_case(payload)
+    assert row["status"] == "failed"
+    assert "brings Python module 'gptc_chain_plant' in another version" in row["error"]
+    assert "component 'plant'" in row["error"]
