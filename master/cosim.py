@@ -36,8 +36,11 @@ import ctypes
 import logging
 import math
 import shutil
+import signal
 import tempfile
+import threading
 import time as _time
+from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Callable, Dict, List, Optional, Sequence
 
@@ -222,8 +225,13 @@ def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = N
     ok = False
     try:
         for name, comp in scenario.components.items():
-            instances[name] = _Instance(comp, _extracted(comp.fmu), fmi_logging)
-        result = _run(scenario, instances, progress)
+            try:
+                instances[name] = _Instance(comp, _extracted(comp.fmu), fmi_logging)
+            except Exception as exc:  # fmpy: an unloadable library, a missing symbol, ...
+                raise SimulationError(f"component {name!r}: cannot load {comp.fmu.name}: "
+                                      f"{' | '.join(str(exc).split(chr(10)))}") from None
+        with _sigint_between_steps() as interrupted:
+            result = _run(scenario, instances, progress, interrupted)
         ok = True
         return result
     finally:
@@ -239,7 +247,28 @@ def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = N
                 del _LOG_TARGETS[inst.name.encode()]
 
 
-def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
+@contextmanager
+def _sigint_between_steps():
+    """Ctrl-C during a run: a KeyboardInterrupt raised inside an FMU's Python code (pythonfmu FMUs
+    run in this interpreter) would be caught there as a failed step, or escape into pythonfmu.
+    In the main thread the signal only sets a flag, and the step loop raises KeyboardInterrupt
+    between communication points (with the rows so far as ``partial``)."""
+    flag = [False]
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+
+    def handler(signum, frame):
+        flag[0] = True
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _run(sc: Scenario, instances: Dict[str, _Instance], progress, interrupted) -> Result:
     order = list(instances.values())
     # Slots: one per distinct (component, variable) read each step.
     slot: Dict[tuple, int] = {}
@@ -315,6 +344,10 @@ def _run(sc: Scenario, instances: Dict[str, _Instance], progress) -> Result:
             raise
         data[k + 1, 0] = t + h
         data[k + 1, 1:] = [values[i] for i in rec]
+        if interrupted[0]:
+            exc = KeyboardInterrupt(f"interrupted at t = {t + h:.6g}")
+            exc.partial = Result(names, data[:k + 2].copy())
+            raise exc
         if progress is not None and _time.monotonic() - last_report > 1.0:
             last_report = _time.monotonic()
             progress((k + 1) / sc.n_steps)

@@ -119,7 +119,8 @@ def _run(args) -> int:
         result = cosim.simulate(sc, progress=_progress, fmi_logging=args.fmi_logging)
     except (cosim.SimulationError, KeyboardInterrupt) as exc:
         kept = getattr(exc, "partial", None)
-        message = str(exc) if isinstance(exc, cosim.SimulationError) else "interrupted"
+        message = str(exc) if isinstance(exc, cosim.SimulationError) else \
+            (str(exc) or "interrupted")
         print(f"error: {args.scenario}: {message}", file=sys.stderr)
         if kept is not None:
             results.write_csv(kept, partial)

@@ -145,3 +145,27 @@ def test_bad_ssp_package(tmp_path, capsys, content, words):
     assert code == 2 and len(err) == 1 and str(path) in err[0]
     assert all(w in err[0] for w in words)
     assert not (tmp_path / "o.csv").exists()
+
+
+def test_ctrl_c_stops_between_steps_and_keeps_the_rows(tmp_path, built_fmus):
+    """SIGINT while the FMUs' Python code runs: the master stops at the next communication
+    point, exit 130, the rows so far in the partial file, no result file, no traceback."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    data = json.loads(json.dumps(KICK))
+    data["experiment"]["stop"] = 1000.0  # far longer than the test waits
+    path, out = write_scenario(tmp_path, data), tmp_path / "out.csv"
+    proc = subprocess.Popen([sys.executable, str(ROOT / "master" / "run.py"), str(path),
+                             "--output", str(out)], stderr=subprocess.PIPE, text=True)
+    time.sleep(4.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "interrupted at t = " in err
+    assert not out.exists()
+    partial = results.read_csv(tmp_path / "out.partial.csv")
+    assert partial.data.shape[0] > 100 and np.isfinite(partial.data).all()
+    assert np.allclose(np.diff(partial.data[:, 0]), 1e-3)
