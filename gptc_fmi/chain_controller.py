@@ -30,7 +30,7 @@ class ChainControllerSlave(GptcSlave):
         self.input("x1d", 0.0, "1", "reference x1d")
         for k in range(1, N_MAX + 1):
             self.input(f"x1d_d{k}", 0.0, chain_unit(k + 1),
-                       f"reference derivative d^{k}x1d/dt^{k} (used when n >= {max(k - 1, 1)})")
+                       f"reference derivative d^{k}x1d/dt^{k} (used when n >= {k})")
         self.input("F", 0.0, "1/s3", "known dynamics F1 (x_n' = F1 + u1 + d)")
         self.input("d_hat", 0.0, "1/s3", "disturbance estimate d_hat")
         self.output("u", 0.0, "1/s3", "control u1 (chain input, chain units)")

@@ -169,3 +169,30 @@ def test_ctrl_c_stops_between_steps_and_keeps_the_rows(tmp_path, built_fmus):
     partial = results.read_csv(tmp_path / "out.partial.csv")
     assert partial.data.shape[0] > 100 and np.isfinite(partial.data).all()
     assert np.allclose(np.diff(partial.data[:, 0]), 1e-3)
+
+
+def _real_inputs():
+    from fmpy import read_model_description
+
+    return [(fmu.name, v.name) for fmu in sorted((ROOT / "fmus").glob("*.fmu"))
+            for v in read_model_description(str(fmu)).modelVariables
+            if v.causality == "input" and v.type == "Real"]
+
+
+@pytest.mark.parametrize("fmu,name", _real_inputs())
+def test_every_fmu_refuses_a_nan_input_naming_it(built_fmus, fmu, name):
+    """A NaN input (which the master's validation would refuse: set here behind its back, as
+    another host might) makes every block fail its step with a message naming the input.  The
+    controllers read the inputs of states and reference derivatives up to their order n only:
+    they run with n = 5 here, so that every input is read."""
+    order = {"n": 5} if fmu.endswith("Controller.fmu") else {}
+    sc = scenario.from_dict({"components": {"b": {"fmu": str(ROOT / "fmus" / fmu),
+                                                  "parameters": order}},
+                             "connections": [],
+                             "experiment": {"start": 0.0, "stop": 0.003, "step": 0.001}})
+    sc.components["b"].parameters[name] = float("nan")
+    with pytest.raises(cosim.SimulationError) as info:
+        cosim.simulate(sc)
+    assert "fmi2DoStep at t = 0 failed" in str(info.value)
+    assert f"input {name} is not finite: nan" in str(info.value)
+    assert info.value.partial.data.shape[0] == 1 and np.isfinite(info.value.partial.data).all()

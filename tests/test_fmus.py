@@ -134,3 +134,31 @@ def test_fmutool_check_is_clean(built_fmus, name):
     assert proc.returncode == 0, out
     assert "seems to be compliant with FMI-2.0" in out and "No semantic error" in out, out
     assert "ERROR" not in out and "WARNING" not in out, out
+
+
+@pytest.mark.parametrize("fmu", ["GPTController", "FAPTCController", "NATCCController"])
+def test_controllers_read_the_reference_derivatives_their_description_names(built_fmus, fmu):
+    """Each input x1d_dk says "used when n >= m": u at the first step changes with x1d_dk
+    exactly when n >= m (and with the state xi exactly when n >= i)."""
+    import re
+
+    from fmpy import read_model_description
+
+    from master import cosim, scenario
+
+    path = built_fmus / f"{fmu}.fmu"
+    used_from = {v.name: int(re.search(r"used when n >= (\d)", v.description).group(1))
+                 for v in read_model_description(str(path)).modelVariables
+                 if re.fullmatch(r"x\d|x1d_d\d", v.name)}
+
+    def u(n, extra):
+        sc = scenario.from_dict({"components": {"c": {"fmu": str(path),
+                                                      "parameters": {"n": n, **extra}}},
+                                 "connections": [], "record": ["c.u"],
+                                 "experiment": {"start": 0.0, "stop": 0.001, "step": 0.001}})
+        return cosim.simulate(sc).data[-1, 1]
+
+    for n in (1, 2, 3):
+        base = u(n, {})
+        for name, m in used_from.items():
+            assert (u(n, {name: 0.01}) != base) == (n >= m), (n, name, m)
