@@ -1,19 +1,30 @@
-"""Master overhead per macro-step: our master against libcosim (libcosimpy) and fmpy simulating
-an FMU container (fmu-manipulation-toolbox), on the same three FMUs and step, side by side:
+"""Master overhead per macro-step: our master against libcosim (libcosimpy), fmpy simulating
+an FMU container (fmu-manipulation-toolbox) and fmpy's own multi-FMU runners (simulate_ssp on
+our exported SSP; its container FMU, fmpy.container_fmu), on the same three FMUs and step, side
+by side:
 
-    python benchmarks/bench_hosts.py [--stop 10]
+    python benchmarks/bench_hosts.py [--stop 10] [--repeat 3]
 
 The Sec. 4.1 loop (observer, controller, plant; all seven connections) from the zero state with
 d = 0, so that every host (Jacobi ones included) runs the whole horizon; one recorded variable.
 Each host runs in its own process.  "bare" is the three FMUs' fmi2DoStep calls alone, in a
 Python loop through fmpy with no data exchange: the FMUs' own cost, the same in every host.
-Overhead per macro-step = (host time - bare time) / steps.
+Overhead per macro-step = (host time - bare time) / steps.  Every host runs --repeat times, the
+passes interleaved, and the fastest run of each counts (the machine is shared: single runs move
+by +-30 %).  simulate_ssp accumulates its time (t += h) and takes one step more over 10 s
+(10 001: its t is still below 10 after 10 000 steps); its overhead is computed with its own count
+of steps.
+
+Both containers' times include building them (fmucontainer / fmpy.container_fmu); fmpy's
+container copies its connections in initialisation mode only, where our plants report the state
+their parameters give, so it runs the zero-state loop too.
 """
 
 import argparse
 import json
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -32,7 +43,7 @@ def scenario_data(stop: float) -> dict:
     return data
 
 
-def one(host: str, stop: float) -> float:
+def one(host: str, stop: float):
     from master import cosim, scenario
 
     sc = scenario.from_dict(scenario_data(stop), base=ROOT / "scenarios")
@@ -81,18 +92,34 @@ def one(host: str, stop: float) -> float:
         t0 = time.perf_counter()
         ex.step(sc.n_steps)
         return time.perf_counter() - t0
-    if host == "container":
+    if host in ("container", "fmpy-container"):
         import hosts
 
         t0 = time.perf_counter()
-        hosts.run_container(sc, sequential=True)
+        hosts.run_container(sc, sequential=True) if host == "container" else \
+            hosts.run_fmpy_container(sc)
         return time.perf_counter() - t0
+    if host == "fmpy-ssp":
+        from fmpy.fmi1 import _FMU
+        from fmpy.ssp.simulation import simulate_ssp
+
+        import hosts
+
+        _FMU.freeLibrary = lambda self: None  # simulate_ssp unloads the FMUs at the end
+        with tempfile.TemporaryDirectory(prefix="gptc_bench_ssp_") as tmp:
+            path = hosts.export_fmpy_ssp(sc, Path(tmp))
+            pset = hosts.fmpy_ssp_parameter_set(path)
+            t0 = time.perf_counter()
+            r = simulate_ssp(str(path), start_time=sc.start, stop_time=sc.stop,
+                             step_size=sc.step, parameter_set=pset)
+            return {"time": time.perf_counter() - t0, "steps": len(r)}
     raise ValueError(host)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--stop", type=float, default=10.0)
+    parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--one", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
@@ -102,24 +129,37 @@ def main() -> None:
 
         hard_exit(0)
     steps = round(args.stop / 1e-3)
-    times = {}
-    for host in ("bare", "master", "master-jacobi", "libcosim", "container"):
-        out = subprocess.run([sys.executable, __file__, "--one", host, "--stop", str(args.stop)],
-                             capture_output=True, text=True)
-        try:
-            times[host] = json.loads(out.stdout.strip().splitlines()[-1])
-        except (IndexError, ValueError):
-            print(f"{host}: failed: {out.stderr.strip().splitlines()[-1:]}")
-    bare = times.get("bare")
-    print(f"{steps} macro-steps of 3 FMUs, h = 1 ms (container time includes building it)")
-    for host, t in times.items():
-        extra = "" if host == "bare" else f"  overhead {(t - bare) / steps * 1e6:7.1f} us/step"
-        print(f"  {host:<14} {t:7.3f} s{extra}")
-    if "libcosim" in times and "master" in times:
-        ours = (times["master"] - bare)
-        theirs = (times["libcosim"] - bare)
-        print(f"  libcosim overhead / master overhead: {theirs / ours:.2f}")
+    runs = {}
+    for _ in range(args.repeat):
+        for host in ("bare", "master", "master-jacobi", "libcosim", "container",
+                     "fmpy-container", "fmpy-ssp"):
+            out = subprocess.run([sys.executable, __file__, "--one", host, "--stop",
+                                  str(args.stop)], capture_output=True, text=True)
+            try:
+                value = json.loads(out.stdout.strip().splitlines()[-1])
+            except (IndexError, ValueError):
+                print(f"{host}: failed: {out.stderr.strip().splitlines()[-1:]}")
+                continue
+            value = value if isinstance(value, dict) else {"time": value, "steps": steps}
+            best = runs.setdefault(host, value)
+            best["time"] = min(best["time"], value["time"])  # the fastest of the runs
+    bare = runs["bare"]["time"] / steps  # the FMUs' own cost per macro-step
 
+    def overhead(host):
+        return runs[host]["time"] / runs[host]["steps"] - bare
+
+    print(f"{steps} macro-steps of 3 FMUs, h = 1 ms, fastest of {args.repeat} runs (containers: "
+          f"time includes building them; fmpy-ssp: includes extracting the .ssp and its FMUs, "
+          f"not exporting it)")
+    for host, run in runs.items():
+        extra = "" if host == "bare" else f"  overhead {overhead(host) * 1e6:7.1f} us/step"
+        if run["steps"] != steps:
+            extra += f" ({run['steps']} steps)"
+        print(f"  {host:<16} {run['time']:7.3f} s{extra}")
+    for host, ours in (("libcosim", "master"), ("fmpy-ssp", "master"),
+                       ("container", "master"), ("fmpy-container", "master-jacobi")):
+        if host in runs and ours in runs:
+            print(f"  {host} overhead / {ours} overhead: {overhead(host) / overhead(ours):.2f}")
 
 if __name__ == "__main__":
     main()

@@ -24,8 +24,10 @@
  * - the input u is sampled at the start of fmi2DoStep and held over the step; a non-finite u is
  *   an error (logged, fmi2Error);
  * - the outputs x1..xn and d are published at fmi2ExitInitializationMode (d at the start time
- *   of fmi2SetupExperiment) and after every fmi2DoStep (d at the end of the step); they never
- *   change on fmi2SetReal, hence dependencies="" in <ModelStructure>.  Outputs x_i with i > n
+ *   of fmi2SetupExperiment) and after every fmi2DoStep (d at the end of the step); read in
+ *   initialisation mode they report what the parameters set so far give (x_i = x_i_0, d at the
+ *   start time; some hosts copy their connections only there); they never change on an input,
+ *   hence dependencies="" in <ModelStructure>.  Outputs x_i with i > n
  *   keep their start values (2, 1, 0, 0, 0), exactly as the Python FMU does;
  * - fmi2GetFMUstate / fmi2SetFMUstate / fmi2FreeFMUstate and (de)serialisation capture the
  *   complete instance state (variable values, chain state, time, mode, jump done); a
@@ -241,6 +243,16 @@ static void publish(State *s, double t) {
     for (i = 0; i < s->n; i++)
         s->real[VR_X1 + i] = s->x[i];
     s->real[VR_D] = matched(s, t);
+}
+
+/* outputs read in initialisation mode: x_i = x_i_0 (i <= n, when n is valid) and d(start) */
+static void initial_outputs(State *s) {
+    int i;
+    if (s->n < 1 || s->n > N_MAX)
+        return;
+    for (i = 0; i < s->n; i++)
+        s->real[VR_X1 + i] = s->real[VR_X1_0 + i];
+    s->real[VR_D] = matched(s, s->start_time);
 }
 
 /* Parameter checks of plant_fmu/gptc_chain_plant.py, gptc/disturbance.py and gptc/chain.py;
@@ -465,6 +477,8 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     size_t i;
     if (!allowed(c, "fmi2GetReal", M_ANY | M(MODE_ERROR)))
         return fmi2Error;
+    if (c->s.mode == MODE_INITIALIZATION)
+        initial_outputs(&c->s);
     for (i = 0; i < nvr; i++) {
         if (!is_real_vr(vr[i])) {
             log_error(c, "fmi2GetReal: no Real variable with value reference %u", vr[i]);

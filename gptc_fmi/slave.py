@@ -78,6 +78,8 @@ class GptcSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._failure: Optional[str] = None
+        self._in_init = False     # between fmi2EnterInitializationMode and ...Exit...
+        self._init_dirty = False  # a value was set since the outputs were last computed there
 
     def initialize(self) -> None:
         """Build the core model from the parameters (at fmi2ExitInitializationMode)."""
@@ -85,11 +87,27 @@ class GptcSlave(Fmi2Slave):
     def step(self, current_time: float, step_size: float) -> None:
         raise NotImplementedError
 
+    def enter_initialization_mode(self):
+        self._in_init = self._init_dirty = True
+
     def exit_initialization_mode(self):
+        self._in_init = False
         try:
             self.initialize()
         except Exception as exc:
             self._fail(exc)
+
+    def _initial_outputs(self) -> None:
+        """In initialisation mode the outputs report what the values set so far give (a plant's
+        x_i = x_i_0, its d(t0)): FMI 2.0 lets a host read them there, and some hosts copy their
+        connections only then (fmpy's container FMU).  The model is built again, quietly, when
+        a value was set since; a failure is reported at fmi2ExitInitializationMode, where the
+        model is built with the final values."""
+        self._init_dirty = False
+        try:
+            self.initialize()
+        except Exception:
+            pass
 
     def do_step(self, current_time, step_size):
         if self._failure is not None:
@@ -113,6 +131,8 @@ class GptcSlave(Fmi2Slave):
 
     def get_real(self, vrs):
         getters = self._accessors()[0]
+        if self._init_dirty and self._in_init:
+            self._initial_outputs()
         try:
             return [float(getters[vr]()) for vr in vrs]
         except KeyError as exc:
@@ -120,11 +140,20 @@ class GptcSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         setters = self._accessors()[1]
+        self._init_dirty = self._in_init
         try:
             for vr, value in zip(vrs, values):
                 setters[vr](value)
         except KeyError as exc:
             raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real!")
+
+    def set_integer(self, vrs, values):
+        self._init_dirty = self._in_init
+        super().set_integer(vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._init_dirty = self._in_init
+        super().set_boolean(vrs, values)
 
     # -- FMU state (fmi2GetFMUstate / SetFMUstate / Serialize): pythonfmu saves only the
     #    registered variables; the internal state of the core model goes along -------------

@@ -11,7 +11,14 @@ HOST is one of
 - ``container``         an FMU container built by fmu-manipulation-toolbox (``fmucontainer``)
                         in sequential mode, i.e. Gauss-Seidel in the scenario's order, simulated
                         by ``fmpy.simulate_fmu``;
-- ``container-jacobi``  the same container in its default (parallel, mono-thread) mode: Jacobi.
+- ``container-jacobi``  the same container in its default (parallel, mono-thread) mode: Jacobi;
+- ``fmpy-container``    fmpy's own container FMU (``fmpy.container_fmu``, a Rust binary shipped
+                        with fmpy) built from the scenario and simulated by ``fmpy.simulate_fmu``:
+                        Jacobi (every FMU steps, then all connections are updated; in
+                        initialisation mode it copies them once, before
+                        fmi2ExitInitializationMode, not after it);
+- ``fmpy-ssp``          ``fmpy.ssp.simulation.simulate_ssp`` on the scenario exported by
+                        ``master.ssp``: Jacobi, every connector starts at 0.0 (see run_fmpy_ssp).
 
 The scenario is read and validated by ``master.scenario`` (components, parameters, connections,
 record, step); the CSV has the layout of ``master/run.py``'s (``time``, then
@@ -26,6 +33,7 @@ library does not survive in every case.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import ctypes
 import json
 import os
@@ -46,7 +54,8 @@ import numpy as np  # noqa: E402
 from master import results, scenario  # noqa: E402
 from master.cosim import Result  # noqa: E402
 
-HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi")
+HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi", "fmpy-container",
+         "fmpy-ssp")
 
 
 # -- the environment a non-Python host process needs -------------------------------------------
@@ -284,6 +293,229 @@ def run_container(sc: scenario.Scenario, sequential: bool = True) -> Result:
     return Result(["time"] + names, np.column_stack([r[n] for n in ["time"] + names]))
 
 
+# -- fmpy's own container FMU (fmpy.container_fmu) ------------------------------------------------
+
+FMPY_CONTAINER_TOKEN = "{gptc-sec41-fmpy-container}"
+_CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int32",
+                    "Boolean": "Boolean", "String": "String"}
+
+
+def fmpy_container_configuration(sc: scenario.Scenario):
+    """The fmpy.container_fmu Configuration of the scenario: its components, its connections,
+    its start values as container parameters ``comp.var`` (set by the container right after it
+    instantiates the components) and the recorded variables as container outputs ``comp.var``.
+
+    fmpy's configuration writer copies a connection's variable type verbatim, and its Rust
+    reader knows only the FMI 3 names (Float64, Int32, ...): the connectors are passed as copies
+    with the FMI 3 type name (an FMI 2 "Real" would make the container fail to instantiate)."""
+    import attrs
+    from fmpy import read_model_description
+    from fmpy.container_fmu.config import Component, Configuration, Connection
+    from fmpy.model_description import (CoSimulation, DefaultExperiment, ModelDescription,
+                                        ModelVariable)
+
+    comps, variables = {}, {}
+    for name, comp in sc.components.items():
+        md = read_model_description(str(comp.fmu), validate=False)
+        comps[name] = Component(name=name, filename=Path(comp.fmu), modelDescription=md)
+        variables[name] = {v.name: v for v in md.modelVariables}
+
+    def connector(comp: str, var: str):
+        v = variables[comp][var]
+        return attrs.evolve(v, type=_CONTAINER_TYPES[v.type])
+
+    connections = [Connection(comps[c1], [connector(c1, v1)], comps[c2], [connector(c2, v2)])
+                   for c1, v1, c2, v2 in sc.connections]
+    mappings = {}
+    for name, comp in sc.components.items():
+        for var, value in comp.parameters.items():
+            v = _typed(sc, name, var, value)
+            start = repr(v) if isinstance(v, float) else str(v).lower() if isinstance(v, bool) \
+                else str(v)
+            mv = ModelVariable(name=f"{name}.{var}", type=variables[name][var].type,
+                               causality="parameter", variability="fixed", initial="exact",
+                               start=start)
+            mappings[mv] = [(comps[name], variables[name][var])]
+    taken = {mv.name for mv in mappings}
+    for c, v in sc.record:
+        if f"{c}.{v}" in taken:
+            raise ValueError(f"fmpy-container: {c}.{v} is both a start value and recorded")
+        mv = ModelVariable(name=f"{c}.{v}", type=variables[c][v].type, causality="output",
+                           variability="continuous", initial="calculated")
+        mappings[mv] = [(comps[c], variables[c][v])]
+    # value reference 0 is the container's time; variable i (1, 2, ...) is mapping i - 1
+    time = ModelVariable(name="time", type="Real", causality="independent",
+                         variability="continuous")
+    md = ModelDescription(
+        fmiVersion="2.0", modelName="Sec41LoopFmpyContainer",
+        instantiationToken=FMPY_CONTAINER_TOKEN,
+        coSimulation=CoSimulation(modelIdentifier="container_fmu",
+                                  fixedInternalStepSize=sc.step),
+        defaultExperiment=DefaultExperiment(startTime=repr(sc.start), stopTime=repr(sc.stop),
+                                            stepSize=repr(sc.step)),
+        modelVariables=[time, *mappings])
+    # parallelDoStep=True: fmpy 0.3.32's binary panics ("not yet implemented") in fmi2DoStep and
+    # aborts the process; both modes update the connections only after every FMU has stepped
+    return Configuration(parallelDoStep=False, modelDescription=md,
+                         components=list(comps.values()), connections=connections,
+                         variableMappings=mappings)
+
+
+def build_fmpy_container(sc: scenario.Scenario, folder: Path) -> Path:
+    from fmpy.container_fmu.cli import create_container_fmu
+
+    folder.mkdir(parents=True, exist_ok=True)
+    work, fmu = folder / "container", folder / "Sec41LoopFmpyContainer.fmu"
+    work.mkdir(exist_ok=True)  # (create_container_fmu empties and refills it)
+    create_container_fmu(fmpy_container_configuration(sc), work, fmu)
+    return fmu
+
+
+@contextlib.contextmanager
+def _temp_in(folder: str):
+    """fmpy's temporary folders (FMUs extracted by simulate_fmu and simulate_ssp, which leave
+    them behind when a step fails) go into folder for the duration."""
+    saved, tempfile.tempdir = tempfile.tempdir, folder
+    try:
+        yield
+    finally:
+        tempfile.tempdir = saved
+
+
+def run_fmpy_container(sc: scenario.Scenario) -> Result:
+    """Debug logging stays off: with it on, the first message a nested pythonfmu FMU logs crashes
+    the process (SIGSEGV: the logger callback the container hands to the nested FMU jumps to
+    address 0x2; seen with gdb when the controller logs its EnvelopeViolation)."""
+    from fmpy import simulate_fmu
+    from fmpy.fmi1 import FMICallException
+
+    if sc.start != 0.0:
+        raise ValueError("fmpy-container runs from t = 0 only (the container's clock starts "
+                         "at 0)")
+    done = [sc.start]
+
+    def step_finished(time, recorder):
+        done[0] = time
+        return True
+
+    with tempfile.TemporaryDirectory(prefix="gptc_fmpy_container_") as tmp, _temp_in(tmp):
+        fmu = build_fmpy_container(sc, Path(tmp))
+        names = [f"{c}.{v}" for c, v in sc.record]
+        try:
+            r = simulate_fmu(str(fmu), start_time=sc.start, stop_time=sc.stop,
+                             output_interval=sc.step, output=names, validate=False,
+                             step_finished=step_finished)
+        except FMICallException as exc:
+            # (the nested FMUs' messages do not reach the host with logging off)
+            raise RuntimeError(f"container step from t = {done[0]:.6g} failed: {exc}") from None
+    return Result(["time"] + names, np.column_stack([r[n] for n in ["time"] + names]))
+
+
+# -- fmpy.ssp.simulation.simulate_ssp -----------------------------------------------------------
+
+def scenario_dict(sc: scenario.Scenario) -> dict:
+    """The scenario as the JSON dict master.ssp exports (FMU paths absolute)."""
+    return {
+        "description": sc.description or "scenario",
+        "components": {name: {"fmu": str(Path(comp.fmu).resolve()),
+                              "parameters": dict(comp.parameters)}
+                       for name, comp in sc.components.items()},
+        "connections": [[f"{c1}.{v1}", f"{c2}.{v2}"] for c1, v1, c2, v2 in sc.connections],
+        "experiment": {"start": sc.start, "stop": sc.stop, "step": sc.step},
+        "algorithm": sc.algorithm,
+        "order": list(sc.components),
+        "record": [f"{c}.{v}" for c, v in sc.record],
+    }
+
+
+def export_fmpy_ssp(sc: scenario.Scenario, folder: Path) -> Path:
+    """The scenario exported by master.ssp, with the recorded variables that are not connected
+    added to the SSD as (unconnected) output connectors: simulate_ssp returns connector values
+    only, and master.ssp declares only the connected variables as connectors."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    from master import ssp
+
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "scenario.json").write_text(json.dumps(scenario_dict(sc)))
+    exported = ssp.export(folder / "scenario.json", folder / "exported.ssp")
+    with zipfile.ZipFile(exported) as z:
+        items = {n: z.read(n) for n in z.namelist()}
+    root = ET.fromstring(items["SystemStructure.ssd"])
+    for c, v in sc.record:
+        el = root.find(f"ssd:System/ssd:Elements/ssd:Component[@name='{c}']", ssp.NS)
+        conns = el.find("ssd:Connectors", ssp.NS)
+        if conns is None:
+            conns = ET.Element(ssp._q("ssd:Connectors"))
+            el.insert(0, conns)
+        if conns.find(f"ssd:Connector[@name='{v}']", ssp.NS) is None:
+            kind = sc.components[c].variables[v]
+            con = ET.SubElement(conns, ssp._q("ssd:Connector"), {"name": v, "kind": "output"})
+            ET.SubElement(con, ssp._q(f"ssc:{kind.type}"))
+    ET.indent(root)
+    items["SystemStructure.ssd"] = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    out = folder / "recorded.ssp"
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in items.items():
+            z.writestr(name, data)
+    return out
+
+
+def fmpy_ssp_parameter_set(ssp_path: Path):
+    """The SSD's own inline parameter bindings as the one parameter_set simulate_ssp applies
+    (it ignores the bindings otherwise); its set_parameters wants names prefixed with the
+    component's path ("observer.alpha1")."""
+    from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, read_ssd
+
+    ssd = read_ssd(str(ssp_path))
+    params = [Parameter(name=f"{comp.name}.{p.name}", type=p.type, value=p.value)
+              for comp in find_components(ssd.system)
+              for binding in comp.parameterBindings
+              for values in binding.parameterValues
+              for p in values.parameters]
+    return ParameterSet(name="scenario", parameters=params)
+
+
+def run_fmpy_ssp(sc: scenario.Scenario) -> Result:
+    """simulate_ssp applies the SSD's inline parameters only as its parameter_set argument (passed
+    here); it steps every FMU with its inputs set from the connector values, then copies the
+    connections (Jacobi); every connector starts at 0.0, so the first step's inputs are 0.0
+    whatever the FMUs' initial outputs (input start values in the parameter set are overwritten
+    by them too); its time is accumulated (t += h) and it stops when t >= stop; its row labelled t
+    holds the values after the step from t (written here at t + h), and it has no row at the
+    start time.  Its FMUs are unloaded at the end (fmpy's freeLibrary, made a no-op here: a
+    pythonfmu library does not survive it); the time of a failing step is noted by a wrapper of
+    fmpy.ssp.simulation.do_step that only records its argument."""
+    from fmpy.fmi1 import FMICallException, _FMU
+    from fmpy.ssp import simulation as fmpy_ssp
+
+    _FMU.freeLibrary = lambda self: None  # this process runs only this host
+    last = [None, sc.start]
+    do_step = fmpy_ssp.do_step
+
+    def noted(component, time, step_size):
+        last[:] = component.name, time
+        return do_step(component, time, step_size)
+
+    fmpy_ssp.do_step = noted
+    try:
+        with tempfile.TemporaryDirectory(prefix="gptc_fmpy_ssp_") as tmp, _temp_in(tmp):
+            path = export_fmpy_ssp(sc, Path(tmp))
+            try:
+                r = fmpy_ssp.simulate_ssp(str(path), start_time=sc.start, stop_time=sc.stop,
+                                          step_size=sc.step,
+                                          parameter_set=fmpy_ssp_parameter_set(path))
+            except FMICallException as exc:
+                raise RuntimeError(f"simulate_ssp: {last[0]}'s step from t = {last[1]:.6g} "
+                                   f"failed: {exc}") from None
+    finally:
+        fmpy_ssp.do_step = do_step
+    names = [f"{c}.{v}" for c, v in sc.record]
+    data = np.column_stack([r["time"] + sc.step] + [r[n] for n in names])
+    return Result(["time"] + names, data)
+
+
 # -- command line -------------------------------------------------------------------------------
 
 def run(host: str, sc: scenario.Scenario) -> Result:
@@ -293,6 +525,10 @@ def run(host: str, sc: scenario.Scenario) -> Result:
         return run_ecos(sc, proxy=host == "ecos-proxy")
     if host in ("container", "container-jacobi"):
         return run_container(sc, sequential=host == "container")
+    if host == "fmpy-container":
+        return run_fmpy_container(sc)
+    if host == "fmpy-ssp":
+        return run_fmpy_ssp(sc)
     raise ValueError(f"unknown host {host!r}, expected one of {', '.join(HOSTS)}")
 
 
@@ -313,7 +549,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         result = run(args.host, sc)
     except Exception as exc:  # report the host's failure as one line
         print(f"error: {args.host}: {type(exc).__name__}: {exc}", file=sys.stderr)
-        return 1
+        sys.stderr.flush()
+        # (no interpreter teardown after a failed run either: it can abort in the pythonfmu
+        # libraries, "corrupted double-linked list", and hide the exit status)
+        os._exit(1)
     output = args.output or Path(f"{args.scenario.stem}_{args.host}.csv")
     results.write_csv(result, output)
     print(f"wrote {output} ({result.data.shape[0]} rows, {len(result.names) - 1} variables)")

@@ -162,3 +162,44 @@ def test_controllers_read_the_reference_derivatives_their_description_names(buil
         base = u(n, {})
         for name, m in used_from.items():
             assert (u(n, {name: 0.01}) != base) == (n >= m), (n, name, m)
+
+
+@pytest.mark.parametrize("fmu,values,expected", [
+    ("ChainPlant", {"x1_0": 0.7, "x2_0": -0.2, "d_const": 0.3},
+     {"x1": 0.7, "x2": -0.2, "d": 0.3 + math.sin(0.5)}),
+    ("CChainPlant", {"x1_0": 0.7, "x2_0": -0.2, "d_const": 0.3},
+     {"x1": 0.7, "x2": -0.2, "d": 0.3 + math.sin(0.5)}),
+    ("AircraftPlant", {"alpha_0": 0.1, "bank_0": -0.3}, {"alpha": 0.1, "bank": -0.3}),
+])
+def test_plant_outputs_in_initialisation_mode_follow_the_parameters(built_fmus, tmp_path, fmu,
+                                                                    values, expected):
+    """FMI 2.0 lets a host read outputs in initialisation mode (fmpy's container FMU copies its
+    connections only there): a plant reports the state its parameters give, also after a
+    parameter is changed in initialisation mode, and the same after leaving it."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    path = built_fmus / f"{fmu}.fmu"
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path), str(tmp_path / "x")),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="p")
+    slave.instantiate()
+    try:
+        slave.setupExperiment(startTime=0.5)
+        slave.setReal([vr[k] for k in values], list(values.values()))
+        slave.enterInitializationMode()
+        outputs = list(expected)
+        assert slave.getReal([vr[k] for k in outputs]) == pytest.approx(
+            [expected[k] for k in outputs], abs=1e-15)
+        first = next(iter(values))
+        slave.setReal([vr[first]], [0.25])
+        changed = {**expected, outputs[0]: 0.25}
+        assert slave.getReal([vr[k] for k in outputs]) == pytest.approx(
+            [changed[k] for k in outputs], abs=1e-15)
+        slave.exitInitializationMode()
+        assert slave.getReal([vr[k] for k in outputs]) == pytest.approx(
+            [changed[k] for k in outputs], abs=1e-15)
+        slave.terminate()
+    finally:
+        slave.freeInstance()

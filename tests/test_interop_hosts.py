@@ -6,6 +6,9 @@ Hosts (each run in a subprocess by ``interop/hosts.py``):
   the FMUs one after the other in the configured order with the outputs just computed, i.e.
   Gauss-Seidel observer, controller, plant like our master: compared over the full 10 s.
   Its default (parallel) mode is Jacobi.
+- fmpy's own multi-FMU runners: its container FMU (fmpy.container_fmu) steps every FMU, then
+  updates all connections (Jacobi, in both of its modes); fmpy.ssp.simulation.simulate_ssp on
+  our exported SSP is Jacobi too, with every connector starting at 0.0.
 - libcosim (libcosimpy) and ecos (ecospy, in-process and with every FMU in its own proxyfmu
   process): fixed-step Jacobi only (every FMU reads the outputs of the previous communication
   point).  As the README says, Jacobi stepping breaks this loop (the observer is fed a u that
@@ -17,6 +20,14 @@ parallel vs master Jacobi: bit-identical; ecos (both modes) vs master Jacobi: ma
 (ecos accumulates t += h, one ulp off k h in some steps); libcosim vs master Jacobi: relative
 2.8e-12 of each column's range (its communication points are integer nanoseconds / 1e9, one ulp
 off k h, amplified by the unstable Jacobi loop); libcosim stops at the same step as the master.
+fmpy's container vs master Jacobi: bit-identical (it passes t_k = k h), and it fails at the same
+step; it copies the connections only in initialisation mode, where our plants report the state
+their parameters give, so from x(0) = 0 too it is bit-identical.
+simulate_ssp vs master Jacobi from x(0) = (2, 1, 0): the plant's first step is bit-identical,
+then the runs part (its controller's first step is fed x = 0 by the zero-initialised
+connectors; max difference 1.9 of a column's range); from x(0) = 0, where the zero connectors
+are the true initial outputs: max 8.9e-16 (it accumulates t += h, like ecos); it fails one step
+after the master.
 """
 
 import importlib.util
@@ -43,14 +54,15 @@ JACOBI_HORIZON = 0.08  # 80 steps; Jacobi stepping leaves the envelope at t = 0.
 sys.path.insert(0, str(ROOT / "interop"))
 import hosts  # noqa: E402
 
-PACKAGES = {"libcosim": "libcosimpy", "ecos": "ecospy", "container": "fmu_manipulation_toolbox"}
+PACKAGES = {"libcosim": "libcosimpy", "ecos": "ecospy", "container": "fmu_manipulation_toolbox",
+            "fmpy-container": "fmpy.container_fmu", "fmpy-ssp": "fmpy.ssp"}
 
 
 def _require(host):
     """These hosts are test dependencies (PyPI wheels for linux x86_64): a missing one fails."""
     if sys.platform != "linux" or os.uname().machine != "x86_64":
         pytest.skip("the hosts' wheels and our FMUs' binaries here are linux64 only")
-    module = PACKAGES[host.split("-")[0]]
+    module = PACKAGES.get(host) or PACKAGES[host.split("-")[0]]
     if importlib.util.find_spec(module) is None:
         pytest.fail(f"{module} is not installed: pip install -e '.[test]'")
 
@@ -122,6 +134,94 @@ def test_container_reports_the_loop_of_links_whatever_the_dependencies(built_fmu
         comp.fmu = _strip_dependencies(comp.fmu, tmp_path / "nodep")
     _, log = hosts.build_container(sc, tmp_path / "stripped")
     assert "Loop of links through the embedded FMU 'observer_fmu.fmu'" in log, log
+
+
+# -- fmpy's own multi-FMU runners: its container FMU and fmpy.ssp (both Jacobi) --------------------
+
+def test_fmpy_container_is_jacobi_bit_identical(built_fmus, tmp_path, master_jacobi,
+                                                 master_gs_short):
+    """fmpy.container_fmu: every FMU steps, then every connection is copied (measured with its
+    FMI-call log; also what its source does), at t_k = k h: bit-identical to our Jacobi run."""
+    r = _ok(*_run_host("fmpy-container", tmp_path, stop=JACOBI_HORIZON))
+    assert _max_abs(r, master_jacobi) == 0.0
+    assert np.max(np.abs(r.data[:, 0] - master_jacobi.data[:, 0])) < 1e-12  # fmpy's grid
+    assert _max_abs(r, master_gs_short) > 1.0  # and that is not Gauss-Seidel
+
+
+def test_fmpy_container_fails_where_master_jacobi_fails(built_fmus, tmp_path):
+    proc, _ = _run_host("fmpy-container", tmp_path, stop=0.2)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "container step from t = 0.084 failed" in proc.stderr, proc.stderr
+
+
+def _zero_state(tmp_path):
+    """Case (a) from x(0) = 0 (FMU paths absolute): the scenario file and its dict."""
+    data = json.loads(CASE.read_text())
+    for spec in data["components"].values():
+        spec["fmu"] = str((SCENARIOS / spec["fmu"]).resolve())
+    data["components"]["plant"]["parameters"].update(x1_0=0.0, x2_0=0.0)  # x3_0 is 0 already
+    path = tmp_path / "zero_state.json"
+    path.write_text(json.dumps(data))
+    return path, data
+
+
+def test_fmpy_container_reads_the_initial_outputs_in_initialisation_mode(built_fmus, tmp_path):
+    """fmpy's container copies the connections once, in initialisation mode (before
+    fmi2ExitInitializationMode), and not after it: our plants' outputs read there report the
+    state their parameters give (x_i = x_i_0), so from x(0) = 0, away from the declared start
+    values (2, 1, 0), it still agrees bit for bit with our Jacobi run from x(0) = 0 (before the
+    FMUs computed their outputs in initialisation mode, its first u was -898, case (a)'s)."""
+    from master import scenario
+
+    path, data = _zero_state(tmp_path)
+    stop = 0.05
+    r = _ok(*_run_host("fmpy-container", tmp_path, scenario=path, stop=stop))
+    data["experiment"]["stop"], data["algorithm"] = stop, "jacobi"
+    ref = cosim.simulate(scenario.from_dict(data, base=tmp_path))
+    u = r.names.index("controller.u")
+    assert abs(ref.data[1, u]) < 1.0  # what a controller computes from x(0) = 0
+    assert r.names == ref.names and r.data.shape == ref.data.shape
+    assert np.array_equal(r.data[:, 1:], ref.data[:, 1:])
+
+
+def test_fmpy_ssp_feeds_zeros_to_the_first_step(built_fmus, tmp_path, master_jacobi):
+    """simulate_ssp starts every connector at 0.0: from x(0) = (2, 1, 0) its controller's first
+    step is fed x = 0 (u = 0 where our Jacobi run has u = -898), so the loop runs one control
+    step late and the (unstable) Jacobi runs part; the plant's first step is the same in both."""
+    r = _ok(*_run_host("fmpy-ssp", tmp_path, stop=JACOBI_HORIZON))
+    jac = master_jacobi.data[1:]  # fmpy.ssp has no row at the start time
+    assert r.names == master_jacobi.names and r.data.shape == jac.shape
+    assert np.max(np.abs(r.data[:, 0] - jac[:, 0])) < 1e-12
+    plant = [i for i, n in enumerate(r.names) if n.startswith("plant.")]
+    assert np.array_equal(r.data[0, plant], jac[0, plant])
+    u = r.names.index("controller.u")
+    assert r.data[0, u] == 0.0 and jac[0, u] < -800.0
+    scale = np.max(np.abs(jac[:, 1:]), axis=0)
+    assert np.max(np.max(np.abs(r.data[:, 1:] - jac[:, 1:]), axis=0) / scale) > 0.5  # 1.9
+
+
+def test_fmpy_ssp_matches_master_jacobi_from_the_zero_state(built_fmus, tmp_path):
+    """From x(0) = 0 every connected output starts at 0, i.e. at simulate_ssp's connector value:
+    then it is our Jacobi run but for its accumulated time (t += h, one ulp off k h at some
+    steps), with the SSD's inline parameters passed as its parameter_set."""
+    from master import scenario
+
+    path, data = _zero_state(tmp_path)
+    r = _ok(*_run_host("fmpy-ssp", tmp_path, scenario=path, stop=JACOBI_HORIZON))
+    data["experiment"]["stop"] = JACOBI_HORIZON
+    ref = {}
+    for algorithm in ("jacobi", "gauss-seidel"):
+        data["algorithm"] = algorithm
+        ref[algorithm] = cosim.simulate(scenario.from_dict(data, base=tmp_path)).data[1:]
+    assert ref["jacobi"].shape == r.data.shape
+    assert np.max(np.abs(r.data[:, 1:] - ref["jacobi"][:, 1:])) < 1e-12  # measured 8.9e-16
+    assert np.max(np.abs(r.data[:, 1:] - ref["gauss-seidel"][:, 1:])) > 1.0
+
+
+def test_fmpy_ssp_fails_one_step_after_master_jacobi(built_fmus, tmp_path):
+    proc, _ = _run_host("fmpy-ssp", tmp_path, stop=0.2)
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "controller's step from t = 0.085 failed" in proc.stderr, proc.stderr
 
 
 # -- libcosim and ecos: Jacobi --------------------------------------------------------------------
