@@ -17,14 +17,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from bench_long_run import rss_bytes  # noqa: E402  (benchmarks/ is the script's folder)
 from master import cosim, scenario  # noqa: E402
 
 
 def rss_mb() -> float:
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    return float("nan")
+    return rss_bytes() / 2**20
 
 
 def chain(n: int, steps: int) -> dict:

@@ -78,8 +78,7 @@ class GptcSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._failure: Optional[str] = None
-        self._in_init = False     # between fmi2EnterInitializationMode and ...Exit...
-        self._init_dirty = False  # a value was set since the outputs were last computed there
+        self._in_init = False  # between fmi2EnterInitializationMode and ...Exit...
 
     def initialize(self) -> None:
         """Build the core model from the parameters (at fmi2ExitInitializationMode)."""
@@ -88,7 +87,7 @@ class GptcSlave(Fmi2Slave):
         raise NotImplementedError
 
     def enter_initialization_mode(self):
-        self._in_init = self._init_dirty = True
+        self._in_init = True
 
     def exit_initialization_mode(self):
         self._in_init = False
@@ -100,10 +99,9 @@ class GptcSlave(Fmi2Slave):
     def _initial_outputs(self) -> None:
         """In initialisation mode the outputs report what the values set so far give (a plant's
         x_i = x_i_0, its d(t0)): FMI 2.0 lets a host read them there, and some hosts copy their
-        connections only then (fmpy's container FMU).  The model is built again, quietly, when
-        a value was set since; a failure is reported at fmi2ExitInitializationMode, where the
-        model is built with the final values."""
-        self._init_dirty = False
+        connections only then (fmpy's container FMU).  The model is built again, quietly, on
+        every read there (a few reads per instance); a failure is reported at
+        fmi2ExitInitializationMode, where the model is built with the final values."""
         try:
             self.initialize()
         except Exception:
@@ -131,7 +129,7 @@ class GptcSlave(Fmi2Slave):
 
     def get_real(self, vrs):
         getters = self._accessors()[0]
-        if self._init_dirty and self._in_init:
+        if self._in_init:
             self._initial_outputs()
         try:
             return [float(getters[vr]()) for vr in vrs]
@@ -140,20 +138,11 @@ class GptcSlave(Fmi2Slave):
 
     def set_real(self, vrs, values):
         setters = self._accessors()[1]
-        self._init_dirty = self._in_init
         try:
             for vr, value in zip(vrs, values):
                 setters[vr](value)
         except KeyError as exc:
             raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real!")
-
-    def set_integer(self, vrs, values):
-        self._init_dirty = self._in_init
-        super().set_integer(vrs, values)
-
-    def set_boolean(self, vrs, values):
-        self._init_dirty = self._in_init
-        super().set_boolean(vrs, values)
 
     # -- FMU state (fmi2GetFMUstate / SetFMUstate / Serialize): pythonfmu saves only the
     #    registered variables; the internal state of the core model goes along -------------

@@ -51,7 +51,7 @@ if str(ROOT) not in sys.path:
 
 import numpy as np  # noqa: E402
 
-from master import results, scenario  # noqa: E402
+from master import results, scenario, ssp  # noqa: E402
 from master.cosim import Result  # noqa: E402
 
 HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi", "fmpy-container",
@@ -329,12 +329,9 @@ def fmpy_container_configuration(sc: scenario.Scenario):
     mappings = {}
     for name, comp in sc.components.items():
         for var, value in comp.parameters.items():
-            v = _typed(sc, name, var, value)
-            start = repr(v) if isinstance(v, float) else str(v).lower() if isinstance(v, bool) \
-                else str(v)
             mv = ModelVariable(name=f"{name}.{var}", type=variables[name][var].type,
                                causality="parameter", variability="fixed", initial="exact",
-                               start=start)
+                               start=ssp._text(_typed(sc, name, var, value)))
             mappings[mv] = [(comps[name], variables[name][var])]
     taken = {mv.name for mv in mappings}
     for c, v in sc.record:
@@ -434,8 +431,6 @@ def export_fmpy_ssp(sc: scenario.Scenario, folder: Path) -> Path:
     only, and master.ssp declares only the connected variables as connectors."""
     import xml.etree.ElementTree as ET
     import zipfile
-
-    from master import ssp
 
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "scenario.json").write_text(json.dumps(scenario_dict(sc)))

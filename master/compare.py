@@ -87,15 +87,15 @@ def compare(path: Path, out_dir: Path) -> List[dict]:
         try:
             result = cosim.simulate(sc)
         except cosim.SimulationError as exc:
-            failure, result = str(exc), getattr(exc, "partial", None)
+            failure, result = str(exc), None  # reported by its message, not plotted
         runs[label] = result
         for name in names:
-            params = {**{v.name: v.start for v in sc.components[name].variables.values()},
-                      **sc.components[name].parameters}
+            comp = sc.components[name]
             row = {"controller": label, "channel": name, "failure": failure or "",
                    "dropped_parameters": " ".join(dropped[name])}
             if result is not None:
-                m = tracking_metrics(result, name, float(params["T"]), float(params["rhoT"]), t0)
+                m = tracking_metrics(result, name, float(comp.start("T")),
+                                     float(comp.start("rhoT")), t0)
                 row.update(m.as_dict())
             rows.append(row)
     out_dir.mkdir(parents=True, exist_ok=True)

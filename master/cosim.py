@@ -139,24 +139,25 @@ class _Instance:
         self.out_vr = (fmi2ValueReference * self.n_out)(*[var[n].valueReference for n in fetch])
         self.out_val = (fmi2Real * self.n_out)()
         self.fetch_names = fetch
+        self.c = self.fmu.component  # the fmi2Component, after fmi2Instantiate
 
     def set_inputs(self, values: List[float]):
         if self.n_in:
             self.in_val[:] = values
-            status = self._set_real(self.fmu.component, self.in_vr, self.n_in, self.in_val)
+            status = self._set_real(self.c, self.in_vr, self.n_in, self.in_val)
             if status > _OK_STATUS:
                 raise FMICallException(function="fmi2SetReal", status=status)
 
     def get_outputs(self) -> List[float]:
         if not self.n_out:
             return []
-        status = self._get_real(self.fmu.component, self.out_vr, self.n_out, self.out_val)
+        status = self._get_real(self.c, self.out_vr, self.n_out, self.out_val)
         if status > _OK_STATUS:
             raise FMICallException(function="fmi2GetReal", status=status)
         return self.out_val[:]
 
     def do_step(self, t: float, h: float):
-        status = self._do_step(self.fmu.component, t, h, 1)  # noSetFMUStatePriorToCurrentPoint
+        status = self._do_step(self.c, t, h, 1)  # noSetFMUStatePriorToCurrentPoint
         if status > _OK_STATUS:
             raise FMICallException(function="fmi2DoStep", status=status)
 
@@ -335,19 +336,17 @@ def _run(sc: Scenario, instances: Dict[str, _Instance], progress, interrupted) -
                     inst.set_inputs([values[i] for i in sources[inst.name]])
                     inst.do_step(t, h)
                     _publish(inst, values, out_slots[inst.name], t + h)
-        except FMICallException as exc:
-            error = inst.failure(exc.function, exc, [w for i in order for w in i.warnings])
+        except (FMICallException, SimulationError) as exc:
+            error = inst.failure(exc.function, exc, [w for i in order for w in i.warnings]) \
+                if isinstance(exc, FMICallException) else exc
             error.partial = Result(names, data[:k + 1].copy())
             raise error from None
-        except (SimulationError, KeyboardInterrupt) as exc:
-            exc.partial = Result(names, data[:k + 1].copy())
-            raise
         data[k + 1, 0] = t + h
         data[k + 1, 1:] = [values[i] for i in rec]
-        if interrupted[0]:
-            exc = KeyboardInterrupt(f"interrupted at t = {t + h:.6g}")
-            exc.partial = Result(names, data[:k + 2].copy())
-            raise exc
+        if interrupted[0]:  # SIGINT only sets the flag (see _sigint_between_steps)
+            stop = KeyboardInterrupt(f"interrupted at t = {t + h:.6g}")
+            stop.partial = Result(names, data[:k + 2].copy())
+            raise stop
         if progress is not None and _time.monotonic() - last_report > 1.0:
             last_report = _time.monotonic()
             progress((k + 1) / sc.n_steps)

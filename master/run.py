@@ -119,9 +119,7 @@ def _run(args) -> int:
         result = cosim.simulate(sc, progress=_progress, fmi_logging=args.fmi_logging)
     except (cosim.SimulationError, KeyboardInterrupt) as exc:
         kept = getattr(exc, "partial", None)
-        message = str(exc) if isinstance(exc, cosim.SimulationError) else \
-            (str(exc) or "interrupted")
-        print(f"error: {args.scenario}: {message}", file=sys.stderr)
+        print(f"error: {args.scenario}: {str(exc) or 'interrupted'}", file=sys.stderr)
         if kept is not None:
             results.write_csv(kept, partial)
             print(f"error: {args.scenario}: kept the {kept.data.shape[0]} row(s) up to t = "
@@ -146,8 +144,7 @@ def _run(args) -> int:
 
 
 def _start(sc, component, variable):
-    comp = sc.components[component]
-    return float(comp.parameters.get(variable, comp.variables[variable].start))
+    return float(sc.components[component].start(variable))
 
 
 def print_summary(result) -> None:

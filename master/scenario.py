@@ -66,6 +66,10 @@ class Component:
     model_description: object = None
     variables: Dict[str, object] = field(default_factory=dict)
 
+    def start(self, name: str) -> object:
+        """The start value the scenario gives the variable, else the FMU's."""
+        return self.parameters.get(name, self.variables[name].start)
+
 
 @dataclass
 class Scenario:
@@ -119,29 +123,35 @@ def _duplicate_keys(data) -> Iterator[str]:
             stack.extend(((*path, i), v) for i, v in enumerate(node))
 
 
-def load(path: str | Path) -> Scenario:
-    """Read, validate and resolve a scenario file; raises ScenarioError."""
-    path = Path(path)
+def read_json(path: Path, what: str = "scenario") -> object:
+    """The JSON value of a UTF-8 file without duplicate keys (scenario and sweep files); raises
+    ScenarioError with lines starting "<what>: "."""
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        raise ScenarioError([f"scenario: cannot read {path}: {exc.strerror}"]) from None
+        raise ScenarioError([f"{what}: cannot read {path}: {exc.strerror}"]) from None
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise ScenarioError([f"scenario: {path} is not UTF-8 text (byte {raw[exc.start]:#04x} "
+        raise ScenarioError([f"{what}: {path} is not UTF-8 text (byte {raw[exc.start]:#04x} "
                              f"at offset {exc.start})"]) from None
     try:
         data = json.loads(text, object_pairs_hook=_Object)
     except json.JSONDecodeError as exc:
-        raise ScenarioError([f"scenario: {path} is not valid JSON: {exc.msg} at line "
-                             f"{exc.lineno} column {exc.colno}"]) from None
+        raise ScenarioError([f"{what}: not valid JSON: {exc.msg} at line {exc.lineno} column "
+                             f"{exc.colno}"]) from None
     except RecursionError:
-        raise ScenarioError([f"scenario: {path}: JSON nested too deeply"]) from None
+        raise ScenarioError([f"{what}: JSON nested too deeply"]) from None
     duplicates = sorted(_duplicate_keys(data))
     if duplicates:
         raise ScenarioError(duplicates)
-    return from_dict(data, base=path.parent, path=path)
+    return data
+
+
+def load(path: str | Path) -> Scenario:
+    """Read, validate and resolve a scenario file; raises ScenarioError."""
+    path = Path(path)
+    return from_dict(read_json(path), base=path.parent, path=path)
 
 
 _TYPE_WORDS = {"object": "an object", "array": "a list", "string": "a string",
@@ -276,7 +286,7 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None) -
                 problems.append(f"{where}: {var!r} is {_an(v.causality)} {v.variability} "
                                 f"variable, only parameters and inputs take start values")
             else:
-                problem = _type_problem(v, value)
+                problem = start_value_problem(v, value)
                 if problem:
                     problems.append(f"{where}: {problem}, got {_short(value)}")
 
@@ -408,13 +418,12 @@ def _resolve(components: Dict[str, Component], ref: str, causality: str, where: 
     return v
 
 
-def _type_problem(v, value: object) -> Optional[str]:
+def start_value_problem(v, value: object) -> Optional[str]:
     """What is wrong with value as a start value of the model variable v, if anything."""
     fmi_type = v.type
     if fmi_type == "Real":
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            return "expected a number"
-        if not math.isfinite(_as_float(value)):
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not math.isfinite(_as_float(value)):
             return "expected a finite number"
     elif fmi_type in ("Integer", "Enumeration"):
         if isinstance(value, bool) or not isinstance(value, int):

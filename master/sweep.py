@@ -44,7 +44,7 @@ if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from master.sweep_spec import Sweep, SweepError, load_sweep, sweep_from_dict  # noqa: E402,F401
-from master.sweep_table import (_partial_writer, _row_out, load_rerun, read_table,  # noqa: E402,F401
+from master.sweep_table import (_partial_writer, load_rerun, read_table,  # noqa: E402,F401
                                 write_outputs)
 from master.sweep_worker import _one_line, _worker_check, run_case  # noqa: E402
 
@@ -67,7 +67,7 @@ def preflight(client, sweep: Sweep, wait: float = 30.0) -> List[str]:
 def payload_of(sweep: Sweep, case: int, values: Dict[str, object]) -> dict:
     return {"case": case, "scenario": sweep.scenario_dict(values),
             "base": str(sweep.scenario_path.parent), "channels": list(sweep.channels),
-            "settling": sweep.settling, "values": values}
+            "settling": sweep.settling}
 
 
 @contextmanager
@@ -221,7 +221,7 @@ def run_sweep(sweep: Sweep, out: Path, client=None, n_workers: Optional[int] = N
     new_rows: List[dict] = []
 
     def on_row(row):
-        row = _row_out(sweep, row, cases[row["case"]])
+        row = {**row, **cases[row["case"]]}
         row["attempt"] = attempts.get(row["case"], 0) + 1
         new_rows.append(row)
         add(row)

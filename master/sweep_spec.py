@@ -105,33 +105,14 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep file; raises SweepError (one line per problem)."""
     path = Path(path)
     try:
-        text = path.read_text()
-    except OSError as exc:
-        raise SweepError([f"sweep: cannot read {path}: {exc.strerror}"]) from None
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SweepError([f"sweep: not valid JSON: {exc.msg} at line {exc.lineno} column "
-                          f"{exc.colno}"]) from None
+        data = scenario_mod.read_json(path, "sweep")
+    except scenario_mod.ScenarioError as exc:
+        raise SweepError(exc.problems) from None
     return sweep_from_dict(data, base=path.parent, path=path)
 
 
 def _is_number(x) -> bool:
     return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _value_problem(v, value) -> Optional[str]:
-    """Why `value` cannot be a start value of the model variable v (None if it can)."""
-    if v.type == "Real":
-        return None if _is_number(value) else "expected a finite number"
-    if v.type in ("Integer", "Enumeration"):
-        return None if isinstance(value, int) and not isinstance(value, bool) else \
-            f"expected an integer ({v.type})"
-    if v.type == "Boolean":
-        return None if isinstance(value, bool) else "expected true or false"
-    if v.type == "String":
-        return None if isinstance(value, str) else "expected a string"
-    return f"variables of type {v.type} cannot be set"
 
 
 def sweep_from_dict(data: object, base: Path = Path("."), path: Optional[Path] = None) -> Sweep:
@@ -205,7 +186,7 @@ def sweep_from_dict(data: object, base: Path = Path("."), path: Optional[Path] =
 
         def check(values, label, var=var, where=where, var_name=var_name):
             for i, value in enumerate(values if var is not None else []):
-                problem = _value_problem(var, value)
+                problem = scenario_mod.start_value_problem(var, value)
                 if problem:
                     problems.append(f"{where}{label}: {problem} for {var_name!r} "
                                     f"({var.type}), got {value!r}"

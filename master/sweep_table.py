@@ -50,10 +50,6 @@ def _parse(column: str, text: str, keys):
     return float(text)
 
 
-def _row_out(sweep: Sweep, row: dict, values: Dict[str, object]) -> dict:
-    return {**row, **values}
-
-
 def write_table(sweep: Sweep, rows: List[dict], path: Path) -> None:
     cols, keys = columns(sweep), set(sweep.keys)
     tmp = path.with_name(path.name + ".tmp")

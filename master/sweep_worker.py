@@ -152,9 +152,7 @@ def run_case(payload: dict) -> dict:
             t0 = compare.perturbation_time(data)
             for ch in payload["channels"]:
                 comp = sc.components[ch]
-                values = {**{v.name: v.start for v in comp.variables.values()},
-                          **comp.parameters}
-                T, rhoT = float(values["T"]), float(values["rhoT"])
+                T, rhoT = float(comp.start("T")), float(comp.start("rhoT"))
                 m = tracking_metrics(result, ch, T, rhoT, t0).as_dict()
                 settle = m[payload["settling"]]
                 row.update({f"{ch}:T": T, f"{ch}:rhoT": rhoT, f"{ch}:settling_time": settle,
