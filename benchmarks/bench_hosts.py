@@ -5,9 +5,10 @@ by side:
 
     python benchmarks/bench_hosts.py [--stop 10] [--repeat 3]
 
-The Sec. 4.1 loop (observer, controller, plant; all seven connections) from the zero state with
-d = 0, so that every host (Jacobi ones included) runs the whole horizon; one recorded variable.
-Each host runs in its own process.  "bare" is the three FMUs' fmi2DoStep calls alone, in a
+The Sec. 4.1 loop of case (a) (observer, controller, plant; all seven connections), with the
+blocks' timing parameters derived for each host's stepping (master/timing.py), so that every
+host, Jacobi ones included, runs the whole horizon; one recorded variable.  Each host runs in its
+own process.  "bare" is the three FMUs' fmi2DoStep calls alone, in a
 Python loop through fmpy with no data exchange: the FMUs' own cost, the same in every host.
 Overhead per macro-step = (host time - bare time) / steps.  Every host runs --repeat times, the
 passes interleaved, and the fastest run of each counts (the machine is shared: single runs move
@@ -15,9 +16,7 @@ by +-30 %).  simulate_ssp accumulates its time (t += h) and takes one step more 
 (10 001: its t is still below 10 after 10 000 steps); its overhead is computed with its own count
 of steps.
 
-Both containers' times include building them (fmucontainer / fmpy.container_fmu); fmpy's
-container copies its connections in initialisation mode only, where our plants report the state
-their parameters give, so it runs the zero-state loop too.
+Both containers' times include building them (fmucontainer / fmpy.container_fmu).
 """
 
 import argparse
@@ -33,20 +32,24 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "interop"))
 
 
-def scenario_data(stop: float) -> dict:
+#: how each host steps (the timing parameters are derived for it)
+ALGORITHM = {"bare": "gauss-seidel", "master": "gauss-seidel", "master-jacobi": "jacobi",
+             "libcosim": "jacobi", "container": "gauss-seidel", "fmpy-container": "jacobi",
+             "fmpy-ssp": "jacobi"}
+
+
+def scenario_data(stop: float, algorithm: str) -> dict:
     data = json.loads((ROOT / "scenarios" / "sec41_case_a.json").read_text())
-    p = data["components"]["plant"]["parameters"]
-    p.update(x1_0=0.0, x2_0=0.0, x3_0=0.0, d_sin_amp=0.0)
-    data["components"]["observer"]["parameters"]["e_hat0"] = 0.0
     data["experiment"]["stop"] = stop
     data["record"] = ["plant.x1"]
+    data["algorithm"] = algorithm
     return data
 
 
 def one(host: str, stop: float):
     from master import cosim, scenario
 
-    sc = scenario.from_dict(scenario_data(stop), base=ROOT / "scenarios")
+    sc = scenario.from_dict(scenario_data(stop, ALGORITHM[host]), base=ROOT / "scenarios")
     if host == "bare":
         from fmpy.fmi2 import FMU2Slave
 
@@ -66,7 +69,6 @@ def one(host: str, stop: float):
                 f.doStep(k * sc.step, sc.step)
         return time.perf_counter() - t0
     if host in ("master", "master-jacobi"):
-        sc.algorithm = "jacobi" if host == "master-jacobi" else "gauss-seidel"
         t0 = time.perf_counter()
         cosim.simulate(sc)
         return time.perf_counter() - t0
@@ -82,7 +84,7 @@ def one(host: str, stop: float):
             slaves.append(CosimLocalSlave(str(comp.fmu), name))
             index[name] = ex.add_local_slave(slaves[-1])
         for name, comp in sc.components.items():
-            for var, value in comp.parameters.items():
+            for var, value in comp.start_values().items():
                 v = hosts._typed(sc, name, var, value)
                 (ex.integer_initial_value if isinstance(v, int) else ex.real_initial_value)(
                     index[name], hosts._vr(sc, name, var), v)

@@ -3,6 +3,24 @@ Method of Aerospace Aircraft" (Aerospace 12, 580), without any FMI code.
 
 Modules: jets (exact Taylor-mode derivatives), laws (u_pt, eqs. 11/22/26/31/34), performance
 (rho, eqs. 16-17; tan transform, eq. 19), backstepping (controller, eqs. 20-35), observer
-(eqs. 9-15), chain and disturbance (the Sec. 4.1 plant), loop (the sampled-data closed loop).
-Pure Python (math only): FMUs that bundle it need no third-party package.
+(eqs. 9-15), chain and disturbance (the Sec. 4.1 plant), timing (prediction over a computation
+delay, delayed inputs), aircraft, aircraft_symbolic and linearization (Sec. 2.2), baselines
+(FAPTC, NATCC).  Pure Python (math only): FMUs that bundle it need no third-party package.
+
+Every module is imported here, and the generated modules' source digests are read here, at the
+first import: the pythonfmu FMUs of one process share one ``sys.modules``, so the first FMU's copy
+of this package serves every later one, and a host may delete that FMU's extracted folder after
+its run (fmpy.simulate_fmu does); nothing is read from the package's folder after this.
 """
+
+from . import (aircraft, aircraft_symbolic, backstepping, backstepping_codegen,  # noqa: F401
+               baselines, chain, disturbance, jets, laws, linearization, observer, performance,
+               timing)
+
+aircraft_symbolic.source_digest()
+backstepping_codegen.source_digest()
+for _generated in ("_aircraft_generated", "_backstepping_generated"):
+    try:  # (checked for freshness where they are used)
+        __import__(f"{__name__}.{_generated}")
+    except ImportError:  # not generated yet (a source checkout before master/build.py)
+        pass

@@ -19,6 +19,7 @@ records a digest of the sources it was derived from; :func:`load` regenerates it
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 from pathlib import Path
@@ -32,7 +33,10 @@ PARAMS = ("S", "L", "Jxx", "Jxy", "Jyy", "Jzz", "Cmx_alpha", "Cmy_beta", "Cmz_al
           "Cmy0", "Cmz0", "Cmx_delta", "Cmy_delta", "Cmz_delta", "qbar", "tau")
 
 
+@functools.lru_cache(maxsize=None)
 def source_digest() -> str:
+    """SHA-256 of the sources the generated module is derived from (read once per process:
+    see the note in gptc/__init__.py)."""
     h = hashlib.sha256()
     for name in SOURCES:
         h.update((HERE / name).read_bytes())

@@ -12,6 +12,7 @@ generated module is missing or stale the controller uses the jet path.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib
 from pathlib import Path
@@ -22,7 +23,10 @@ SOURCES = ("backstepping.py", "backstepping_codegen.py", "laws.py", "jets.py", "
 N_MAX = 4  # n = 5 takes 130 s to generate (cse); it runs on the jet path
 
 
+@functools.lru_cache(maxsize=None)
 def source_digest() -> str:
+    """SHA-256 of the sources the generated module is derived from (read once per process:
+    see the note in gptc/__init__.py)."""
     h = hashlib.sha256()
     for name in SOURCES:
         h.update((HERE / name).read_bytes())
@@ -70,7 +74,10 @@ def generate(target: Path = TARGET, n_max: int = N_MAX) -> Path:
     return target
 
 
+@functools.lru_cache(maxsize=None)
 def _module():
+    """The generated module if it is fresh; checked once per process (an FMU's extracted sources
+    may be gone by the time a second instance asks: fmpy.simulate_fmu removes its folder)."""
     try:
         module = importlib.import_module(f"{__package__}._backstepping_generated")
     except ImportError:
@@ -88,6 +95,7 @@ def ensure() -> Path:
     """Regenerate when missing or stale (build step)."""
     if _module() is None:
         generate()
+        _module.cache_clear()
         importlib.invalidate_caches()
         importlib.reload(importlib.import_module(f"{__package__}._backstepping_generated"))
     return TARGET

@@ -31,15 +31,28 @@ law (used by the observer, which never differentiates it).
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass
+from typing import Tuple
 
 from . import jets
+
+#: The names u_pt's parameters have in messages (a block may call them otherwise: the observer's
+#: are alpha1, T1, p1, q1, mu1).
+LAW_PARAMETERS = ("alpha", "T", "p", "q", "mu")
 
 
 @dataclass(frozen=True)
 class PTLaw:
     """Coefficients of u_pt for parameters (alpha, T, p, q, mu), N squared errors and the
-    regularisation width eps (eps = 0: the paper's law)."""
+    regularisation width eps (eps = 0: the paper's law).  ``names``: what messages call the
+    five parameters (the block's variable names).
+
+    Besides the range of each parameter (:func:`check_law_parameters`), the coefficients a, b, c
+    they give must be finite and at most :func:`coefficient_limit` (N): a block multiplies them
+    with each other (the controller differentiates u_pt up to order N, so a^(N+1) appears; the
+    observer applies it step after step), so a tiny alpha, T or q that passes the range checks
+    (alpha = 1e-300: a = 3e300) would otherwise give inf and NaN at the first steps."""
 
     alpha: float
     T: float
@@ -48,13 +61,40 @@ class PTLaw:
     mu: float
     N: int = 1
     eps: float = 0.0
+    names: Tuple[str, str, str, str, str] = LAW_PARAMETERS
 
     def __post_init__(self) -> None:
-        check_law_parameters(alpha=self.alpha, T=self.T, p=self.p, q=self.q, mu=self.mu)
+        values = (self.alpha, self.T, self.p, self.q, self.mu)
+        check_law_parameters(**dict(zip(self.names, values)))
         if not (isinstance(self.N, int) and self.N >= 1):
             raise ValueError(f"N must be an integer >= 1, got {self.N!r}")
         if not (math.isfinite(self.eps) and self.eps >= 0.0):
             raise ValueError(f"eps must be finite and >= 0, got {self.eps!r}")
+        self._check_coefficients(values)
+
+    def _check_coefficients(self, values) -> None:
+        limit = coefficient_limit(self.N)
+        named = dict(zip(LAW_PARAMETERS, zip(self.names, values)))
+        for coef, formula, depends in (
+                ("a", "pi / (alpha T)", ("alpha", "T")),
+                ("b", "pi p / (alpha mu T sqrt(p q)) (1/2)^(1 - alpha/2)",
+                 ("alpha", "T", "p", "q", "mu")),
+                ("c", "pi q mu N^(alpha/2) / (alpha T sqrt(p q)) (1/2)^(1 + alpha/2)",
+                 ("alpha", "T", "p", "q", "mu"))):
+            try:
+                value = getattr(self, coef)
+            except (OverflowError, ZeroDivisionError):
+                value = math.inf
+            if math.isfinite(value) and abs(value) <= limit:
+                continue
+            # name the parameter farthest from 1 (in orders of magnitude) among those it uses
+            culprit = max(depends, key=lambda k: abs(math.log10(named[k][1])))
+            name, bad = named[culprit]
+            given = ", ".join(f"{n} = {v!r}" for n, v in (named[k] for k in depends))
+            raise ValueError(
+                f"parameter {name} = {bad!r} is out of range: it makes the coefficient {coef} = "
+                f"{formula} of u_pt {value:.3g} ({given}), more than the {limit:.3g} the blocks "
+                f"can multiply (the largest double to the power 1/(N + 1), N = {self.N})")
 
     @property
     def a(self) -> float:
@@ -103,6 +143,12 @@ def sig_jet(e: jets.Jet, k: float, eps: float) -> jets.Jet:
     if g[0] == 0:
         raise ZeroDivisionError("sig(e)^k has no derivatives at e = 0 without regularisation")
     return jets.mul(e, jets.power(g, (k - 1) / 2))
+
+
+def coefficient_limit(N: int) -> float:
+    """The largest coefficient a, b or c of a law summing N errors: its (N + 1)-th power stays a
+    finite double (1.3e154 for N = 1, 1.2e77 for N = 3, 2.4e51 for N = 5)."""
+    return sys.float_info.max ** (1.0 / (N + 1))
 
 
 def check_law_parameters(**params: float) -> None:

@@ -32,6 +32,10 @@ from typing import Optional
 from .laws import PTLaw
 
 
+#: the observer's names of u_pt1's parameters (alpha1, T1, p1, q1, mu1), for messages
+OBSERVER_LAW_NAMES = ("alpha1", "T1", "p1", "q1", "mu1")
+
+
 class PTObserver:
     """Sampled-data observer state; call :meth:`update` once per sample."""
 

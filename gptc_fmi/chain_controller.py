@@ -1,8 +1,17 @@
 """The FMU interface shared by the chain controllers (GPTController, FAPTCController,
 NATCCController): same parameters where they apply, same inputs and outputs, so a scenario swaps
-one for another by changing the FMU path only."""
+one for another by changing the FMU path only.
+
+Timing: the control computed from the sample at t_k acts ``delay_steps`` communication steps
+later (0 in the Gauss-Seidel order observer, controller, plant; 1 under a Jacobi master, the
+default since most third-party hosts step Jacobi; 2 under Jacobi with the aircraft's
+linearisation between controller and plant).  The law is then evaluated on the chain state
+predicted for t_k + delay_steps h (:class:`gptc.timing.DelayCompensator`); ``delta1`` and ``rho``
+report the sample itself.  The master derives the value from its stepping.
+"""
 
 from gptc.performance import PerformanceFunction
+from gptc.timing import DelayCompensator
 
 from .slave import GptcSlave, chain_unit
 
@@ -12,6 +21,9 @@ N_MAX = 5
 class ChainControllerSlave(GptcSlave):
     """Subclasses declare their own gains in ``declare_gains`` and build ``self.model`` (an object
     with ``control(t, x, ref, F, d_hat) -> gptc.backstepping.ControlResult``) in ``build``."""
+
+    timing = ({"kind": "computation", "parameter": "delay_steps", "sample": "x1",
+               "output": "u_cmd"},)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
@@ -24,6 +36,9 @@ class ChainControllerSlave(GptcSlave):
         self.parameter("unit_scale", 1.0, "1",
                        "chain units per plant unit (180/pi: plant in rad, chain in deg); "
                        "x_i and x1d inputs are in plant units")
+        self.int_parameter("delay_steps", 1,
+                           "steps between the sample and the step over which u acts (0: Gauss-"
+                           "Seidel order observer, controller, plant; 1: Jacobi master)")
         for i in range(1, N_MAX + 1):
             self.input(f"x{i}", 0.05 if i == 1 else 0.0, chain_unit(i),
                        f"chain state x{i} (used when n >= {i})")
@@ -53,7 +68,15 @@ class ChainControllerSlave(GptcSlave):
             raise ValueError("parameter b must be non-zero")
         if not self.unit_scale > 0.0:
             raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
-        self.model = self.build(PerformanceFunction(self.rho0, self.rhoT, self.T))
+        self.envelope = PerformanceFunction(self.rho0, self.rhoT, self.T)
+        self.model = self.build(self.envelope)
+        self.compensator = DelayCompensator(self.delay_steps, initial=self.u)
+
+    def internal_state(self):
+        return {"in_flight": list(self.compensator.in_flight)}
+
+    def restore_internal(self, state):
+        self.compensator.in_flight = list(state["in_flight"])
 
     def step(self, current_time, step_size):
         n = self.n
@@ -61,8 +84,14 @@ class ChainControllerSlave(GptcSlave):
         refs = ["x1d"] + [f"x1d_d{k}" for k in range(1, n + 1)]
         self.finite_inputs(*xs, *refs, "F", "d_hat")
         k = self.unit_scale
-        result = self.model.control(current_time, [k * getattr(self, v) for v in xs],
-                                    [k * getattr(self, v) for v in refs], self.F, self.d_hat)
+        x, ref = [k * getattr(self, v) for v in xs], [k * getattr(self, v) for v in refs]
+        m = self.compensator.m
+        x_acts, ref_acts = self.compensator.predict(x, ref, self.F, self.d_hat, step_size)
+        result = self.model.control(current_time + m * step_size, x_acts, ref_acts, self.F,
+                                    self.d_hat)
+        self.compensator.push(result.u)
         self.u = result.u
         self.u_cmd = result.u / (self.b * k)
         self.delta1, self.rho, self.e1 = result.delta1, result.rho, result.errors[0]
+        if m:  # report the sample, not the prediction
+            self.delta1, self.rho = x[0] - ref[0], self.envelope(current_time)

@@ -18,6 +18,15 @@ from xml.etree.ElementTree import Element, SubElement
 from pythonfmu import Fmi2Causality, Fmi2Initial, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
+_isfinite = math.isfinite
+
+#: VendorAnnotations tool under which a block declares its timing parameters: each
+#: ``<Delay kind="computation" parameter=P sample=S output=O/>`` (P = steps between the sample
+#: read on input S and the step from which output O acts on S's source) or
+#: ``<Delay kind="input" parameter=P input=I sample=S/>`` (P = steps between reading input I
+#: and the step it acts over on S's source); master/timing.py derives P from its stepping.
+TIMING_TOOL = "org.gptc.timing"
+
 # FMI 2.0 BaseUnit exponents (kg, m, s, A, K, mol, cd, rad) of every unit the FMUs use.
 _UNITS: Dict[str, Dict[str, int]] = {
     "1": {},
@@ -38,6 +47,12 @@ _UNITS: Dict[str, Dict[str, int]] = {
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m/s": {"kg": 1, "m": 2, "s": -3},
 }
+
+
+def _reference_problem(exc: Exception) -> str:
+    if isinstance(exc, KeyError):
+        return f"no variable has value reference {exc.args[0]}"
+    return str(exc)
 
 
 def chain_unit(i: int) -> str:
@@ -66,25 +81,33 @@ class GptcSlave(Fmi2Slave):
     Subclasses implement :meth:`initialize` (build the core model from the parameters) and
     :meth:`step`.  No Python exception may cross into pythonfmu: it turns one into fmi2Fatal and
     leaves the interpreter in a state where the host process later crashes in garbage
-    collection (measured with pythonfmu 0.7).  So an exception is logged with status Error
-    and the step returns False (fmi2Discard, with the message in the log); a failure while
-    initialising is logged at fmi2ExitInitializationMode and makes every later step fail the
-    same way.
+    collection (measured with pythonfmu 0.7).  So every failure is logged with status Error
+    instead, and the FMU's front library (fmu_front/fmu_front.c) makes the call return
+    fmi2Error: a failure while initialising at fmi2ExitInitializationMode (and again at every
+    later step), an exception in a step at fmi2DoStep (do_step returns False), a non-finite
+    input at fmi2SetReal, a non-finite value read at fmi2GetReal, an unknown value reference
+    at any get/set call.
     """
 
     author = "gptc project"
     license = "MIT"
+    #: timing rules written into modelDescription.xml for masters (see :data:`TIMING_TOOL`)
+    timing: tuple = ()
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self._failure: Optional[str] = None
         self._in_init = False  # between fmi2EnterInitializationMode and ...Exit...
+        self._time = 0.0  # the current communication point (for messages)
 
     def initialize(self) -> None:
         """Build the core model from the parameters (at fmi2ExitInitializationMode)."""
 
     def step(self, current_time: float, step_size: float) -> None:
         raise NotImplementedError
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._time = float(start_time)
 
     def enter_initialization_mode(self):
         self._in_init = True
@@ -116,6 +139,7 @@ class GptcSlave(Fmi2Slave):
         except Exception as exc:
             self._fail(exc)
             return False
+        self._time = current_time + step_size
         return True
 
     # -- fast value access (pythonfmu's get_real/set_real check each variable's class: ~40 % of
@@ -132,9 +156,14 @@ class GptcSlave(Fmi2Slave):
         if self._in_init:
             self._initial_outputs()
         try:
-            return [float(getters[vr]()) for vr in vrs]
+            values = [float(getters[vr]()) for vr in vrs]
         except KeyError as exc:
-            raise TypeError(f"Variable with valueReference={exc.args[0]} is not of type Real!")
+            self._bad_reference("fmi2GetReal", f"no Real variable has value reference "
+                                               f"{exc.args[0]}")
+            return [float(getters[vr]()) if vr in getters else 0.0 for vr in vrs]
+        if not _isfinite(sum(values)):  # fast path (a sum overflowing is checked one by one)
+            self._not_finite_read(vrs, values)
+        return values
 
     def set_real(self, vrs, values):
         setters = self._accessors()[1]
@@ -142,7 +171,75 @@ class GptcSlave(Fmi2Slave):
             for vr, value in zip(vrs, values):
                 setters[vr](value)
         except KeyError as exc:
-            raise TypeError(f"Variable with valueReference={exc.args[0]} is not a settable Real!")
+            self._bad_reference("fmi2SetReal", f"no settable Real variable has value reference "
+                                               f"{exc.args[0]}")
+            return
+        if not _isfinite(sum(values)):
+            self._not_finite_set(vrs, values)
+
+    def _not_finite_read(self, vrs, values) -> None:
+        """fmi2GetReal of a NaN or infinite value: an Error naming the first such variable (so the
+        call returns fmi2Error, never OK with NaN)."""
+        bad = [(self.vars[vr], v) for vr, v in zip(vrs, values) if not _isfinite(v)]
+        if not bad:
+            return
+        var, value = bad[0]
+        more = f" (also {', '.join(v.name for v, _ in bad[1:])})" if len(bad) > 1 else ""
+        self.log(f"{var.causality.name} {var.name} is {value!r} at t = {self._time:.6g}{more}: "
+                 f"not finite, the simulation diverged", Fmi2Status.error)
+
+    def _not_finite_set(self, vrs, values) -> None:
+        """fmi2SetReal of a NaN or infinite input: an Error naming it.  (The value is kept, and
+        the block's step refuses it again; parameters are checked at initialisation.)"""
+        for vr, value in zip(vrs, values):
+            var = self.vars[vr]
+            if not _isfinite(value) and var.causality == Fmi2Causality.input:
+                self.log(f"input {var.name} is not finite: {value!r}", Fmi2Status.error)
+                return
+
+    def _bad_reference(self, call: str, detail: str) -> None:
+        self.log(f"{call}: {detail}", Fmi2Status.error)
+
+    # pythonfmu raises TypeError (-> fmi2Fatal) for a value reference of another type or none:
+    # logged as an Error instead (fmi2Error), with default values for the getters.
+    def get_integer(self, vrs):
+        try:
+            return super().get_integer(vrs)
+        except (KeyError, TypeError) as exc:
+            self._bad_reference("fmi2GetInteger", _reference_problem(exc))
+            return [0] * len(vrs)
+
+    def set_integer(self, vrs, values):
+        try:
+            super().set_integer(vrs, values)
+        except (KeyError, TypeError) as exc:
+            self._bad_reference("fmi2SetInteger", _reference_problem(exc))
+
+    def get_boolean(self, vrs):
+        try:
+            return super().get_boolean(vrs)
+        except (KeyError, TypeError) as exc:
+            self._bad_reference("fmi2GetBoolean", _reference_problem(exc))
+            return [False] * len(vrs)
+
+    def set_boolean(self, vrs, values):
+        try:
+            super().set_boolean(vrs, values)
+        except (KeyError, TypeError) as exc:
+            self._bad_reference("fmi2SetBoolean", _reference_problem(exc))
+
+    def get_string(self, vrs):
+        try:
+            return super().get_string(vrs)
+        except (KeyError, TypeError) as exc:
+            self._bad_reference("fmi2GetString", _reference_problem(exc))
+            return [""] * len(vrs)
+
+    def set_string(self, vrs, values):
+        try:
+            super().set_string(vrs, values)
+        except (KeyError, TypeError) as exc:
+            self._bad_reference("fmi2SetString", _reference_problem(exc))
 
     # -- FMU state (fmi2GetFMUstate / SetFMUstate / Serialize): pythonfmu saves only the
     #    registered variables; the internal state of the core model goes along -------------
@@ -221,4 +318,10 @@ class GptcSlave(Fmi2Slave):
         if outputs is not None:
             for unknown in outputs:
                 unknown.set("dependencies", "")
+        if self.timing:
+            annotations = Element("VendorAnnotations")
+            tool = SubElement(annotations, "Tool", {"name": TIMING_TOOL})
+            for rule in self.timing:
+                SubElement(tool, "Delay", rule)
+            root.insert(list(root).index(root.find("ModelVariables")), annotations)
         return root

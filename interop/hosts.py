@@ -7,7 +7,7 @@ HOST is one of
 - ``libcosim``          libcosim (PyPI ``libcosimpy``), fixed-step algorithm: Jacobi;
 - ``ecos``              ecos (PyPI ``ecospy``), every FMU in this process: Jacobi;
 - ``ecos-proxy``        ecos, every FMU in its own ``proxyfmu`` process (a non-Python host
-                        process: needs libpython preloaded, done here through LD_PRELOAD);
+                        process, where the FMUs' front library loads libpython itself);
 - ``container``         an FMU container built by fmu-manipulation-toolbox (``fmucontainer``)
                         in sequential mode, i.e. Gauss-Seidel in the scenario's order, simulated
                         by ``fmpy.simulate_fmu``;
@@ -56,13 +56,19 @@ from master.cosim import Result  # noqa: E402
 
 HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi", "fmpy-container",
          "fmpy-ssp")
+#: How each host steps; the scenario is loaded with it, so that the blocks' timing parameters
+#: (master/timing.py) are derived for that stepping (None: the scenario's own Gauss-Seidel order)
+HOST_ALGORITHM = {"libcosim": "jacobi", "ecos": "jacobi", "ecos-proxy": "jacobi",
+                  "container": None, "container-jacobi": "jacobi", "fmpy-container": "jacobi",
+                  "fmpy-ssp": "jacobi"}
 
 
 # -- the environment a non-Python host process needs -------------------------------------------
 
 def libpython() -> Path:
-    """The shared libpython of this interpreter (the one a pythonfmu FMU must be given in a
-    process that is not Python: pythonfmu's binary leaves the Py* symbols unresolved)."""
+    """The shared libpython of this interpreter: the one the FMUs built by it record
+    (``resources/libpython.txt``) and load themselves in a host process that is not Python
+    (their front library, fmu_front/fmu_front.c; no LD_PRELOAD needed)."""
     names = [sysconfig.get_config_var(v) for v in ("INSTSONAME", "LDLIBRARY")]
     dirs = [sysconfig.get_config_var(v) for v in ("LIBDIR", "LIBPL")]
     dirs += [str(Path(sys.base_prefix) / "lib")]
@@ -77,12 +83,11 @@ def libpython() -> Path:
 
 
 def host_env(base: Optional[Dict[str, str]] = None, pythonpath: List[str] = ()) -> Dict[str, str]:
-    """Environment for a non-Python host process that loads pythonfmu FMUs: libpython in
-    LD_PRELOAD, extra folders in PYTHONPATH (only needed when an FMU script imports packages
-    that it does not bundle in its resources; this project's FMUs bundle all they import)."""
+    """Environment for a non-Python host process that loads pythonfmu FMUs: extra folders in
+    PYTHONPATH, only needed when an FMU script imports packages that it does not bundle in its
+    resources (this project's FMUs bundle all they import).  No libpython preload: the FMUs'
+    front library loads the libpython they were built with."""
     env = dict(os.environ if base is None else base)
-    pre = [str(libpython())] + [p for p in env.get("LD_PRELOAD", "").split(":") if p]
-    env["LD_PRELOAD"] = ":".join(dict.fromkeys(pre))
     if pythonpath:
         env["PYTHONPATH"] = os.pathsep.join([*map(str, pythonpath),
                                              *filter(None, [env.get("PYTHONPATH")])])
@@ -93,6 +98,8 @@ def host_env(base: Optional[Dict[str, str]] = None, pythonpath: List[str] = ()) 
 
 def load(path: Path, stop: Optional[float] = None, algorithm: Optional[str] = None
          ) -> scenario.Scenario:
+    """The scenario, with the experiment's stop and the stepping the host uses (so that the
+    timing parameters are derived for it)."""
     data = json.loads(Path(path).read_text())
     if stop is not None:
         data["experiment"]["stop"] = stop
@@ -140,7 +147,7 @@ def run_libcosim(sc: scenario.Scenario) -> Result:
         if index[name] < 0:
             raise RuntimeError(f"libcosim could not add {name}: {_libcosim_error()}")
     for name, comp in sc.components.items():
-        for var, value in comp.parameters.items():
+        for var, value in comp.start_values().items():
             v = _typed(sc, name, var, value)
             set_initial = ex.integer_initial_value if isinstance(v, int) else ex.real_initial_value
             if not set_initial(index[name], _vr(sc, name, var), v):
@@ -190,7 +197,8 @@ def _proxyfmu_workdir() -> Path:
     """ecos starts ``./proxyfmu`` from the current folder (or next to the executable, i.e. the
     Python interpreter): a temporary folder with an executable copy of the one ecospy ships
     (its wheel installs the binaries without the execute bit)."""
-    import ecospy
+    from interop.native_deps import import_ecospy
+    ecospy = import_ecospy()  # (libtbb.so.12 from the tbb wheel first)
 
     src = Path(ecospy.__file__).parent / "binaries" / "proxyfmu"
     work = Path(tempfile.mkdtemp(prefix="gptc_ecos_"))
@@ -200,13 +208,13 @@ def _proxyfmu_workdir() -> Path:
 
 
 def run_ecos(sc: scenario.Scenario, proxy: bool = False) -> Result:
+    from interop.native_deps import preload_tbb
+    preload_tbb()  # libecosc.so needs libtbb.so.12: the tbb wheel's (see native_deps)
     from ecospy import EcosLib, EcosSimulation, EcosSimulationStructure
 
     EcosLib.set_log_level("debug" if os.environ.get("GPTC_HOST_DEBUG") else "warn")
     cwd, work = os.getcwd(), None
-    if proxy:
-        if not os.environ.get("GPTC_HOST_NO_PRELOAD"):  # (set only to show that it is needed)
-            os.environ.update(host_env())  # inherited by the proxyfmu processes ecos starts
+    if proxy:  # the proxyfmu processes load our FMUs as they are (no libpython preload)
         work = _proxyfmu_workdir()
         os.chdir(work)
     try:
@@ -216,7 +224,7 @@ def run_ecos(sc: scenario.Scenario, proxy: bool = False) -> Result:
             uri = f"proxyfmu://localhost?file={comp.fmu}" if proxy else str(comp.fmu)
             ss.add_model(name, uri)
             params.update({f"{name}::{var}": _typed(sc, name, var, value)
-                           for var, value in comp.parameters.items()})
+                           for var, value in comp.start_values().items()})
         if params:
             ss.add_parameter_set("scenario", params)
         for c1, v1, c2, v2 in sc.connections:
@@ -259,7 +267,7 @@ def container_description(sc: scenario.Scenario, sequential: bool = True) -> dic
         "link": [[files[c1], v1, files[c2], v2] for c1, v1, c2, v2 in sc.connections],
         "output": [[files[c], v, f"{c}.{v}"] for c, v in sc.record],
         "start": [[files[name], var, value] for name, comp in sc.components.items()
-                  for var, value in comp.parameters.items()],
+                  for var, value in comp.start_values().items()],
     }
 
 
@@ -328,7 +336,7 @@ def fmpy_container_configuration(sc: scenario.Scenario):
                    for c1, v1, c2, v2 in sc.connections]
     mappings = {}
     for name, comp in sc.components.items():
-        for var, value in comp.parameters.items():
+        for var, value in comp.start_values().items():
             mv = ModelVariable(name=f"{name}.{var}", type=variables[name][var].type,
                                causality="parameter", variability="fixed", initial="exact",
                                start=ssp._text(_typed(sc, name, var, value)))
@@ -380,9 +388,10 @@ def _temp_in(folder: str):
 
 
 def run_fmpy_container(sc: scenario.Scenario) -> Result:
-    """Debug logging stays off: with it on, the first message a nested pythonfmu FMU logs crashes
-    the process (SIGSEGV: the logger callback the container hands to the nested FMU jumps to
-    address 0x2; seen with gdb when the controller logs its EnvelopeViolation)."""
+    """Debug logging stays off (a nested FMU's messages then do not reach the host; before the
+    FMUs' front library kept its own copy of the callbacks, the first message a nested pythonfmu
+    FMU logged with logging on crashed the process: pythonfmu kept a pointer to the callback
+    struct the container passed, and called through it after it was gone)."""
     from fmpy import simulate_fmu
     from fmpy.fmi1 import FMICallException
 
@@ -535,7 +544,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     parser.add_argument("--output", type=Path, help="result CSV (default: <scenario>_<host>.csv)")
     args = parser.parse_args(argv)
     try:
-        sc = load(args.scenario, stop=args.stop)
+        sc = load(args.scenario, stop=args.stop, algorithm=HOST_ALGORITHM[args.host])
     except scenario.ScenarioError as exc:
         for line in exc.problems:
             print(f"error: {args.scenario}: {line}", file=sys.stderr)

@@ -121,7 +121,7 @@ class _Instance:
 
     def set_start_values(self):
         by_type: Dict[str, List] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
-        for name, value in self.comp.parameters.items():
+        for name, value in self.comp.start_values().items():
             v = self.comp.variables[name]
             by_type["Integer" if v.type == "Enumeration" else v.type].append(
                 (v.valueReference, value))
@@ -224,6 +224,8 @@ def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = N
     ``gptc.fmi``, level INFO)."""
     instances: Dict[str, _Instance] = {}
     ok = False
+    for note in scenario.notes:
+        log.warning("[WARNING] master: %s", note)
     try:
         for name, comp in scenario.components.items():
             try:

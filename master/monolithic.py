@@ -1,14 +1,20 @@
 """The monolithic references: the same core code (gptc) in one Python loop, no FMI, with the
-sampling semantics of the Gauss-Seidel master (see :mod:`master.cosim`).
+sampling semantics of the master (see :mod:`master.cosim`), Gauss-Seidel or Jacobi.
 
-Sec. 4.1 chain (order observer, controller, plant):
+Sec. 4.1 chain, Gauss-Seidel order observer, controller, plant:
 
     d_hat_k = observer.update(x_n(t_k), F, u_(k-1), h)
     u_k     = controller.control(t_k, x(t_k), x1d derivatives, F, d_hat_k)
     x(t_(k+1)) = plant.step(t_k, h, u_k / b)
 
-Sec. 4.2 aircraft (order observers, controllers, linearisation, plant): the same per channel, then
-delta_c = B^-1 (w - F) and the plant step with delta_c held.
+Jacobi: every block reads the outputs of t_k, so the controller uses d_hat_(k-1) and the plant
+integrates u_cmd_(k-1); the observer pairs the increment of x_n with the u it read u_delay steps
+earlier, and the controller evaluates its law on the state predicted delay_steps steps ahead
+(:mod:`gptc.timing`, with the values the scenario's timing gives, 0 for Gauss-Seidel).
+
+Sec. 4.2 aircraft (Gauss-Seidel order observers, controllers, linearisation, plant): the same
+per channel, then delta_c = B^-1 (w - F) and the plant step with delta_c held; under Jacobi the
+linearisation reads the controllers' previous w and the plant its previous delta_c.
 
 Row 0 holds the initial outputs, row k + 1 the outputs after the step to t_(k+1), exactly as the
 master records them.  Parameter values come from the scenario, defaults from the FMUs'
@@ -29,8 +35,9 @@ from gptc.chain import ChainPlant
 from gptc.disturbance import Disturbance
 from gptc.laws import PTLaw
 from gptc.linearization import FeedbackLinearization
-from gptc.observer import PTObserver
+from gptc.observer import OBSERVER_LAW_NAMES, PTObserver
 from gptc.performance import PerformanceFunction
+from gptc.timing import DelayCompensator, InputDelay
 
 from .cosim import Result
 from .scenario import Scenario
@@ -44,12 +51,13 @@ def _values(sc: Scenario, name: str) -> Dict[str, object]:
     values = {v.name: v.start for v in comp.variables.values() if v.start is not None}
     values = {k: (int(v) if comp.variables[k].type == "Integer" else float(v))
               for k, v in values.items()}
-    values.update(comp.parameters)
+    values.update(comp.start_values())
     return values
 
 
 def _observer(v) -> PTObserver:
-    return PTObserver(PTLaw(v["alpha1"], v["T1"], v["p1"], v["q1"], v["mu1"], N=1), v["beta"],
+    return PTObserver(PTLaw(v["alpha1"], v["T1"], v["p1"], v["q1"], v["mu1"], N=1,
+                            names=OBSERVER_LAW_NAMES), v["beta"],
                       e_hat0=v["e_hat0"])
 
 
@@ -63,11 +71,46 @@ def _reference(v):
     return [v["x1d"]] + [v[f"x1d_d{k}"] for k in range(1, v["n"] + 1)]
 
 
-def _check(sc: Scenario, expected, order) -> None:
-    if set(sc.connections) != expected or sc.algorithm != "gauss-seidel" \
-            or list(sc.components) != order:
+def _check(sc: Scenario, expected, order) -> bool:
+    """Whether the scenario steps Jacobi; ValueError unless it is the loop covered here."""
+    if set(sc.connections) != expected or (sc.algorithm == "gauss-seidel"
+                                           and list(sc.components) != order):
         raise ValueError("the scenario is not the loop this monolithic reference covers "
-                         f"(connections, Gauss-Seidel order {', '.join(order)})")
+                         f"(connections, Gauss-Seidel order {', '.join(order)}, or Jacobi)")
+    return sc.algorithm == "jacobi"
+
+
+class _Controller:
+    """A chain controller with its delay compensation and unit scaling, as the FMU adapter
+    (gptc_fmi.chain_controller) wires them."""
+
+    def __init__(self, v):
+        self.law, self.ref, self.k, self.b, self.F = _controller(v), _reference(v), \
+            v["unit_scale"], v["b"], v["F"]
+        self.n, self.delay = v["n"], DelayCompensator(v["delay_steps"], initial=v["u"])
+
+    def __call__(self, t, states, d_hat, h):
+        x, ref = [self.k * s for s in states[:self.n]], [self.k * r for r in self.ref]
+        m = self.delay.m
+        x_acts, ref_acts = self.delay.predict(x, ref, self.F, d_hat, h)
+        r = self.law.control(t + m * h, x_acts, ref_acts, self.F, d_hat)
+        self.delay.push(r.u)
+        delta1, rho = (x[0] - ref[0], self.law.envelope(t)) if m else (r.delta1, r.rho)
+        return {"u": r.u, "u_cmd": r.u / (self.b * self.k), "delta1": delta1, "rho": rho,
+                "e1": r.errors[0]}
+
+
+class _Observer:
+    """The observer with its input delay and unit scaling, as the FMU adapter wires them."""
+
+    def __init__(self, v):
+        self.model, self.acted, self.k, self.F = _observer(v), InputDelay(v["u_delay"]), \
+            v["unit_scale"], v["F"]
+
+    def __call__(self, x_n, u, h):
+        F, u = self.acted((self.F, u))
+        d_hat = self.model.update(self.k * x_n, F, u, h)
+        return {"d_hat": d_hat, "e_tilde": self.model.e_tilde}
 
 
 def _record(sc: Scenario, out) -> list:
@@ -82,15 +125,14 @@ def run_chain_loop(sc: Scenario) -> Result:
     n = _values(sc, "plant")["n"]
     expected = CHAIN_LOOP | {("plant", f"x{i}", "controller", f"x{i}") for i in range(1, n + 1)} \
         | {("plant", f"x{n}", "observer", "x_n")}
-    _check(sc, expected, ["observer", "controller", "plant"])
+    jacobi = _check(sc, expected, ["observer", "controller", "plant"])
     P, Ob, C = (_values(sc, c) for c in ("plant", "observer", "controller"))
 
     if P["du_eq"] or any(P[f"kick_x{i}"] for i in range(1, 6)):
         raise ValueError("the monolithic reference has no unmatched disturbance or state kick")
     dist = Disturbance(**{k[2:]: P[k] for k in P if k.startswith("d_")})
     plant = ChainPlant(n, P["b"], [P[f"x{i}_0"] for i in range(1, n + 1)], dist, P["substeps"])
-    observer, controller, ref = _observer(Ob), _controller(C), _reference(C)
-    nc = C["n"]
+    observer, controller = _Observer(Ob), _Controller(C)
 
     out = {("observer", k): Ob[k] for k in ("d_hat", "e_tilde")}
     out.update({("controller", k): C[k] for k in ("u", "u_cmd", "delta1", "rho", "e1")})
@@ -106,16 +148,13 @@ def run_chain_loop(sc: Scenario) -> Result:
     data[0] = [sc.start] + _record(sc, out)
     for k in range(sc.n_steps):
         t = sc.start + k * h
-        out[("observer", "d_hat")] = observer.update(Ob["unit_scale"] * plant.x[n - 1], Ob["F"],
-                                                     out[("controller", "u")], h)
-        out[("observer", "e_tilde")] = observer.e_tilde
-        kc = C["unit_scale"]
-        r = controller.control(t, [kc * v for v in plant.x[:nc]], [kc * v for v in ref], C["F"],
-                               out[("observer", "d_hat")])
-        out.update({("controller", "u"): r.u, ("controller", "u_cmd"): r.u / (C["b"] * kc),
-                    ("controller", "delta1"): r.delta1, ("controller", "rho"): r.rho,
-                    ("controller", "e1"): r.errors[0]})
-        plant.step(t, h, out[("controller", "u_cmd")])
+        d_hat_before, u_cmd_before = out[("observer", "d_hat")], out[("controller", "u_cmd")]
+        out.update({("observer", key): v for key, v in
+                    observer(plant.x[n - 1], out[("controller", "u")], h).items()})
+        d_hat = d_hat_before if jacobi else out[("observer", "d_hat")]
+        out.update({("controller", key): v for key, v in
+                    controller(t, plant.x, d_hat, h).items()})
+        plant.step(t, h, u_cmd_before if jacobi else out[("controller", "u_cmd")])
         plant_outputs(t + h)
         data[k + 1] = [t + h] + _record(sc, out)
     return Result(["time"] + [f"{c}.{v}" for c, v in sc.record], data)
@@ -134,8 +173,8 @@ def run_aircraft_loop(sc: Scenario) -> Result:
         expected |= {("plant", ch, c, "x1"), ("plant", f"{ch}_d1", c, "x2"),
                      ("plant", f"{ch}_d2", c, "x3"), ("plant", f"{ch}_d2", o, "x_n"),
                      (c, "u", o, "u"), (o, "d_hat", c, "d_hat"), (c, "u_cmd", "fl", f"w_{ch}")}
-    _check(sc, expected, [f"obs_{ch}" for ch in CHANNELS] + [f"ctl_{ch}" for ch in CHANNELS]
-           + ["fl", "plant"])
+    jacobi = _check(sc, expected, [f"obs_{ch}" for ch in CHANNELS]
+                    + [f"ctl_{ch}" for ch in CHANNELS] + ["fl", "plant"])
     P, FL = _values(sc, "plant"), _values(sc, "fl")
     Ob = {ch: _values(sc, f"obs_{ch}") for ch in CHANNELS}
     C = {ch: _values(sc, f"ctl_{ch}") for ch in CHANNELS}
@@ -148,9 +187,8 @@ def run_aircraft_loop(sc: Scenario) -> Result:
     if P["delta_max"] or P["delta_rate_max"] or any(P[k] for k in P if k.startswith("kick_")
                                                      and k != "kick_time"):
         raise ValueError("the monolithic reference has no servo limits or state kicks")
-    observers = {ch: _observer(Ob[ch]) for ch in CHANNELS}
-    controllers = {ch: _controller(C[ch]) for ch in CHANNELS}
-    refs = {ch: _reference(C[ch]) for ch in CHANNELS}
+    observers = {ch: _Observer(Ob[ch]) for ch in CHANNELS}
+    controllers = {ch: _Controller(C[ch]) for ch in CHANNELS}
     x = [P[f"{s}_0"] for s in _STATE]
     applied = [0.0, 0.0, 0.0]
 
@@ -178,26 +216,22 @@ def run_aircraft_loop(sc: Scenario) -> Result:
     data[0] = [sc.start] + _record(sc, out)
     for k in range(sc.n_steps):
         t = sc.start + k * h
-        w = []
+        before = dict(out)  # the outputs at t_k (what every block reads under Jacobi)
         for ch in CHANNELS:
-            ko, kc = Ob[ch]["unit_scale"], C[ch]["unit_scale"]
-            d_hat = observers[ch].update(ko * out[("plant", f"{ch}_d2")], Ob[ch]["F"],
-                                         out[(f"ctl_{ch}", "u")], h)
-            out[(f"obs_{ch}", "d_hat")] = d_hat
-            states = [kc * out[("plant", s)] for s in (ch, f"{ch}_d1", f"{ch}_d2")]
-            r = controllers[ch].control(t, states, [kc * v for v in refs[ch]], C[ch]["F"], d_hat)
-            u_cmd = r.u / (C[ch]["b"] * kc)
-            out.update({(f"ctl_{ch}", "u"): r.u, (f"ctl_{ch}", "u_cmd"): u_cmd,
-                        (f"ctl_{ch}", "delta1"): r.delta1, (f"ctl_{ch}", "rho"): r.rho,
-                        (f"ctl_{ch}", "e1"): r.errors[0]})
-            w.append(u_cmd)
+            out.update({(f"obs_{ch}", key): v for key, v in observers[ch](
+                out[("plant", f"{ch}_d2")], out[(f"ctl_{ch}", "u")], h).items()})
+            d_hat = (before if jacobi else out)[(f"obs_{ch}", "d_hat")]
+            states = [out[("plant", s)] for s in (ch, f"{ch}_d1", f"{ch}_d2")]
+            out.update({(f"ctl_{ch}", key): v
+                        for key, v in controllers[ch](t, states, d_hat, h).items()})
+        w = [(before if jacobi else out)[(f"ctl_{ch}", "u_cmd")] for ch in CHANNELS]
         measured = [out[("plant", s)] for s in _STATE]
         dc, F = fl.delta_c(measured, w)
+        applied = [before[("fl", f"{s}_c")] for s in ("dx", "dy", "dz")] if jacobi else dc
         for s, v in zip(("dx", "dy", "dz"), dc):
             out[("fl", f"{s}_c")] = v
         for ch, v in zip(CHANNELS, F):
             out[("fl", f"F_{ch}")] = v
-        applied = dc
         x = aircraft.step(t, h, x, applied, P["substeps"])
         plant_outputs(t + h)
         data[k + 1] = [t + h] + _record(sc, out)

@@ -110,12 +110,17 @@ def plot_aircraft_loop(result: Result, path: str | Path, envelope: Optional[Perf
     return _save(fig, path, title)
 
 
-def lumped_disturbance(result: Result, channel: str, unit_scale: float = 180.0 / np.pi):
+def lumped_disturbance(result: Result, channel: str, unit_scale: float = 180.0 / np.pi,
+                       lag: int = 0):
     """The true lumped disturbance of a channel, in chain units, from the plant's truth outputs:
     d = sigma''' - w, with sigma''' the plant's third derivative under the held command and w the
-    demanded sigma''' (the controller's u_cmd) over the same step (eqs. 7-8)."""
-    return unit_scale * (result.column(f"plant.{channel}_d3")
-                         - result.column(f"ctl_{channel}.u_cmd"))
+    demanded sigma''' (the controller's u_cmd) that acted over the same step (eqs. 7-8): the
+    u_cmd of the same row, or of ``lag`` rows earlier when it reached the plant later (the
+    controller's ``delay_steps`` under Jacobi; the first rows then use the first u_cmd)."""
+    w = result.column(f"ctl_{channel}.u_cmd")
+    if lag:
+        w = np.concatenate([np.full(lag, w[0]), w[:-lag]])
+    return unit_scale * (result.column(f"plant.{channel}_d3") - w)
 
 
 def plot_comparison(runs: dict, controllers: list, path: str | Path, title: str = "") -> Path:

@@ -17,6 +17,8 @@ validation, and :class:`ScenarioError` carries them all.  Checked beyond the sch
   Integer: a 32-bit integer; Boolean; String), inside a declared min/max;
 - connections go from a Real output to a Real input, one writer per input;
 - ``order`` names every component exactly once, ``record`` names Real variables;
+- timing parameters a block declares (master/timing.py) get the value the stepping and the
+  connections imply, unless the scenario sets them (then a differing value is noted);
 - the experiment is finite, stop > start, the step divides stop - start into a whole number of
   steps (to a relative 1e-9: the master never shortens or stretches the last step), is at least
   :data:`MIN_STEP_ULPS` times the spacing of doubles at the largest time, and the result array
@@ -37,6 +39,8 @@ from xml.etree import ElementTree
 import jsonschema
 from fmpy import platform as FMI_PLATFORM
 from fmpy import read_model_description, sharedLibraryExtension
+
+from . import timing
 
 SCHEMA_PATH = Path(__file__).with_name("scenario.schema.json")
 
@@ -62,13 +66,19 @@ class ScenarioError(Exception):
 class Component:
     name: str
     fmu: Path
-    parameters: Dict[str, object]
+    parameters: Dict[str, object]                 # start values the scenario sets
     model_description: object = None
     variables: Dict[str, object] = field(default_factory=dict)
+    timing_rules: List[timing.Rule] = field(default_factory=list)
+    derived: Dict[str, int] = field(default_factory=dict)  # timing parameters the master sets
+
+    def start_values(self) -> Dict[str, object]:
+        """Every start value the master sets: the derived timing parameters and the scenario's."""
+        return {**self.derived, **self.parameters}
 
     def start(self, name: str) -> object:
-        """The start value the scenario gives the variable, else the FMU's."""
-        return self.parameters.get(name, self.variables[name].start)
+        """The start value the master sets for the variable, else the FMU's."""
+        return self.start_values().get(name, self.variables[name].start)
 
 
 @dataclass
@@ -83,6 +93,7 @@ class Scenario:
     algorithm: str
     record: List[Tuple[str, str]]
     description: str = ""
+    notes: List[str] = field(default_factory=list)  # warnings the run should print
 
 
 def _short(value: object, limit: int = 80) -> str:
@@ -233,6 +244,8 @@ def _read_fmu(comp: Component, ref: str) -> Optional[str]:
         if version != "2.0":
             return f"{ref!r} is an FMI {version} FMU, the master runs FMI 2.0 only"
         md = read_model_description(str(fmu), validate=False)
+        with zipfile.ZipFile(fmu) as zf, zf.open("modelDescription.xml") as f:
+            comp.timing_rules = timing.read_rules(f)
     except Exception as exc:  # fmpy, zipfile and lxml raise several types for broken archives
         return f"cannot read the modelDescription.xml of {ref!r}: {type(exc).__name__}: {exc}"
     if md.coSimulation is None:
@@ -343,6 +356,9 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None) -
         record = [(name, v.name) for name in order for v in components[name].variables.values()
                   if v.causality == "output" and v.type == "Real"]
 
+    algorithm = data.get("algorithm", "gauss-seidel")
+    notes = [] if problems else _timing(components, order, connections, algorithm, problems)
+
     size = (n_steps + 1) * (1 + len(record)) * 8
     if n_steps and size > MAX_RESULT_BYTES:
         problems.append(f"experiment: {n_steps} steps (stop - start = {stop - start!r}, step "
@@ -355,8 +371,35 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None) -
 
     return Scenario(path=path, components={n: components[n] for n in order},
                     connections=connections, start=start, stop=stop, step=step,
-                    n_steps=n_steps, algorithm=data.get("algorithm", "gauss-seidel"),
-                    record=record, description=data.get("description", ""))
+                    n_steps=n_steps, algorithm=algorithm, record=record,
+                    description=data.get("description", ""), notes=notes)
+
+
+def _timing(components: Dict[str, Component], order: List[str], connections, algorithm: str,
+            problems: List[str]) -> List[str]:
+    """Set each component's derived timing parameters; the notes where the scenario's own value
+    differs from the derived one."""
+    rules = {}
+    for name, comp in components.items():
+        for rule in comp.timing_rules:
+            v = comp.variables.get(rule.parameter)
+            if v is None or v.type != "Integer" or v.causality != "parameter":
+                problems.append(f"components.{name}.fmu: its timing rule names "
+                                f"{rule.parameter!r}, not an Integer parameter of the FMU")
+            else:
+                rules.setdefault(name, []).append(rule)
+    values, trouble = timing.derive(rules, order, connections, algorithm)
+    problems.extend(f"order: {line}" for line in trouble)
+    notes = []
+    for (name, param), value in values.items():
+        comp = components[name]
+        given = comp.parameters.get(param)
+        if given is None:
+            comp.derived[param] = value
+        elif given != value:
+            notes.append(f"components.{name}.parameters.{param} = {given} is kept, but the "
+                         f"{algorithm} stepping of these connections implies {value}")
+    return notes
 
 
 def _as_float(value: object) -> float:

@@ -1,6 +1,7 @@
 """Monte-Carlo and parameter sweeps of a scenario on Dask:
 
     python master/sweep.py SWEEP.json [--scheduler ADDRESS] [--workers N] [--out DIR]
+                           [--worker-timeout S]
     python master/sweep.py SWEEP.json --rerun-failed DIR/table.csv [--out DIR]
 
 SWEEP.json names a base scenario (relative to the sweep file) and grids or distributions over
@@ -24,12 +25,18 @@ worker process, and why it is written as it is), master.sweep_table (table, re-r
 plot); this module drives the cluster.  The scheduler allows no retry of a task whose worker
 died and at most one case per worker thread is in flight, so a worker that dies in a case makes
 that case (only) a failed row; the results are written before the cluster is closed.
+
+``--worker-timeout S`` (default WORKER_TIMEOUT, 60 s) bounds every wait on the cluster: the
+connection to a scheduler, the first worker of --scheduler to join, the closing of the cluster.
+A wait ends as soon as what it waits for is there, so a large value costs nothing on a fast
+machine; raise it on a loaded or slow one (the tests use 600 s).
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import math
 import os
 import shutil
 import sys
@@ -48,7 +55,10 @@ from master.sweep_table import (_partial_writer, load_rerun, read_table,  # noqa
                                 write_outputs)
 from master.sweep_worker import _one_line, _worker_check, run_case  # noqa: E402
 
-def preflight(client, sweep: Sweep, wait: float = 30.0) -> List[str]:
+WORKER_TIMEOUT = 60.0  # s, default of --worker-timeout: waits for the cluster (see above)
+
+
+def preflight(client, sweep: Sweep, wait: float = WORKER_TIMEOUT) -> List[str]:
     """Problems of an existing cluster for this sweep (no worker, cannot import the project,
     FMU paths not visible), one line each naming the worker."""
     try:
@@ -71,9 +81,11 @@ def payload_of(sweep: Sweep, case: int, values: Dict[str, object]) -> dict:
 
 
 @contextmanager
-def local_cluster(n_workers: int):
+def local_cluster(n_workers: int, timeout: float = WORKER_TIMEOUT):
     """A LocalCluster of n single-threaded worker processes that allows no retry of a task
-    whose worker died; its scratch folder (dask's and the extracted FMUs) goes at the end."""
+    whose worker died; its scratch folder (dask's and the extracted FMUs) goes at the end.
+    `timeout` (s) bounds the client's connection and the closing (the workers' start is not
+    bounded: LocalCluster returns once every worker process has joined)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -85,20 +97,20 @@ def local_cluster(n_workers: int):
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                    dashboard_address=":0", silence_logs=logging.ERROR,
                                    local_directory=scratch, env={"GPTC_SWEEP_TMP": scratch})
-        client = Client(cluster)
+        client = Client(cluster, timeout=f"{timeout}s")
         yield client
     finally:
-        _close(client, cluster)
+        _close(client, cluster, timeout)
         shutil.rmtree(scratch, ignore_errors=True)
 
 
-def _close(client, cluster) -> None:
+def _close(client, cluster, timeout: float = WORKER_TIMEOUT) -> None:
     """Close quietly: the results are written already, a worker dying at exit changes nothing."""
     for obj in (client, cluster):
         if obj is None:
             continue
         try:
-            obj.close(timeout=20)
+            obj.close(timeout=timeout)
         except Exception as exc:  # pragma: no cover - depends on how a worker ended
             print(f"warning: closing the cluster: {type(exc).__name__}: {exc}", file=sys.stderr)
 
@@ -204,10 +216,10 @@ def _failed_row(payload: dict, message: str) -> dict:
 
 def run_sweep(sweep: Sweep, out: Path, client=None, n_workers: Optional[int] = None,
               task: Optional[Callable[[dict], dict]] = None, rerun_table: Optional[Path] = None,
-              progress: bool = True) -> List[dict]:
+              progress: bool = True, worker_timeout: float = WORKER_TIMEOUT) -> List[dict]:
     """Run the sweep (or, with rerun_table, its failed and missing cases) and write the table,
     the summary and the plot into OUT.  Uses `client` if given, else a LocalCluster of
-    n_workers processes (default: one per core)."""
+    n_workers processes (default: one per core) with `worker_timeout`."""
     cases = sweep.cases()
     keep, todo, attempts = [], list(range(len(cases))), {}
     if rerun_table is not None:
@@ -233,7 +245,7 @@ def run_sweep(sweep: Sweep, out: Path, client=None, n_workers: Optional[int] = N
             if client is not None:
                 execute(client, payloads, task, on_row, bar)
             else:
-                with local_cluster(n_workers or os.cpu_count() or 1) as own:
+                with local_cluster(n_workers or os.cpu_count() or 1, worker_timeout) as own:
                     execute(own, payloads, task, on_row, bar)
     except KeyboardInterrupt:
         interrupted = True
@@ -262,6 +274,10 @@ def main(argv=None) -> int:
                         help="run the failed and missing cases of TABLE again, write the merged "
                         "table")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--worker-timeout", type=float, default=WORKER_TIMEOUT, metavar="S",
+                        help="seconds to wait for the cluster: the connection to the scheduler, "
+                        "its first worker, the closing (default %(default)g; raise it on a "
+                        "loaded machine)")
     args = parser.parse_args(argv)
 
     def fail(problems, code=2):
@@ -273,6 +289,9 @@ def main(argv=None) -> int:
         return fail([f"--workers: expected a positive integer, got {args.workers}"])
     if args.workers is not None and args.scheduler:
         return fail(["--workers: applies to the local cluster, not with --scheduler"])
+    if not (args.worker_timeout > 0 and math.isfinite(args.worker_timeout)):
+        return fail([f"--worker-timeout: expected a positive number of seconds, got "
+                     f"{args.worker_timeout:g}"])
     try:
         sw = load_sweep(args.sweep)
     except SweepError as exc:
@@ -284,18 +303,19 @@ def main(argv=None) -> int:
         try:
             from distributed import Client
 
-            client = Client(args.scheduler, timeout="20s")
+            client = Client(args.scheduler, timeout=f"{args.worker_timeout}s")
         except Exception as exc:
             return fail([f"--scheduler: cannot connect to {args.scheduler}: "
                          f"{type(exc).__name__}: {exc}"], code=1)
     if client is not None:
-        problems = preflight(client, sw)
+        problems = preflight(client, sw, wait=args.worker_timeout)
         if problems:
-            _close(client, None)
+            _close(client, None, args.worker_timeout)
             return fail(problems[:10], code=1)
     try:
         rows = run_sweep(sw, out, client=client, n_workers=args.workers,
-                         rerun_table=args.rerun_failed, progress=not args.no_progress)
+                         rerun_table=args.rerun_failed, progress=not args.no_progress,
+                         worker_timeout=args.worker_timeout)
     except SweepError as exc:
         return fail(exc.problems)
     except KeyboardInterrupt as exc:
@@ -303,7 +323,7 @@ def main(argv=None) -> int:
         return 130
     finally:
         if client is not None:
-            _close(client, None)
+            _close(client, None, args.worker_timeout)
     print((out / "summary.md").read_text(), end="")
     print(f"wrote {out / 'table.csv'}, {out / 'summary.md'}, {out / 'summary.json'}, "
           f"{out / 'settling.png'}" + (f", {out / 'table.parquet'}"

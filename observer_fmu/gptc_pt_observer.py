@@ -1,18 +1,23 @@
 """FMU PTObserver: the predefined-time disturbance observer of Sec. 3.1 (eqs. 9-15).
 
 A thin pythonfmu adapter over :class:`gptc.observer.PTObserver`.  At each step it reads the
-sample x_n(t_k) and the F and u that were held over the elapsed step, and outputs d_hat_k
-(held over the next step).
+sample x_n(t_k) and F, u, and outputs d_hat_k (held over the next step).  The F and u it pairs
+with the elapsed step are the ones read ``u_delay`` steps earlier (:class:`gptc.timing.InputDelay`):
+0 when they reach it in the step they acted over (the Gauss-Seidel order observer, controller,
+plant), 1 under a Jacobi master (the default: most third-party hosts step Jacobi), more with
+blocks between the controller and the plant.  The master derives it from its stepping.
 """
 
 from pythonfmu import DefaultExperiment
 
 from gptc.laws import PTLaw
-from gptc.observer import PTObserver as ObserverModel
+from gptc.observer import OBSERVER_LAW_NAMES, PTObserver as ObserverModel
+from gptc.timing import InputDelay
 from gptc_fmi.slave import GptcSlave
 
 
 class PTObserver(GptcSlave):
+    timing = ({"kind": "input", "parameter": "u_delay", "input": "u", "sample": "x_n"},)
     description = "Predefined-time nonsingular sliding-mode disturbance observer (Sec. 3.1, eqs. 9-15)"
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=2.0, step_size=1e-3)
 
@@ -28,28 +33,37 @@ class PTObserver(GptcSlave):
                        "initial e_hat (eq. 11): the first estimates are off by beta*e_hat0")
         self.parameter("unit_scale", 1.0, "1",
                        "chain units per plant unit of x_n (180/pi: x_n in rad/s2, chain in deg)")
+        self.int_parameter("u_delay", 1,
+                           "steps between reading F, u and the step they act over (0: Gauss-"
+                           "Seidel order observer, controller, plant; 1: Jacobi master)")
         self.input("x_n", 0.0, "1/s2", "measured highest chain state x_n, in plant units")
-        self.input("F", 0.0, "1/s3", "known dynamics F1 held over the elapsed step")
-        self.input("u", 0.0, "1/s3", "chain input u1 held over the elapsed step")
+        self.input("F", 0.0, "1/s3", "known dynamics F1 (acting u_delay steps after it is read)")
+        self.input("u", 0.0, "1/s3", "chain input u1 (acting u_delay steps after it is read)")
         self.output("d_hat", 0.0, "1/s3", "disturbance estimate d_hat (eq. 10)")
         self.output("e_tilde", 0.0, "1/s2", "observer error e_tilde = e - e_hat (eq. 12)")
         self.model = None
 
     def initialize(self):
-        law = PTLaw(self.alpha1, self.T1, self.p1, self.q1, self.mu1, N=1)
+        law = PTLaw(self.alpha1, self.T1, self.p1, self.q1, self.mu1, N=1,
+                    names=OBSERVER_LAW_NAMES)
         if not self.unit_scale > 0.0:
             raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
         self.model = ObserverModel(law, self.beta, e_hat0=self.e_hat0)
+        self.acted = InputDelay(self.u_delay)
 
     def internal_state(self):
         m = self.model
-        return {k: getattr(m, k) for k in ("started", "xhat", "e", "e_tilde", "d_hat")}
+        state = {k: getattr(m, k) for k in ("started", "xhat", "e", "e_tilde", "d_hat")}
+        return {**state, "acted": self.acted.state()}
 
     def restore_internal(self, state):
+        state = dict(state)
+        self.acted.restore(state.pop("acted"))
         for k, v in state.items():
             setattr(self.model, k, v)
 
     def step(self, current_time, step_size):
         self.finite_inputs("x_n", "F", "u")
-        self.d_hat = self.model.update(self.unit_scale * self.x_n, self.F, self.u, step_size)
+        F, u = self.acted((self.F, self.u))
+        self.d_hat = self.model.update(self.unit_scale * self.x_n, F, u, step_size)
         self.e_tilde = self.model.e_tilde

@@ -106,47 +106,67 @@ def test_near_90_deg_sideslip_stops_the_cosimulation(built_fmus):
         cosim.simulate(sc)
 
 
-@pytest.fixture(scope="module")
-def run(built_fmus):
-    return cosim_run("sec42_aircraft")
+@pytest.fixture(scope="module", params=["gauss-seidel", "jacobi"])
+def run(request, built_fmus):
+    return request.param, cosim_run("sec42_aircraft", algorithm=request.param)
 
 
 def test_cosimulation_equals_monolithic_reference(run):
-    mono = monolithic.run_aircraft_loop(load("sec42_aircraft"))
-    assert mono.names == run.names
-    assert np.max(np.abs(mono.data - run.data)) <= 1e-9
+    algorithm, r = run
+    mono = monolithic.run_aircraft_loop(load("sec42_aircraft", algorithm=algorithm))
+    assert mono.names == r.names
+    assert np.max(np.abs(mono.data - r.data)) == 0.0  # bit-identical
+
+
+# measured max |error| over [T, 20 s], deg: Gauss-Seidel 2.1e-7 / 1.9e-7 / 1.8e-8; Jacobi (two
+# steps of computation delay through the linearisation) 2.2e-6 / 2.0e-6 / 1.5e-7
+RESIDUAL = {"gauss-seidel": 1e-6, "jacobi": 5e-6}
 
 
 def test_errors_stay_inside_the_envelope_and_converge(run):
     """At every step |Delta1| < rho (both as the controllers saw them, in degrees); from T on
-    inside rhoT = 0.3 deg; then towards zero: measured max 2.1e-7 deg (alpha), 1.9e-7 (beta),
-    1.8e-8 (bank) over [T, 20 s]."""
-    t = run.column("time")
+    inside rhoT = 0.3 deg; then towards zero."""
+    algorithm, r = run
+    t = r.column("time")
     for ch in CHANNELS:
-        assert np.all(np.abs(run.column(f"ctl_{ch}.delta1")) < run.column(f"ctl_{ch}.rho"))
-        err = run.column(f"plant.{ch}") * DEG - COMMANDS[ch]
+        assert np.all(np.abs(r.column(f"ctl_{ch}.delta1")) < r.column(f"ctl_{ch}.rho"))
+        err = r.column(f"plant.{ch}") * DEG - COMMANDS[ch]
         assert np.all(np.abs(err[t >= T]) < RHOT)
-        assert np.max(np.abs(err[t >= T])) < 1e-6, ch
+        assert np.max(np.abs(err[t >= T])) < RESIDUAL[algorithm], ch
+
+
+# max |d - d_hat| over [T1, 20 s], deg/s^3, measured: Gauss-Seidel 0.048 / 0.039 / 0.013;
+# Jacobi 0.098 / 0.039 / 1.87, the bank figure during a ~10 ms ringing of the control at
+# t = 1.05 s as the bank error crosses zero (the lumped d contains the -30 % control
+# effectiveness times u, which the observer, 2.5 steps behind, cannot follow); from 1.5 s on
+# Jacobi equals Gauss-Seidel to 1e-4 (0.048 / 0.039 / 0.012).
+OBSERVER = {"gauss-seidel": {"alpha": 0.06, "beta": 0.05, "bank": 0.02},
+            "jacobi": {"alpha": 0.12, "beta": 0.05, "bank": 2.5}}
+OBSERVER_LATE = {"alpha": 0.06, "beta": 0.05, "bank": 0.02}  # from 1.5 s, both algorithms
 
 
 def test_observer_matches_the_true_lumped_disturbance_after_T1(run):
-    """d_i = sigma_i''' - w_i from the plant's truth outputs.  Measured max |d - d_hat| over
-    [T1, 20 s]: 0.048 (alpha), 0.039 (beta), 0.013 (bank) deg/s^3, i.e. the sampling lag
-    ~1.5 h |d'| of a disturbance that varies up to ~30 deg/s^4 (mismatch x transient)."""
-    t = run.column("time")
-    bounds = {"alpha": 0.06, "beta": 0.05, "bank": 0.02}
+    """d_i = sigma_i''' - w_i from the plant's truth outputs, w_i the demand that acted over the
+    step (delay_steps rows earlier under Jacobi): the sampling lag ~1.5 h |d'| (Gauss-Seidel)
+    of a disturbance that varies up to ~30 deg/s^4 (mismatch x transient)."""
+    algorithm, r = run
+    t = r.column("time")
+    sc = load("sec42_aircraft", algorithm=algorithm)
     for ch in CHANNELS:
-        d = lumped_disturbance(run, ch)
-        err = np.abs(d - run.column(f"obs_{ch}.d_hat"))[t >= T1]
-        assert np.max(err) < bounds[ch], ch
-        assert np.max(np.abs(d[t >= T1])) > 10 * bounds[ch]  # the disturbance is not trivial
+        d = lumped_disturbance(r, ch, lag=sc.components[f"ctl_{ch}"].start("delay_steps"))
+        err = np.abs(d - r.column(f"obs_{ch}.d_hat"))
+        assert np.max(err[t >= T1]) < OBSERVER[algorithm][ch], ch
+        assert np.max(err[t >= 1.5]) < OBSERVER_LATE[ch], ch
+        assert np.max(np.abs(d[t >= T1])) > 10 * OBSERVER_LATE[ch]  # not a trivial disturbance
 
 
 def test_rates_and_deflections_are_reported_and_bounded(run):
-    """Measured: |wx|, |wy|, |wz| <= 10.5, 3.0, 4.8 deg/s; |dx|, |dy|, |dz| <= 29.6, 15.2, 27.0 deg
-    (initial transient; the commands reach 47 deg)."""
-    rates = [np.max(np.abs(run.column(f"plant.{w}"))) * DEG for w in ("wx", "wy", "wz")]
-    servos = [np.max(np.abs(run.column(f"plant.{d}"))) * DEG for d in ("dx", "dy", "dz")]
+    """Measured: |wx|, |wy|, |wz| <= 10.5, 3.0, 4.8 deg/s; |dx|, |dy|, |dz| <= 29.6, 15.2, 25.0
+    deg (Gauss-Seidel; Jacobi 10.6, 3.0, 4.8 and 30.0, 15.4, 25.5): the initial transient, with
+    commands up to 47 deg."""
+    _, r = run
+    rates = [np.max(np.abs(r.column(f"plant.{w}"))) * DEG for w in ("wx", "wy", "wz")]
+    servos = [np.max(np.abs(r.column(f"plant.{d}"))) * DEG for d in ("dx", "dy", "dz")]
     assert max(rates) < 12.0 and max(servos) < 32.0
 
 

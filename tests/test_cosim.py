@@ -15,8 +15,8 @@ def test_cosimulation_equals_monolithic_reference(built_fmus, case):
     mono = monolithic.run_chain_loop(load(case))
     assert co.names == mono.names
     for name in ("plant.x1", "plant.x2", "plant.x3", "controller.u", "observer.d_hat"):
-        assert np.max(np.abs(co.column(name) - mono.column(name))) <= 1e-9, name
-    assert np.max(np.abs(co.data - mono.data)) <= 1e-9
+        assert np.max(np.abs(co.column(name) - mono.column(name))) == 0.0, name
+    assert np.max(np.abs(co.data - mono.data)) == 0.0  # bit-identical, time column included
 
 
 IO = ("controller.u", "controller.u_cmd", "observer.d_hat", "plant.u", "observer.u",
@@ -37,8 +37,8 @@ def test_gauss_seidel_reads_fresh_values_in_order(built_fmus):
 
 
 def test_jacobi_reads_previous_communication_point(built_fmus):
-    """(Over the first 50 ms: with the extra step of delay on every connection the Table 1 loop
-    at h = 1 ms leaves the envelope at t = 0.084 s, see the next test.)"""
+    """Every connection is one communication step late (what the blocks' derived delays
+    compensate, see tests/test_timing.py)."""
     r = cosim_run("sec41_case_a", algorithm="jacobi", record=IO, stop=0.05)
     c = r.column
     for dst, src in (("plant.u", "controller.u_cmd"), ("controller.d_hat", "observer.d_hat"),
@@ -48,10 +48,16 @@ def test_jacobi_reads_previous_communication_point(built_fmus):
     assert not np.array_equal(gs.column("plant.x3"), c("plant.x3"))
 
 
-def test_jacobi_delay_breaks_the_high_gain_loop(built_fmus):
-    """A documented limitation, measured: Jacobi stepping of the Sec. 4.1 loop fails cleanly."""
-    with pytest.raises(cosim.SimulationError, match="controller.*envelope"):
-        cosim_run("sec41_case_a", algorithm="jacobi", stop=0.2)
+def test_jacobi_without_the_delay_compensation_breaks_the_loop(built_fmus):
+    """Why the blocks have timing parameters: under Jacobi with delay_steps = u_delay = 0 (the
+    Gauss-Seidel values) the observer attributes every control increment to the disturbance
+    and the high-gain loop leaves the envelope at t = 0.084 s (h = 1 ms)."""
+    sc = load("sec41_case_a", algorithm="jacobi", stop=0.2)
+    sc.components["controller"].parameters["delay_steps"] = 0
+    sc.components["observer"].parameters["u_delay"] = 0
+    with pytest.raises(cosim.SimulationError, match="controller.*envelope") as info:
+        cosim.simulate(sc)
+    assert info.value.partial.data[-1, 0] == pytest.approx(0.084)
 
 
 def test_csv_is_readable_by_fmpy(built_fmus, tmp_path):

@@ -108,9 +108,10 @@ def test_fmu_messages_and_fmi_trace_reach_the_log(tmp_path, capsys, built_fmus):
     for name, n in (("observer", 5002), ("controller", 5002), ("plant", 5001)):
         assert sum(f"[FMI] {name} t=" in ln for ln in steps) == n, name
     assert sum("-> OK" in ln for ln in steps) == len(steps) - 1
-    assert any("[FMI] controller t=5.001" in ln and "-> DISCARD" in ln for ln in steps)
+    # the failed step returns fmi2Error (the FMU logged an Error; pythonfmu alone said Discard)
+    assert any("[FMI] controller t=5.001" in ln and "-> ERROR" in ln for ln in steps)
     # no call after the failure but fmi2FreeInstance (never fmi2Terminate after an error)
-    after = text[next(i for i, ln in enumerate(text) if "-> DISCARD" in ln) + 1:]
+    after = text[next(i for i, ln in enumerate(text) if "-> ERROR" in ln) + 1:]
     assert not any("fmi2Terminate" in ln for ln in after if "gptc.fmi" in ln)
     assert sum("fmi2FreeInstance" in ln for ln in after) == 3
 
@@ -182,9 +183,10 @@ def _real_inputs():
 @pytest.mark.parametrize("fmu,name", _real_inputs())
 def test_every_fmu_refuses_a_nan_input_naming_it(built_fmus, fmu, name):
     """A NaN input (which the master's validation would refuse: set here behind its back, as
-    another host might) makes every block fail its step with a message naming the input.  The
-    controllers read the inputs of states and reference derivatives up to their order n only:
-    they run with n = 5 here, so that every input is read."""
+    another host might) is refused with a message naming the input: by fmi2SetReal itself in
+    the Python blocks (fmi2Error, so the master stops while setting the start values, before
+    any step), by the first fmi2DoStep in the C plant.  The controllers run with n = 5 here, the
+    order up to which they read the inputs of states and reference derivatives."""
     order = {"n": 5} if fmu.endswith("Controller.fmu") else {}
     sc = scenario.from_dict({"components": {"b": {"fmu": str(ROOT / "fmus" / fmu),
                                                   "parameters": order}},
@@ -193,6 +195,11 @@ def test_every_fmu_refuses_a_nan_input_naming_it(built_fmus, fmu, name):
     sc.components["b"].parameters[name] = float("nan")
     with pytest.raises(cosim.SimulationError) as info:
         cosim.simulate(sc)
-    assert "fmi2DoStep at t = 0 failed" in str(info.value)
     assert f"input {name} is not finite: nan" in str(info.value)
-    assert info.value.partial.data.shape[0] == 1 and np.isfinite(info.value.partial.data).all()
+    if fmu == "CChainPlant.fmu":
+        assert "fmi2DoStep at t = 0 failed" in str(info.value)
+        assert info.value.partial.data.shape[0] == 1
+        assert np.isfinite(info.value.partial.data).all()
+    else:
+        assert "setting start values at t = 0 failed" in str(info.value)
+        assert info.value.partial is None  # no communication point reached

@@ -13,6 +13,8 @@ import pytest
 from fmpy import simulate_fmu
 from fmpy.validation import validate_fmu
 
+ROOT = Path(__file__).resolve().parent.parent
+
 from master import build
 
 NAMES = [b.name for b in build.BLOCKS]
@@ -92,13 +94,19 @@ def test_observer_default_run_converges_within_T1(built_fmus):
 
 
 def test_controller_default_run_follows_the_envelope(built_fmus):
-    """Constant input x1 = 0.05: rho(0) = 5, rho(t >= T) = 0.1, then e1 = tan(pi/4) = 1."""
-    r = simulate_fmu(str(built_fmus / "GPTController.fmu"))
+    """Constant input x1 = 0.05 without a computation delay: rho(0) = 5, rho(t >= T) = 0.1,
+    then e1 = tan(pi/4) = 1.  With the default delay_steps = 1 the law acts on the state
+    predicted one step ahead with the control in flight (not 0.05: the input stays constant
+    whatever u), while delta1 and rho still report the sample."""
+    r = simulate_fmu(str(built_fmus / "GPTController.fmu"), start_values={"delay_steps": 0})
     late = r["time"] > 3.0 + 1e-3
     assert r["rho"][1] == pytest.approx(5.0)
     assert np.all(r["rho"][late] == 0.1)
     assert np.allclose(r["e1"][late], 1.0, rtol=1e-14)
     assert np.all(np.diff(r["rho"][1:]) <= 0)
+    d = simulate_fmu(str(built_fmus / "GPTController.fmu"))
+    assert np.array_equal(d["rho"], r["rho"]) and np.all(d["delta1"][1:] == 0.05)
+    assert np.all(np.abs(d["e1"][late] - 1.0) > 1e-6)
 
 
 def test_fmpy_simulate_command_runs(built_fmus, tmp_path):
@@ -203,3 +211,27 @@ def test_plant_outputs_in_initialisation_mode_follow_the_parameters(built_fmus, 
         slave.terminate()
     finally:
         slave.freeInstance()
+
+
+def test_every_fmu_runs_again_after_fmpy_removed_the_first_ones_folder(built_fmus):
+    """fmpy.simulate_fmu extracts an FMU, runs it and deletes the folder; the pythonfmu FMUs of
+    one process share one sys.modules, so every later FMU runs on the first one's copy of gptc
+    (found broken: FeedbackLinearization after AircraftPlant failed with FileNotFoundError,
+    because gptc read its sources and imported modules lazily from the deleted folder).  In a
+    fresh interpreter that has not imported gptc itself, as a user's script would be."""
+    script = f"""
+import sys
+from fmpy import simulate_fmu
+from fmpy.fmi1 import _FMU
+_FMU.freeLibrary = lambda self: None  # (pythonfmu libraries must stay loaded)
+for _ in range(2):
+    for name in {["AircraftPlant", "FeedbackLinearization", "GPTController", "PTObserver",
+                  "ChainPlant", "FAPTCController", "NATCCController"]!r}:
+        r = simulate_fmu({str(built_fmus)!r} + "/" + name + ".fmu", stop_time=0.01)
+        print(name, len(r))
+assert "gptc" in sys.modules and {str(ROOT)!r} not in sys.modules["gptc"].__file__
+"""
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=300, cwd="/")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert proc.stdout.split().count("11") == 14, proc.stdout

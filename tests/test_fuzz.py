@@ -34,7 +34,8 @@ from master import run
 ROOT = Path(__file__).resolve().parent.parent
 FMUS = ROOT / "fmus"
 # A warning an FMU logged (the master shows them on stderr), e.g. the aircraft's servo limits.
-FMU_LOG_LINE = re.compile(r"\[(WARNING|DISCARD)\] [A-Za-z_][A-Za-z0-9_]* t=")
+# an FMU's message ("[WARNING] plant t=0.25: ...") or the master's own ("[WARNING] master: ...")
+FMU_LOG_LINE = re.compile(r"\[(WARNING|DISCARD)\] ([A-Za-z_][A-Za-z0-9_]* t=|master: )")
 
 
 def _base():

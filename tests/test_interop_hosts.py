@@ -1,37 +1,33 @@
-"""The Sec. 4.1 loop of our three Python FMUs in third-party FMI hosts, compared with our master.
+"""The Sec. 4.1 loop and the Sec. 4.2 aircraft of our Python FMUs in third-party FMI hosts,
+over their full horizons (10 s, 20 s), compared with our master and checked against the paper's
+claims.
 
-Hosts (each run in a subprocess by ``interop/hosts.py``):
+Hosts (each run in a subprocess by ``interop/hosts.py``, which derives the blocks' timing
+parameters for the host's stepping, master/timing.py):
 
 - an FMU container of fmu-manipulation-toolbox simulated by fmpy.  In sequential mode it steps
   the FMUs one after the other in the configured order with the outputs just computed, i.e.
-  Gauss-Seidel observer, controller, plant like our master: compared over the full 10 s.
-  Its default (parallel) mode is Jacobi.
+  Gauss-Seidel like our master; its default (parallel) mode is Jacobi.
 - fmpy's own multi-FMU runners: its container FMU (fmpy.container_fmu) steps every FMU, then
   updates all connections (Jacobi, in both of its modes); fmpy.ssp.simulation.simulate_ssp on
   our exported SSP is Jacobi too, with every connector starting at 0.0.
 - libcosim (libcosimpy) and ecos (ecospy, in-process and with every FMU in its own proxyfmu
   process): fixed-step Jacobi only (every FMU reads the outputs of the previous communication
-  point).  As the README says, Jacobi stepping breaks this loop (the observer is fed a u that
-  is not the one applied; the error reaches the envelope at t = 0.084 s), so these hosts are
-  compared with our master's ``"algorithm": "jacobi"`` run over the 80 steps before that.
+  point).
 
-Measured (h = 1 ms): container sequential vs master Gauss-Seidel 10 s: bit-identical; container
-parallel vs master Jacobi: bit-identical; ecos (both modes) vs master Jacobi: max 8.9e-16
-(ecos accumulates t += h, one ulp off k h in some steps); libcosim vs master Jacobi: relative
-2.8e-12 of each column's range (its communication points are integer nanoseconds / 1e9, one ulp
-off k h, amplified by the unstable Jacobi loop); libcosim stops at the same step as the master.
-fmpy's container vs master Jacobi: bit-identical (it passes t_k = k h), and it fails at the same
-step; it copies the connections only in initialisation mode, where our plants report the state
-their parameters give, so from x(0) = 0 too it is bit-identical.
-simulate_ssp vs master Jacobi from x(0) = (2, 1, 0): the plant's first step is bit-identical,
-then the runs part (its controller's first step is fed x = 0 by the zero-initialised
-connectors; max difference 1.9 of a column's range); from x(0) = 0, where the zero connectors
-are the true initial outputs: max 8.9e-16 (it accumulates t += h, like ecos); it fails one step
-after the master.
+Every Jacobi host is compared with our master's ``"algorithm": "jacobi"`` run, the sequential
+container with our Gauss-Seidel run.  Measured (h = 1 ms): both containers and fmpy's container
+bit-identical; libcosim within 1.2e-11 (chain) / 5.3e-10 (aircraft, 7.7e-12 of a column's range)
+(its communication points are integer nanoseconds / 1e9, one ulp off k h at some steps); ecos,
+in-process and proxy, within 1.5e-11 / 6.7e-11 (it accumulates t += h); simulate_ssp feeds 0.0
+to the first step (the controller's first step sees x = 0, so the runs part, and the claims
+still hold for the chain; for the aircraft an attitude of 0 is 15 deg from the alpha command,
+outside rho0 = 5 deg, and the run stops at t = 0).
 """
 
 import importlib.util
 import json
+import math
 import os
 import shutil
 import stat
@@ -43,19 +39,28 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from claims import aircraft_claims, chain_claims
 from master import cosim, results
 from runs import SCENARIOS, cosim_run
 
 ROOT = Path(__file__).resolve().parent.parent
 HOSTS = ROOT / "interop" / "hosts.py"
 CASE = SCENARIOS / "sec41_case_a.json"
-JACOBI_HORIZON = 0.08  # 80 steps; Jacobi stepping leaves the envelope at t = 0.084 s
+AIRCRAFT = SCENARIOS / "sec42_aircraft.json"
 
 sys.path.insert(0, str(ROOT / "interop"))
 import hosts  # noqa: E402
+from interop import native_deps  # noqa: E402
 
 PACKAGES = {"libcosim": "libcosimpy", "ecos": "ecospy", "container": "fmu_manipulation_toolbox",
             "fmpy-container": "fmpy.container_fmu", "fmpy-ssp": "fmpy.ssp"}
+JACOBI_HOSTS = ["container-jacobi", "fmpy-container", "libcosim", "ecos", "ecos-proxy",
+                "fmpy-ssp"]
+# max |difference| from our master's run of the same stepping, all recorded columns, measured
+# (chain, aircraft): see the module docstring
+AGREEMENT = {"container": (0.0, 0.0), "container-jacobi": (0.0, 0.0),
+             "fmpy-container": (0.0, 0.0), "libcosim": (1e-10, 5e-9), "ecos": (1e-10, 1e-9),
+             "ecos-proxy": (1e-10, 1e-9)}
 
 
 def _require(host):
@@ -73,7 +78,7 @@ def _run_host(host, tmp_path, scenario=CASE, stop=None, env=None):
     cmd = [sys.executable, str(HOSTS), host, str(scenario), "--output", str(out)]
     if stop is not None:
         cmd += ["--stop", str(stop)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600,
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900,
                           env={**os.environ, **(env or {})})
     return proc, (results.read_csv(out) if proc.returncode == 0 else None)
 
@@ -88,39 +93,93 @@ def _max_abs(a, b):
     return np.max(np.abs(a.data[:, 1:] - b.data[:, 1:]))
 
 
-def _max_rel(a, b):
-    """Largest difference of a column relative to that column's largest magnitude."""
-    scale = np.maximum(np.max(np.abs(b.data[:, 1:]), axis=0), 1e-300)
-    return np.max(np.max(np.abs(a.data[:, 1:] - b.data[:, 1:]), axis=0) / scale)
+def _head(ref, r):
+    """The first rows of ref, as many as r has."""
+    return cosim.Result(ref.names, ref.data[:r.data.shape[0]])
 
 
 @pytest.fixture(scope="module")
 def master_jacobi(built_fmus):
-    return cosim_run("sec41_case_a", algorithm="jacobi", stop=JACOBI_HORIZON)
+    return cosim_run("sec41_case_a", algorithm="jacobi")
 
 
 @pytest.fixture(scope="module")
-def master_gs_short(built_fmus):
-    return cosim_run("sec41_case_a", stop=JACOBI_HORIZON)
+def host_runs(built_fmus, tmp_path_factory):
+    """Each host's run of a scenario over its full horizon, made once: {(host, name): (proc,
+    result)}."""
+    cache = {}
+
+    def run(host, name):
+        if (host, name) not in cache:
+            folder = tmp_path_factory.mktemp(f"{host}_{name}")
+            cache[(host, name)] = _run_host(host, folder, scenario=SCENARIOS / f"{name}.json")
+        return cache[(host, name)]
+    return run
 
 
-# -- FMU container (fmu-manipulation-toolbox) + fmpy ----------------------------------------------
+# -- every host over the full horizon: agreement with our master, the paper's claims -----------
 
-def test_sequential_container_is_gauss_seidel_bit_identical_over_10_s(built_fmus, tmp_path):
-    proc, r = _run_host("container", tmp_path)
-    r = _ok(proc, r)
-    gs = cosim_run("sec41_case_a")
-    assert _max_abs(r, gs) == 0.0
-    assert np.max(np.abs(r.data[:, 0] - gs.data[:, 0])) < 1e-12  # fmpy's own time grid
-    assert "Container use SEQUENTIAL mode" in proc.stdout + proc.stderr
+@pytest.mark.parametrize("host", ["container", *[h for h in JACOBI_HOSTS if h != "fmpy-ssp"]])
+@pytest.mark.parametrize("name", ["sec41_case_a", "sec42_aircraft"])
+def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name):
+    r = _ok(*host_runs(host, name))
+    ref = cosim_run(name, algorithm=hosts.HOST_ALGORITHM[host])
+    assert np.max(np.abs(r.data[:, 0] - ref.data[:, 0])) < 1e-9  # the same grid of times
+    bound = AGREEMENT[host][name == "sec42_aircraft"]
+    diff = _max_abs(r, ref)
+    assert diff <= bound, diff
+    if host != "container":  # and that is not our Gauss-Seidel run
+        assert _max_abs(r, cosim_run(name)) > 1e-6
 
 
-def test_parallel_container_is_jacobi_bit_identical(built_fmus, tmp_path, master_jacobi,
-                                                     master_gs_short):
-    proc, r = _run_host("container-jacobi", tmp_path, stop=JACOBI_HORIZON)
-    r = _ok(proc, r)
-    assert _max_abs(r, master_jacobi) == 0.0
-    assert _max_abs(r, master_gs_short) > 1.0  # and that is not Gauss-Seidel
+@pytest.mark.parametrize("host", ["container", *JACOBI_HOSTS])
+def test_the_paper_claims_hold_in_every_host_chain(host_runs, host):
+    """Inside rho at every step, inside rhoT from T, residual and observer error after T1 with
+    the bounds of our own runs (tests/claims.py; measured in every Jacobi host: max |x1|/rho
+    0.452, residual 7.6e-10, observer error 1.5e-3)."""
+    r = _ok(*host_runs(host, "sec41_case_a"))
+    chain_claims(r, hosts.HOST_ALGORITHM[host] or "gauss-seidel")
+
+
+@pytest.mark.parametrize("host", ["container", *[h for h in JACOBI_HOSTS if h != "fmpy-ssp"]])
+def test_the_paper_claims_hold_in_every_host_aircraft(host_runs, host):
+    r = _ok(*host_runs(host, "sec42_aircraft"))
+    aircraft_claims(r, hosts.HOST_ALGORITHM[host] or "gauss-seidel")
+
+
+def test_fmpy_ssp_cannot_start_the_aircraft(host_runs):
+    """simulate_ssp starts every connector at 0.0: its controllers' first step sees an attitude
+    of 0, 15 deg from the alpha command, outside rho0 = 5 deg: a clear error at t = 0."""
+    proc, _ = host_runs("fmpy-ssp", "sec42_aircraft")
+    assert proc.returncode == 1, proc.stdout + proc.stderr
+    assert "ctl_alpha's step from t = 0 failed" in proc.stderr, proc.stderr
+    assert "|Delta1| = 15 reached the envelope" in proc.stdout + proc.stderr
+
+
+def test_jacobi_hosts_fail_cleanly_without_the_delay_compensation(built_fmus, tmp_path):
+    """With delay_steps = u_delay = 0 set in the scenario (the Gauss-Seidel values) a Jacobi
+    host loses the loop where our master does (step 85, t = 0.084 s) and says so."""
+    data = json.loads(CASE.read_text())
+    for spec in data["components"].values():
+        spec["fmu"] = str((SCENARIOS / spec["fmu"]).resolve())
+    data["components"]["controller"]["parameters"]["delay_steps"] = 0
+    data["components"]["observer"]["parameters"]["u_delay"] = 0
+    path = tmp_path / "uncompensated.json"
+    path.write_text(json.dumps(data))
+    proc, _ = _run_host("libcosim", tmp_path, scenario=path, stop=0.2)
+    assert proc.returncode == 1
+    assert "libcosim step 85 (t = 0.084) failed" in proc.stderr, proc.stderr
+    assert "EnvelopeViolation" in proc.stdout + proc.stderr
+    proc, _ = _run_host("fmpy-container", tmp_path, scenario=path, stop=0.2)
+    assert proc.returncode == 1 and "container step from t = 0.084 failed" in proc.stderr
+
+
+# -- FMU container (fmu-manipulation-toolbox) -------------------------------------------------
+
+def test_container_modes_are_what_they_say(host_runs):
+    for host, mode in (("container", "SEQUENTIAL"), ("container-jacobi", "PARALLEL")):
+        proc = host_runs(host, "sec41_case_a")[0]
+        assert f"Container use {mode} mode" in proc.stdout + proc.stderr, host
 
 
 def test_container_reports_the_loop_of_links_whatever_the_dependencies(built_fmus, tmp_path):
@@ -138,22 +197,6 @@ def test_container_reports_the_loop_of_links_whatever_the_dependencies(built_fmu
 
 # -- fmpy's own multi-FMU runners: its container FMU and fmpy.ssp (both Jacobi) --------------------
 
-def test_fmpy_container_is_jacobi_bit_identical(built_fmus, tmp_path, master_jacobi,
-                                                 master_gs_short):
-    """fmpy.container_fmu: every FMU steps, then every connection is copied (measured with its
-    FMI-call log; also what its source does), at t_k = k h: bit-identical to our Jacobi run."""
-    r = _ok(*_run_host("fmpy-container", tmp_path, stop=JACOBI_HORIZON))
-    assert _max_abs(r, master_jacobi) == 0.0
-    assert np.max(np.abs(r.data[:, 0] - master_jacobi.data[:, 0])) < 1e-12  # fmpy's grid
-    assert _max_abs(r, master_gs_short) > 1.0  # and that is not Gauss-Seidel
-
-
-def test_fmpy_container_fails_where_master_jacobi_fails(built_fmus, tmp_path):
-    proc, _ = _run_host("fmpy-container", tmp_path, stop=0.2)
-    assert proc.returncode == 1, proc.stdout + proc.stderr
-    assert "container step from t = 0.084 failed" in proc.stderr, proc.stderr
-
-
 def _zero_state(tmp_path):
     """Case (a) from x(0) = 0 (FMU paths absolute): the scenario file and its dict."""
     data = json.loads(CASE.read_text())
@@ -169,35 +212,31 @@ def test_fmpy_container_reads_the_initial_outputs_in_initialisation_mode(built_f
     """fmpy's container copies the connections once, in initialisation mode (before
     fmi2ExitInitializationMode), and not after it: our plants' outputs read there report the
     state their parameters give (x_i = x_i_0), so from x(0) = 0, away from the declared start
-    values (2, 1, 0), it still agrees bit for bit with our Jacobi run from x(0) = 0 (before the
-    FMUs computed their outputs in initialisation mode, its first u was -898, case (a)'s)."""
+    values (2, 1, 0), it still agrees bit for bit with our Jacobi run from x(0) = 0."""
     from master import scenario
 
     path, data = _zero_state(tmp_path)
-    stop = 0.05
-    r = _ok(*_run_host("fmpy-container", tmp_path, scenario=path, stop=stop))
-    data["experiment"]["stop"], data["algorithm"] = stop, "jacobi"
+    r = _ok(*_run_host("fmpy-container", tmp_path, scenario=path))
+    data["algorithm"] = "jacobi"
     ref = cosim.simulate(scenario.from_dict(data, base=tmp_path))
-    u = r.names.index("controller.u")
-    assert abs(ref.data[1, u]) < 1.0  # what a controller computes from x(0) = 0
     assert r.names == ref.names and r.data.shape == ref.data.shape
     assert np.array_equal(r.data[:, 1:], ref.data[:, 1:])
 
 
-def test_fmpy_ssp_feeds_zeros_to_the_first_step(built_fmus, tmp_path, master_jacobi):
+def test_fmpy_ssp_feeds_zeros_to_the_first_step(host_runs, master_jacobi):
     """simulate_ssp starts every connector at 0.0: from x(0) = (2, 1, 0) its controller's first
-    step is fed x = 0 (u = 0 where our Jacobi run has u = -898), so the loop runs one control
-    step late and the (unstable) Jacobi runs part; the plant's first step is the same in both."""
-    r = _ok(*_run_host("fmpy-ssp", tmp_path, stop=JACOBI_HORIZON))
+    step is fed x = 0, so its first control differs from our Jacobi run's and the runs part
+    (the claims hold all the same, above); the plant's first step is the same in both."""
+    r = _ok(*host_runs("fmpy-ssp", "sec41_case_a"))
     jac = master_jacobi.data[1:]  # fmpy.ssp has no row at the start time
-    assert r.names == master_jacobi.names and r.data.shape == jac.shape
-    assert np.max(np.abs(r.data[:, 0] - jac[:, 0])) < 1e-12
-    plant = [i for i, n in enumerate(r.names) if n.startswith("plant.")]
+    n = min(len(jac), r.data.shape[0])
+    assert r.names == master_jacobi.names
+    assert np.max(np.abs(r.data[:n, 0] - jac[:n, 0])) < 1e-9
+    plant = [i for i, name in enumerate(r.names) if name.startswith("plant.")]
     assert np.array_equal(r.data[0, plant], jac[0, plant])
     u = r.names.index("controller.u")
-    assert r.data[0, u] == 0.0 and jac[0, u] < -800.0
-    scale = np.max(np.abs(jac[:, 1:]), axis=0)
-    assert np.max(np.max(np.abs(r.data[:, 1:] - jac[:, 1:]), axis=0) / scale) > 0.5  # 1.9
+    assert r.data[1, u] != jac[1, u]
+    assert np.max(np.abs(r.data[:n, 1:] - jac[:n, 1:])) > 1e-3
 
 
 def test_fmpy_ssp_matches_master_jacobi_from_the_zero_state(built_fmus, tmp_path):
@@ -207,53 +246,28 @@ def test_fmpy_ssp_matches_master_jacobi_from_the_zero_state(built_fmus, tmp_path
     from master import scenario
 
     path, data = _zero_state(tmp_path)
-    r = _ok(*_run_host("fmpy-ssp", tmp_path, scenario=path, stop=JACOBI_HORIZON))
-    data["experiment"]["stop"] = JACOBI_HORIZON
+    r = _ok(*_run_host("fmpy-ssp", tmp_path, scenario=path))
     ref = {}
     for algorithm in ("jacobi", "gauss-seidel"):
         data["algorithm"] = algorithm
         ref[algorithm] = cosim.simulate(scenario.from_dict(data, base=tmp_path)).data[1:]
-    assert ref["jacobi"].shape == r.data.shape
-    assert np.max(np.abs(r.data[:, 1:] - ref["jacobi"][:, 1:])) < 1e-12  # measured 8.9e-16
-    assert np.max(np.abs(r.data[:, 1:] - ref["gauss-seidel"][:, 1:])) > 1.0
+    n = min(len(ref["jacobi"]), r.data.shape[0])
+    assert n >= 9999
+    assert np.max(np.abs(r.data[:n, 1:] - ref["jacobi"][:n, 1:])) < 1e-9
+    assert np.max(np.abs(r.data[:n, 1:] - ref["gauss-seidel"][:n, 1:])) > 1e-6
 
 
-def test_fmpy_ssp_fails_one_step_after_master_jacobi(built_fmus, tmp_path):
-    proc, _ = _run_host("fmpy-ssp", tmp_path, stop=0.2)
-    assert proc.returncode == 1, proc.stdout + proc.stderr
-    assert "controller's step from t = 0.085 failed" in proc.stderr, proc.stderr
+# -- ecos --------------------------------------------------------------------------------------
 
-
-# -- libcosim and ecos: Jacobi --------------------------------------------------------------------
-
-def test_libcosim_matches_master_jacobi(built_fmus, tmp_path, master_jacobi, master_gs_short):
-    r = _ok(*_run_host("libcosim", tmp_path, stop=JACOBI_HORIZON))
-    assert _max_rel(r, master_jacobi) < 1e-10  # measured 2.8e-12
-    assert _max_abs(r, master_gs_short) > 1.0
-
-
-def test_libcosim_fails_where_master_jacobi_fails(built_fmus, tmp_path):
-    proc, _ = _run_host("libcosim", tmp_path, stop=0.2)
-    assert proc.returncode == 1
-    assert "libcosim step 85 (t = 0.084) failed" in proc.stderr, proc.stderr
-    assert "EnvelopeViolation" in proc.stdout + proc.stderr
-    with pytest.raises(cosim.SimulationError, match=r"controller.*t = 0\.084.*envelope"):
-        cosim_run("sec41_case_a", algorithm="jacobi", stop=0.2)
-
-
-@pytest.mark.parametrize("host", ["ecos", "ecos-proxy"])
-def test_ecos_matches_master_jacobi(built_fmus, tmp_path, master_jacobi, master_gs_short, host):
-    """ecos-proxy runs every FMU in a proxyfmu process: a non-Python host process, which needs
-    libpython preloaded (hosts.py puts it in LD_PRELOAD)."""
-    r = _ok(*_run_host(host, tmp_path, stop=JACOBI_HORIZON))
-    assert _max_abs(r, master_jacobi) < 1e-12  # measured 8.9e-16
-    assert _max_abs(r, master_gs_short) > 1.0
-
-
-def test_ecos_proxy_needs_libpython(built_fmus, tmp_path):
-    """Without the preload the proxyfmu processes cannot load a pythonfmu FMU."""
-    proc, _ = _run_host("ecos-proxy", tmp_path, stop=0.01, env={"GPTC_HOST_NO_PRELOAD": "1"})
-    assert proc.returncode != 0
+def test_ecos_proxy_needs_no_libpython_preload(built_fmus, tmp_path, master_jacobi):
+    """The proxyfmu processes (not Python) load our FMUs as they are: no LD_PRELOAD, no
+    PYTHONPATH (an empty value is none).  Before the front library they could not: ecos
+    reported "Unable to create/bind proxyfmu process!"."""
+    proc, r = _run_host("ecos-proxy", tmp_path, stop=0.01,
+                        env={"LD_PRELOAD": "", "PYTHONPATH": ""})
+    r = _ok(proc, r)
+    assert r.data.shape[0] == 11
+    assert _max_abs(r, _head(master_jacobi, r)) < 1e-12
 
 
 # -- algebraic loops ------------------------------------------------------------------------------
@@ -309,7 +323,7 @@ def ecos_cli(tmp_path_factory):
     """An executable copy of the ecos command-line program that ecospy ships (its wheel installs
     it without the execute bit)."""
     _require("ecos")
-    import ecospy
+    ecospy = native_deps.import_ecospy()  # libtbb.so.12 from the tbb wheel first
 
     exe = tmp_path_factory.mktemp("ecos_cli") / "ecos"
     shutil.copy2(Path(ecospy.__file__).parent / "binaries" / "ecos", exe)
@@ -317,12 +331,14 @@ def ecos_cli(tmp_path_factory):
     return exe
 
 
-def _ecos_simulate(exe, fmu, cwd, preload):
-    env = hosts.host_env() if preload else {k: v for k, v in os.environ.items()
-                                            if k != "LD_PRELOAD"}
+def _ecos_simulate(exe, fmu, cwd, extra_env=None, options=()):
+    """``ecos simulate`` of one FMU over 1 s, with neither LD_PRELOAD nor PYTHONPATH."""
+    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH")}
+    env.update(extra_env or {})
+    env = native_deps.native_env(env)  # the ecos executable needs libtbb.so.12
     cwd.mkdir()
     proc = subprocess.run([str(exe), "simulate", "--path", str(fmu), "--stopTime", "1",
-                           "--stepSize", "0.001", "--noParallel"], cwd=cwd, env=env,
+                           "--stepSize", "0.001", "--noParallel", *options], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=120)
     csv = cwd / f"{Path(fmu).stem}.csv"
     if proc.returncode != 0 or not csv.is_file():
@@ -333,19 +349,27 @@ def _ecos_simulate(exe, fmu, cwd, preload):
     return proc, {n.split("::")[-1].split("[")[0]: data[:, i] for i, n in enumerate(names)}
 
 
-def test_python_fmu_in_the_ecos_command_line_with_libpython_preloaded(built_fmus, ecos_cli,
-                                                                      tmp_path):
-    proc, r = _ecos_simulate(ecos_cli, built_fmus / "ChainPlant.fmu", tmp_path / "run", True)
+def test_python_fmu_in_the_ecos_command_line_without_preload(built_fmus, ecos_cli, tmp_path):
+    """The ecos executable (C++, not Python) loads the Python FMU as it is: its front library
+    loads libpython (before it, this was a segmentation fault without LD_PRELOAD)."""
+    proc, r = _ecos_simulate(ecos_cli, built_fmus / "ChainPlant.fmu", tmp_path / "run")
     assert r is not None, proc.stdout + proc.stderr
     t = r["time"]
     assert t[-1] == pytest.approx(0.999)
     assert np.max(np.abs(r["x1"] - (1 + t + t ** 2 / 2 + np.cos(t)))) < 2e-6  # CSV: 6 decimals
 
 
-def test_python_fmu_in_the_ecos_command_line_without_libpython_fails(built_fmus, ecos_cli,
-                                                                     tmp_path):
-    proc, r = _ecos_simulate(ecos_cli, built_fmus / "ChainPlant.fmu", tmp_path / "run", False)
-    assert r is None and proc.returncode != 0  # measured: a segmentation fault (-11)
+def test_python_fmu_in_the_ecos_command_line_says_when_libpython_is_missing(built_fmus, ecos_cli,
+                                                                           tmp_path):
+    """With the libpython it loads made missing (GPTC_LIBPYTHON), fmi2Instantiate returns NULL
+    after one message naming what it tried, which ecos shows in its debug log.  (ecos 0.7.2
+    itself carries on: it exits 0 and writes a CSV of zeros; measured.)"""
+    proc, _ = _ecos_simulate(ecos_cli, built_fmus / "ChainPlant.fmu", tmp_path / "run",
+                             {"GPTC_LIBPYTHON": str(tmp_path / "no" / "libpython3.so")},
+                             ("--logLevel", "debug"))
+    assert proc.returncode >= 0  # no crash
+    lines = [ln for ln in (proc.stdout + proc.stderr).splitlines() if "cannot load libpython" in ln]
+    assert len(lines) == 1 and str(tmp_path / "no" / "libpython3.so") in lines[0], proc.stdout
 
 
 def test_c_plant_in_the_ecos_command_line_needs_no_python(ecos_cli, tmp_path):
@@ -353,7 +377,7 @@ def test_c_plant_in_the_ecos_command_line_needs_no_python(ecos_cli, tmp_path):
     import build_cplant
 
     fmu = build_cplant.build(tmp_path / "fmu")
-    proc, r = _ecos_simulate(ecos_cli, fmu, tmp_path / "run", False)
+    proc, r = _ecos_simulate(ecos_cli, fmu, tmp_path / "run")
     assert r is not None, proc.stdout + proc.stderr
     t = r["time"]
     assert np.max(np.abs(r["x1"] - (1 + t + t ** 2 / 2 + np.cos(t)))) < 2e-6
@@ -362,7 +386,8 @@ def test_c_plant_in_the_ecos_command_line_needs_no_python(ecos_cli, tmp_path):
 def test_c_plant_with_the_python_blocks_in_ecos_proxy_processes(built_fmus, master_jacobi,
                                                                   tmp_path):
     """The native plant next to the Python observer and controller, each in its own process
-    (measured: the same 8.9e-16 from master Jacobi as with the Python plant)."""
+    (measured: 8.0e-12 from master Jacobi over 80 steps, ecos' t += h, as with the Python
+    plant)."""
     sys.path.insert(0, str(ROOT / "cplant_fmu"))
     import build_cplant
 
@@ -372,5 +397,5 @@ def test_c_plant_with_the_python_blocks_in_ecos_proxy_processes(built_fmus, mast
     data["components"]["plant"]["fmu"] = str(build_cplant.build(tmp_path / "fmu"))
     path = tmp_path / "cplant.json"
     path.write_text(json.dumps(data))
-    r = _ok(*_run_host("ecos-proxy", tmp_path, scenario=path, stop=JACOBI_HORIZON))
-    assert _max_abs(r, master_jacobi) < 1e-12
+    r = _ok(*_run_host("ecos-proxy", tmp_path, scenario=path, stop=0.08))
+    assert _max_abs(r, _head(master_jacobi, r)) < AGREEMENT["ecos-proxy"][0]

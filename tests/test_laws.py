@@ -2,6 +2,7 @@
 1e-3 ... 1e3, the closed-form settling time, and the regularisation."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -88,3 +89,28 @@ def test_parameters_out_of_range_are_named(bad):
     params = dict(TABLE1_CONTROLLER, **bad)
     with pytest.raises(ValueError, match=list(bad)[0]):
         PTLaw(**params)
+
+
+@pytest.mark.parametrize("bad, coefficient", [
+    (dict(alpha=1e-300), "a"), (dict(T=1e-300), "a"), (dict(q=5e-324), "b"), (dict(mu=1e-200), "b"),
+    (dict(alpha=1e-310), "a")])
+@pytest.mark.parametrize("N", [1, 3, 5])
+def test_coefficients_beyond_what_the_blocks_can_multiply_are_refused(bad, coefficient, N):
+    """Each parameter is in range, but a coefficient of u_pt would overflow once multiplied
+    (a^(N+1) in the controller's derivatives): refused, naming the most extreme parameter."""
+    name, value = next(iter(bad.items()))
+    with pytest.raises(ValueError, match=re.escape(f"parameter {name} = {value!r} is out of range: "
+                                                   f"it makes the coefficient {coefficient} = ")):
+        PTLaw(N=N, **dict(TABLE1_CONTROLLER, **bad))
+
+
+def test_coefficient_limit_keeps_the_paper_gains_and_names_the_block_parameters():
+    from gptc.laws import coefficient_limit
+
+    assert coefficient_limit(1) ** 2 <= 1.8e308 and coefficient_limit(5) ** 6 <= 1.8e308
+    PTLaw(N=5, **dict(TABLE1_CONTROLLER, alpha=1e-3, T=1e-3))  # a = 1e6 / pi: fine
+    names = ("alpha1", "T1", "p1", "q1", "mu1")
+    with pytest.raises(ValueError, match=r"parameter alpha1 = 1e-300 is out of range"):
+        PTLaw(**dict(TABLE1_OBSERVER, alpha=1e-300), names=names)
+    with pytest.raises(ValueError, match=r"parameter T1 must be > 0"):
+        PTLaw(**dict(TABLE1_OBSERVER, T=0.0), names=names)

@@ -28,6 +28,12 @@ SWEEP = {"description": "test: Sec. 4.1 (a), x1(0) grid, random disturbance ampl
                         "plant.d_sin_amp": {"uniform": [0.5, 1.5]},
                         "controller.T": 3.0},  # a parameter column beside "controller:T"
          "samples": 1, "seed": 7}
+# Waits for the cluster (a worker process to come back after it died, a scheduler connection,
+# the closing).  Measured on 2 cores, alone / beside another test run and busy loops: 3 / 13 s
+# to start the two workers, 0.4 / 3 s to restart one; but more than 60 s for a new user on a
+# loaded machine.  A wait ends when its worker is there: this margin costs a passing run nothing.
+WORKER_TIMEOUT = 600.0
+TIMEOUT_ARGS = ["--worker-timeout", str(WORKER_TIMEOUT)]
 
 
 def write_sweep(tmp_path: Path, data: dict = SWEEP, name: str = "sweep.json") -> Path:
@@ -44,8 +50,8 @@ def same(a, b) -> bool:
 
 @pytest.fixture(scope="module")
 def cluster(built_fmus):
-    with sweep_mod.local_cluster(2) as client:
-        client.wait_for_workers(2, timeout=60)
+    with sweep_mod.local_cluster(2, timeout=WORKER_TIMEOUT) as client:
+        client.wait_for_workers(2, timeout=WORKER_TIMEOUT)
         yield client
 
 
@@ -107,7 +113,7 @@ def test_sweep_on_cluster_matches_in_process_runs(tmp_path, cluster, reference, 
     path = write_sweep(tmp_path)
     out = tmp_path / "out"
     rc = sweep_mod.main([str(path), "--scheduler", cluster.scheduler.address, "--out", str(out),
-                         "--no-progress"])
+                         "--no-progress", *TIMEOUT_ARGS])
     assert rc == 1  # one case failed, the table is written all the same
     rows = sweep_mod.read_table(out / "table.csv")
     assert [r["case"] for r in rows] == [0, 1, 2, 3]
@@ -158,9 +164,9 @@ def test_dead_worker_recorded_then_rerun_failed(tmp_path, cluster, reference, ca
     before = sweep_mod.read_table(table)
     assert [r["status"] for r in before] == ["ok", "failed", "ok", "failed"]
 
-    cluster.wait_for_workers(2, timeout=60)  # the nanny restarts the dead worker
+    cluster.wait_for_workers(2, timeout=WORKER_TIMEOUT)  # the nanny restarts the dead worker
     rc = sweep_mod.main([str(path), "--rerun-failed", str(table), "--scheduler",
-                         cluster.scheduler.address, "--no-progress"])
+                         cluster.scheduler.address, "--no-progress", *TIMEOUT_ARGS])
     assert rc == 1  # case 3 fails again
     after = sweep_mod.read_table(table)  # default --out: the table's folder
     assert [r["case"] for r in after] == [0, 1, 2, 3]
@@ -181,20 +187,23 @@ def test_dead_worker_recorded_then_rerun_failed(tmp_path, cluster, reference, ca
     assert "plant.d_sin_amp" in err[0] and "another sweep" in err[0]
 
 
-def test_default_local_cluster(tmp_path, built_fmus):
+def test_default_local_cluster(tmp_path, built_fmus, monkeypatch):
     data = copy.deepcopy(SWEEP)
     data["experiment"]["stop"] = 0.5
     data["parameters"] = {"plant.x1_0": {"grid": [1.0, -2.0]}}
     del data["samples"], data["seed"]
-    before = set(glob.glob(os.path.join(tempfile.gettempdir(), "gptc_sweep_*")))
+    # the scratch folder in a temporary folder of this test's own: another test run beside this
+    # one makes and removes its gptc_sweep_* folders in the common one
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     out = tmp_path / "out"
     rc = sweep_mod.main([str(write_sweep(tmp_path, data)), "--workers", "2", "--out", str(out),
-                         "--no-progress"])
+                         "--no-progress", *TIMEOUT_ARGS])
     assert rc == 0
     rows = sweep_mod.read_table(out / "table.csv")
     assert [r["status"] for r in rows] == ["ok", "ok"]
     assert [r["plant.x1_0"] for r in rows] == [1.0, -2.0]
-    assert set(glob.glob(os.path.join(tempfile.gettempdir(), "gptc_sweep_*"))) == before
+    assert glob.glob(str(tmp_path / "tmp" / "gptc_sweep_*")) == []  # removed
 
 
 GRID_ONLY = {k: v for k, v in SWEEP.items() if k not in ("samples", "seed")}
@@ -265,6 +274,8 @@ def test_invalid_json_and_options(tmp_path, built_fmus, capsys):
     good = write_sweep(tmp_path)
     assert sweep_mod.main([str(good), "--workers", "0"]) == 2
     assert "--workers: expected a positive integer" in capsys.readouterr().err
+    assert sweep_mod.main([str(good), "--worker-timeout", "0"]) == 2
+    assert "--worker-timeout: expected a positive number of seconds" in capsys.readouterr().err
     assert sweep_mod.main([str(good), "--rerun-failed", str(tmp_path / "none.csv")]) == 2
     assert "--rerun-failed: cannot read" in capsys.readouterr().err
 
