@@ -16,7 +16,9 @@ by +-30 %).  simulate_ssp accumulates its time (t += h) and takes one step more 
 (10 001: its t is still below 10 after 10 000 steps); its overhead is computed with its own count
 of steps.
 
-Both containers' times include building them (fmucontainer / fmpy.container_fmu).
+Both containers' times include building them (fmucontainer / fmpy.container_fmu).  Needs the
+test extras (libcosimpy, fmu-manipulation-toolbox).  7 hosts x 3 runs, each in a fresh process:
+a few minutes here; a progress bar (on a terminal) counts the runs.
 """
 
 import argparse
@@ -119,9 +121,14 @@ def one(host: str, stop: float):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--stop", type=float, default=10.0)
-    parser.add_argument("--repeat", type=int, default=3)
+    from master import cli, progress
+
+    parser = cli.parser(__doc__)
+    parser.add_argument("--stop", type=float, default=10.0, metavar="SECONDS",
+                        help="simulated time of each run, h = 1 ms (default: 10.0, i.e. 10000 "
+                             "macro-steps)")
+    parser.add_argument("--repeat", type=int, default=3, metavar="N",
+                        help="runs of every host, interleaved; the fastest counts (default: 3)")
     parser.add_argument("--one", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one:
@@ -132,9 +139,13 @@ def main() -> None:
         hard_exit(0)
     steps = round(args.stop / 1e-3)
     runs = {}
+    hosts_ = ("bare", "master", "master-jacobi", "libcosim", "container", "fmpy-container",
+              "fmpy-ssp")
+    bar = progress.bar(args.repeat * len(hosts_), "hosts", leave=False)
     for _ in range(args.repeat):
-        for host in ("bare", "master", "master-jacobi", "libcosim", "container",
-                     "fmpy-container", "fmpy-ssp"):
+        for host in hosts_:
+            bar.set_description(f"hosts: {host}")
+            bar.update()
             out = subprocess.run([sys.executable, __file__, "--one", host, "--stop",
                                   str(args.stop)], capture_output=True, text=True)
             try:
@@ -145,6 +156,7 @@ def main() -> None:
             value = value if isinstance(value, dict) else {"time": value, "steps": steps}
             best = runs.setdefault(host, value)
             best["time"] = min(best["time"], value["time"])  # the fastest of the runs
+    bar.close()
     bare = runs["bare"]["time"] / steps  # the FMUs' own cost per macro-step
 
     def overhead(host):

@@ -2,9 +2,14 @@
 straight-line code (gptc.backstepping_codegen) against the jet path, side by side:
 
     python benchmarks/bench_laws.py [--steps 20000]
+
+Prints the observer's update time, then per order n: the controller with its envelope on the
+generated code (n <= 4; n = 5 has no generated code and runs on the jets), on the jet path, their
+ratio, and controller + observer on the generated code: the per-step cost of the mathematics
+inside the FMUs.  Pure Python, no FMU; about 1 min for 20 000 steps here (a progress bar on a
+terminal counts the orders).
 """
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -15,11 +20,13 @@ from gptc.backstepping import GPTController, control_jets  # noqa: E402
 from gptc.laws import PTLaw  # noqa: E402
 from gptc.observer import PTObserver  # noqa: E402
 from gptc.performance import PerformanceFunction, check_envelope  # noqa: E402
+from master import cli, progress  # noqa: E402
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20000)
+    parser = cli.parser(__doc__)
+    parser.add_argument("--steps", type=int, default=20000, metavar="N",
+                        help="calls timed per measurement (default: 20000)")
     args = parser.parse_args()
     N = args.steps
     env = PerformanceFunction(5.0, 0.1, 3.0)
@@ -30,7 +37,9 @@ def main() -> None:
     t_obs = (time.perf_counter() - t0) / N * 1e6
     print(f"observer update: {t_obs:.1f} us per step")
     print("n  generated+envelope  jets+envelope  ratio  controller+observer (generated)")
+    bar = progress.bar(5, "orders", unit="order", leave=False)
     for n in range(1, 6):
+        bar.update()
         law = PTLaw(0.38, 3.0, 1.0, 1.0, 1.0, N=n, eps=1e-6)
         c = GPTController(n, law, env)
         x = [0.1, 0.2, 0.3, -0.1, 0.05][:n]

@@ -16,7 +16,9 @@ plant.x1 and controller.u (the result array, preallocated by the master, is
   first bitwise (np.array_equal and identical bytes, with their SHA-256).
 
 Exit status 0 when all three runs agree bit for bit, 1 otherwise.  1e6 steps take about 100 s
-per run here (three runs).
+per run here (three runs: about 5 min).  On a terminal, a progress bar shows the simulated time
+of each long run in this process (its callback, once a second, adds one clock read per step:
+~0.1 us of ~100).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from master import cosim, scenario  # noqa: E402
+from master import cli, cosim, progress, scenario  # noqa: E402
 from master.process import hard_exit  # noqa: E402
 
 H = 1e-3
@@ -64,11 +66,18 @@ def chain_scenario(steps: int) -> scenario.Scenario:
     return sc
 
 
-def run(steps: int):
+def run(steps: int, desc: str = ""):
+    """(result, wall time) of a run of ``steps`` steps; desc: the progress bar's text (default:
+    no bar)."""
     sc = chain_scenario(steps)
-    t0 = time.perf_counter()
-    result = cosim.simulate(sc)
-    return result, time.perf_counter() - t0
+    if not desc:
+        t0 = time.perf_counter()
+        result = cosim.simulate(sc)
+        return result, time.perf_counter() - t0
+    with progress.simulation(sc, desc=desc, leave=False) as report:
+        t0 = time.perf_counter()
+        result = cosim.simulate(sc, progress=report)
+        return result, time.perf_counter() - t0
 
 
 def digest(a: np.ndarray) -> str:
@@ -87,8 +96,9 @@ def child(steps: int, out: str) -> int:
 
 
 def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=1_000_000, help="steps of the long run")
+    parser = cli.parser(__doc__)
+    parser.add_argument("--steps", type=int, default=1_000_000, metavar="N",
+                        help="steps of each long run, h = 1 ms (default: 1000000)")
     parser.add_argument("--child", metavar="NPY", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -119,7 +129,7 @@ def main() -> int:
           f"(a per-run cost when it does not grow with --steps)")
     rss1 = rss_bytes()
 
-    r1, dt1 = run(args.steps)
+    r1, dt1 = run(args.steps, "long run 1")
     rss2 = rss_bytes()
     nbytes = r1.data.nbytes
     growth = rss2 - rss1 - nbytes
@@ -129,7 +139,7 @@ def main() -> int:
     print(f"RSS growth minus the result buffer   {mb(growth)}  = "
           f"{growth / args.steps:+.2f} bytes/step")
 
-    r2, dt2 = run(args.steps)
+    r2, dt2 = run(args.steps, "long run 2")
     rss3 = rss_bytes()
     same2 = identical(r1.data, r2.data)
     growth2 = rss3 - rss2 - r2.data.nbytes

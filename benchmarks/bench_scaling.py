@@ -5,10 +5,10 @@ and whether memory stays flat (RSS before and after, from /proc/self/status):
 
 Steps: Sec. 4.1 case (a) with h = 1 ms and stop = steps * h (1e3 ... max-steps; 1e6 steps take
 ~3 min per run here, pass --max-steps 1000000 for it).  Order: a pure chain x1(0) = 1 of order
-n = 1..5 (b = 1, no disturbance), 2000 steps.  Time per step should be flat in both.
+n = 1..5 (b = 1, no disturbance), 2000 steps.  Time per step should be flat in both.  About
+15 s with the default --max-steps here; a progress bar (on a terminal) shows the runs.
 """
 
-import argparse
 import json
 import sys
 import time
@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from bench_long_run import rss_bytes  # noqa: E402  (benchmarks/ is the script's folder)
-from master import cosim, scenario  # noqa: E402
+from master import cli, cosim, progress, scenario  # noqa: E402
 
 
 def rss_mb() -> float:
@@ -39,8 +39,10 @@ def chain(n: int, steps: int) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--max-steps", type=int, default=100000)
+    parser = cli.parser(__doc__)
+    parser.add_argument("--max-steps", type=int, default=100000, metavar="N",
+                        help="the longest run of the steps series 1e3, 1e4, ... (default: "
+                             "100000)")
     args = parser.parse_args()
     base = json.loads((ROOT / "scenarios" / "sec41_case_a.json").read_text())
     print("steps     seconds   us/step   RSS before -> after (MB)")
@@ -51,9 +53,10 @@ def main() -> None:
         data["record"] = ["plant.x1", "controller.u"]
         sc = scenario.from_dict(data, base=ROOT / "scenarios")
         before = rss_mb()
-        t0 = time.perf_counter()
-        cosim.simulate(sc)
-        dt = time.perf_counter() - t0
+        with progress.simulation(sc, desc=f"{steps} steps", leave=False) as report:
+            t0 = time.perf_counter()
+            cosim.simulate(sc, progress=report)
+            dt = time.perf_counter() - t0
         print(f"{steps:<9} {dt:8.2f}  {dt / steps * 1e6:8.1f}   {before:7.1f} -> {rss_mb():7.1f}")
         steps *= 10
     print("order  seconds  us/step (2000 steps)")

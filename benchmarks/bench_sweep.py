@@ -7,9 +7,10 @@ Each configuration gets a fresh cluster (started and connected before the clock 
 clock covers submitting every case, the co-simulations (the first case on each worker includes
 the extraction of the FMUs) and gathering the rows.  Prints the wall time of each, the sum of
 the run times measured in the workers, and the speed-up of each configuration over the first.
+The sweep's own progress (master/sweep.py) counts the cases.  About 1 min with the defaults here
+(both cores idle: the 2-worker figure needs them).
 """
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -17,7 +18,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from master import sweep  # noqa: E402
+from master import cli, sweep  # noqa: E402
 
 
 def bench_sweep(runs: int, stop: float) -> sweep.Sweep:
@@ -47,11 +48,15 @@ def run(sw: sweep.Sweep, n_workers: int):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=200)
-    parser.add_argument("--stop", type=float, default=1.0)
-    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
-    parser.add_argument("--repeat", type=int, default=1, help="best of N per configuration")
+    parser = cli.parser(__doc__)
+    parser.add_argument("--runs", type=int, default=200, metavar="N",
+                        help="cases of the sweep (default: 200)")
+    parser.add_argument("--stop", type=float, default=1.0, metavar="SECONDS",
+                        help="simulated time of each case, h = 1 ms (default: 1.0)")
+    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2], metavar="N",
+                        help="worker processes of each configuration (default: 1 2)")
+    parser.add_argument("--repeat", type=int, default=1, metavar="N",
+                        help="runs of each configuration; the fastest counts (default: 1)")
     args = parser.parse_args()
     sw = bench_sweep(args.runs, args.stop)
     best = {}

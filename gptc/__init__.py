@@ -5,7 +5,9 @@ Modules: jets (exact Taylor-mode derivatives), laws (u_pt, eqs. 11/22/26/31/34),
 (rho, eqs. 16-17; tan transform, eq. 19), backstepping (controller, eqs. 20-35), observer
 (eqs. 9-15), chain and disturbance (the Sec. 4.1 plant), timing (prediction over a computation
 delay, delayed inputs), aircraft, aircraft_symbolic and linearization (Sec. 2.2), baselines
-(FAPTC, NATCC).  Pure Python (math only): FMUs that bundle it need no third-party package.
+(FAPTC, NATCC), cse (the code generators' common-subexpression elimination, build time only).
+Pure Python (math only): FMUs that bundle it need no third-party package (sympy is imported
+only by the code generators, at build time).
 
 Every module is imported here, and the generated modules' source digests are read here, at the
 first import: the pythonfmu FMUs of one process share one ``sys.modules``, so the first FMU's copy
@@ -14,8 +16,8 @@ its run (fmpy.simulate_fmu does); nothing is read from the package's folder afte
 """
 
 from . import (aircraft, aircraft_symbolic, backstepping, backstepping_codegen,  # noqa: F401
-               baselines, chain, disturbance, jets, laws, linearization, observer, performance,
-               timing)
+               baselines, chain, cse, disturbance, jets, laws, linearization, observer,
+               performance, timing)
 
 aircraft_symbolic.source_digest()
 backstepping_codegen.source_digest()

@@ -27,7 +27,7 @@ from types import SimpleNamespace
 
 HERE = Path(__file__).resolve().parent
 TARGET = HERE / "_aircraft_generated.py"
-SOURCES = ("aircraft.py", "aircraft_symbolic.py", "jets.py")
+SOURCES = ("aircraft.py", "aircraft_symbolic.py", "jets.py", "cse.py")
 STATE = ("alpha", "beta", "bank", "wx", "wy", "wz", "dx", "dy", "dz")
 PARAMS = ("S", "L", "Jxx", "Jxy", "Jyy", "Jzz", "Cmx_alpha", "Cmy_beta", "Cmz_alpha", "Cmx0",
           "Cmy0", "Cmz0", "Cmx_delta", "Cmy_delta", "Cmz_delta", "qbar", "tau")
@@ -77,12 +77,12 @@ def derive():
 
 
 def _function(name, args, doc, exprs, shape):
-    import sympy as sp
     from sympy.printing.pycode import PythonCodePrinter
 
+    from .cse import cse
+
     printer = PythonCodePrinter({"fully_qualified_modules": True})
-    flat = [e for e in exprs]
-    subs, reduced = sp.cse(flat, symbols=sp.numbered_symbols("c"), optimizations="basic")
+    subs, reduced = cse(list(exprs), "c")  # = sp.cse(..., optimizations="basic"), faster
     lines = [f"def {name}({', '.join(args)}):", f'    """{doc}"""']
     lines += [f"    {', '.join(PARAMS)} = (" + ", ".join(f"p.{n}" for n in PARAMS) + ")"]
     for sym, expr in subs:

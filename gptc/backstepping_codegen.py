@@ -19,7 +19,8 @@ from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 TARGET = HERE / "_backstepping_generated.py"
-SOURCES = ("backstepping.py", "backstepping_codegen.py", "laws.py", "jets.py", "performance.py")
+SOURCES = ("backstepping.py", "backstepping_codegen.py", "laws.py", "jets.py", "performance.py",
+           "cse.py")
 N_MAX = 4  # n = 5 takes 130 s to generate (cse); it runs on the jet path
 
 
@@ -38,6 +39,7 @@ def _function(n: int) -> str:
     from sympy.printing.pycode import PythonCodePrinter
 
     from .backstepping import control_jets
+    from .cse import cse
     from .laws import pt_jet
 
     x = sp.symbols(f"x0:{n}")
@@ -47,7 +49,7 @@ def _function(n: int) -> str:
     u, errors, virtual = control_jets(n, list(x), list(r), list(rho), F, d_hat,
                                       lambda e: pt_jet(e, a, b, c, alpha, eps))
     outputs = [u] + list(errors) + list(virtual)
-    subs, reduced = sp.cse(outputs, symbols=sp.numbered_symbols("w"), optimizations="basic")
+    subs, reduced = cse(outputs, "w")  # = sp.cse(..., optimizations="basic"), faster
     printer = PythonCodePrinter({"fully_qualified_modules": True})
     lines = [f"def control_n{n}(x, r, rho, F, d_hat, a, b, c, alpha, eps):",
              f'    """u1, [e1..e{n}], [x2d..x{n}d] for a chain of order {n} (eqs. 18-34)."""']

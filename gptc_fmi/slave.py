@@ -7,11 +7,24 @@ Adds what pythonfmu 0.7 leaves out of modelDescription.xml:
   fmi2DoStep (and at fmi2ExitInitializationMode), never in response to fmi2SetReal, so no output
   depends directly on a current input.  Without this, hosts assume full feedthrough and report
   algebraic loops.
+
+And what pythonfmu cannot see: all pythonfmu FMUs in one process share one interpreter and one
+``sys.modules``, so an instance of this FMU whose modules (its script, ``gptc``, ``gptc_fmi``)
+were imported first from *another* FMU of a different build would silently run that FMU's code.
+At instantiation :func:`module_clash` compares the digests the build recorded for this FMU
+(``resources/gptc_build_info.json``, field ``modules_sha256``) with those of the FMU the loaded
+modules came from (or, for modules loaded from elsewhere, the digest of their files); a clash is
+logged as an Error naming both FMUs and the module, and the instance refuses to initialise
+(fmi2ExitInitializationMode and every step return fmi2Error).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
+import sys
+from pathlib import Path
 from typing import Callable, Dict, Optional
 from xml.etree.ElementTree import Element, SubElement
 
@@ -47,6 +60,72 @@ _UNITS: Dict[str, Dict[str, int]] = {
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m/s": {"kg": 1, "m": 2, "s": -3},
 }
+
+
+BUILD_INFO = "gptc_build_info.json"  # in the FMU's resources (written by master/build.py)
+_DIGESTS: Dict[str, Dict[str, str]] = {}  # folder -> {module: digest} computed from files
+
+
+def module_digest(path: Path) -> str:
+    """SHA-256 of a module's source, as master/build.py records it: a package folder's *.py
+    files (relative name, NUL, content, NUL, in sorted order), or a single file's bytes."""
+    if path.is_dir():
+        return hashlib.sha256(b"".join(
+            f.relative_to(path).as_posix().encode() + b"\0" + f.read_bytes() + b"\0"
+            for f in sorted(path.rglob("*.py")) if "__pycache__" not in f.parts)).hexdigest()
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _build_info(resources: Path) -> dict:
+    try:
+        return json.loads((resources / BUILD_INFO).read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def _origin(module) -> Optional[Path]:
+    """The file or package folder a loaded module came from."""
+    file = getattr(module, "__file__", None)
+    if not file:
+        return None
+    path = Path(file).resolve()
+    return path.parent if path.name == "__init__.py" else path
+
+
+def module_clash(resources: Optional[str], instance_name: str = "") -> Optional[str]:
+    """The Error message when a module this FMU brings (by its build info) is loaded in this
+    process from an FMU of another build (see the module docstring), else None.
+
+    resources: this FMU's resources folder (pythonfmu's ``resources``); instance_name: for the
+    message."""
+    if not resources:
+        return None
+    own = Path(resources).resolve()
+    info = _build_info(own)
+    mine = info.get("modules_sha256") or {}
+    for name, digest in mine.items():
+        loaded = sys.modules.get(name)
+        origin = _origin(loaded) if loaded is not None else None
+        if origin is None or origin.parent == own:
+            continue  # not loaded yet, or from this very FMU
+        other = _build_info(origin.parent).get("modules_sha256") or {}
+        theirs = other.get(name)
+        if theirs is None:  # loaded from a folder that is not an FMU's: digest the files
+            theirs = _DIGESTS.setdefault(str(origin), {}).get(name)
+            if theirs is None:
+                try:
+                    theirs = _DIGESTS[str(origin)][name] = module_digest(origin)
+                except OSError:
+                    continue
+        if theirs != digest:
+            first = _build_info(origin.parent).get("block") or "another FMU"
+            return (f"module clash: instance {instance_name!r} of {info.get('block', 'this FMU')} "
+                    f"({own}) brings Python module {name!r} in another version than the one "
+                    f"this process imported first, from {first} ({origin.parent}): pythonfmu "
+                    f"FMUs share one sys.modules, so this instance would run that FMU's code; "
+                    f"run the two FMUs in separate processes or rebuild them from one source "
+                    f"tree")
+    return None
 
 
 def _reference_problem(exc: Exception) -> str:
@@ -99,6 +178,12 @@ class GptcSlave(Fmi2Slave):
         self._failure: Optional[str] = None
         self._in_init = False  # between fmi2EnterInitializationMode and ...Exit...
         self._time = 0.0  # the current communication point (for messages)
+        try:
+            self._clash = module_clash(self.resources, self.instance_name)
+        except Exception as exc:  # never into pythonfmu
+            self._clash = f"module check failed: {type(exc).__name__}: {exc}"
+        if self._clash:
+            self.log(self._clash, Fmi2Status.error)
 
     def initialize(self) -> None:
         """Build the core model from the parameters (at fmi2ExitInitializationMode)."""
@@ -114,6 +199,10 @@ class GptcSlave(Fmi2Slave):
 
     def exit_initialization_mode(self):
         self._in_init = False
+        if self._clash:
+            self._failure = self._clash
+            self.log(self._failure, Fmi2Status.error)
+            return
         try:
             self.initialize()
         except Exception as exc:

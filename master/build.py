@@ -1,4 +1,4 @@
-"""Build the project's FMUs from source into fmus/:  python master/build.py [--dest DIR]
+"""Build the project's FMUs from source into fmus/:  python master/build.py [--dest DIR] [--force]
 
 First the aircraft's feedback linearisation is derived symbolically into
 ``gptc/_aircraft_generated.py`` and the controller's jet arithmetic is compiled into
@@ -13,17 +13,25 @@ compiled once per build with the system C compiler) becomes ``binaries/linux64/<
 that the FMU loads in any host process, Python or not, with no LD_PRELOAD (see fmu_front.c);
 ``resources/libpython.txt`` records the Python of this build.  The front library's sources are
 part of the digest.  linux64 only: the win64 binary pythonfmu ships is left as it is.
+
+An FMU that is already built from the current sources (same digest, same Python recorded) is
+kept as it is, unless --force; the C chain plant (cplant_fmu/build_cplant.py) is always
+rebuilt (0.3 s).  A progress bar (on a terminal) names the step under way, and one line per
+step says what was generated or built and how long it took.  From cold (no generated modules,
+no FMUs) the build takes 5-7 s here (2 cores, shared; 2.5-3 s of it generate the controller
+code for n = 1..4, 1-2 s the aircraft's F and B, with gptc/cse.py); with every FMU fresh, under
+1 s.
 """
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import os
 import shutil
 import sys
 import tempfile
+import time
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,6 +41,10 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT / "fmu_front") not in sys.path:
     sys.path.insert(0, str(ROOT / "fmu_front"))
 import build_front  # noqa: E402  (the front library: fmu_front/build_front.py)
+
+if __package__ in (None, ""):  # run as a script: make the project importable
+    sys.path.insert(0, str(ROOT))
+from master import cli  # noqa: E402
 
 BUILD_INFO = "resources/gptc_build_info.json"
 PACKAGES = ("gptc", "gptc_fmi")
@@ -79,7 +91,18 @@ def build(block: Block, dest: Path, front: Optional[Path] = None) -> Path:
 
     with tempfile.TemporaryDirectory(prefix="gptc_build_") as tmp:
         info = Path(tmp) / Path(BUILD_INFO).name
-        info.write_text(json.dumps({"block": block.name, "sources_sha256": source_digest(block)},
+        info.write_text(json.dumps({"block": block.name, "sources_sha256": source_digest(block),
+                                    # per bundled module, as gptc_fmi.slave.module_digest
+                                    "modules_sha256": {
+                                        name: hashlib.sha256(b"".join(
+                                            f.relative_to(path).as_posix().encode() + b"\0"
+                                            + f.read_bytes() + b"\0"
+                                            for f in sorted(path.rglob("*.py"))
+                                            if "__pycache__" not in f.parts)).hexdigest()
+                                        if path.is_dir() else
+                                        hashlib.sha256(path.read_bytes()).hexdigest()
+                                        for name, path in [(p, ROOT / p) for p in PACKAGES]
+                                        + [(Path(block.script).stem, ROOT / block.script)]}},
                                    indent=1))
         fmu = FmuBuilder.build_FMU(ROOT / block.script, dest=Path(tmp) / f"{block.name}.fmu",
                                    project_files=[ROOT / p for p in PACKAGES] + [info],
@@ -115,30 +138,101 @@ def stale_fmus(fmu_dir: Path = ROOT / "fmus") -> Dict[str, str]:
     return problems
 
 
+def fresh(block: Block, fmu_dir: Path) -> bool:
+    """Whether fmu_dir holds block's FMU built from the current sources (digest) by the Python
+    running now (the front library's record).
+
+    block: the block; fmu_dir: the folder of the FMUs."""
+    path = Path(fmu_dir) / f"{block.name}.fmu"
+    try:
+        with zipfile.ZipFile(path) as z:
+            info = json.loads(z.read(BUILD_INFO))
+            record = z.read(build_front.RECORD).decode()
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return False
+    return (info.get("sources_sha256") == source_digest(block)
+            and record == build_front.record_text())
+
+
+def _generated_is_fresh(module) -> bool:
+    """Whether a code generator's module (module.TARGET) exists and records the digest of its
+    current sources (module.source_digest())."""
+    try:
+        text = module.TARGET.read_text()
+    except OSError:
+        return False
+    return f'SOURCE_DIGEST = "{module.source_digest()}"' in text
+
+
 def main(argv: List[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dest", type=Path, default=ROOT / "fmus", help="output folder")
+    """Command line: see the module docstring.  argv: the arguments (default: sys.argv[1:])."""
+    parser = cli.parser(__doc__)
+    parser.add_argument("--dest", type=Path, default=ROOT / "fmus", metavar="DIR",
+                        help="folder the FMUs are written to (default: fmus/ of the project)")
+    parser.add_argument("--force", action="store_true",
+                        help="rebuild every FMU, also those already built from the current "
+                             "sources (default: off, only missing or stale ones are built)")
     args = parser.parse_args(argv)
     args.dest.mkdir(parents=True, exist_ok=True)
     sys.path.insert(0, str(ROOT))  # the scripts import gptc and gptc_fmi while being built
+    from tqdm import tqdm
+
     from gptc import aircraft_symbolic, backstepping_codegen
 
-    aircraft_symbolic.load()  # F, B and the vector field, derived symbolically (if stale)
-    print(f"generated {aircraft_symbolic.TARGET.relative_to(ROOT)}")
-    backstepping_codegen.ensure()  # straight-line controller code, n = 1..4 (if stale)
-    print(f"generated {backstepping_codegen.TARGET.relative_to(ROOT)}")
-    with tempfile.TemporaryDirectory(prefix="gptc_front_") as tmp:
-        try:
-            front = build_front.compile_library(Path(tmp) / "front.so")
-        except build_front.BuildError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 1
-        for block in BLOCKS:
-            print(f"built {build(block, args.dest, front)}")
-    sys.path.insert(0, str(ROOT / "cplant_fmu"))
-    import build_cplant  # the C chain plant (issue 5): compiled with the system C compiler
+    start = time.perf_counter()
+    generators = (
+        (aircraft_symbolic, aircraft_symbolic.load,
+         "aircraft F, B and vector field (sympy, eq. 7)"),
+        (backstepping_codegen, backstepping_codegen.ensure,
+         f"controller code, n = 1..{backstepping_codegen.N_MAX} (sympy cse)"))
+    steps = len(generators) + 1 + len(BLOCKS) + 1  # generators, front library, FMUs, C plant
+    built = 0
+    with tqdm(total=steps, desc="build", unit="step", disable=None, leave=False) as bar:
+        def done(message: str, since: Optional[float] = None) -> None:
+            took = "" if since is None else f" ({time.perf_counter() - since:.1f} s)"
+            tqdm.write(message + took)
+            bar.update()
 
-    print(f"built {build_cplant.build(args.dest)}")
+        for module, make, what in generators:
+            name = module.TARGET.relative_to(ROOT)
+            t0 = time.perf_counter()
+            if _generated_is_fresh(module):
+                done(f"fresh     {name}: {what}")
+                continue
+            bar.set_description(f"generating {name}")
+            make()
+            done(f"generated {name}: {what}", t0)
+        todo = [b for b in BLOCKS if args.force or not fresh(b, args.dest)]
+        with tempfile.TemporaryDirectory(prefix="gptc_front_") as tmp:
+            t0 = time.perf_counter()
+            front = None
+            if todo:
+                bar.set_description("compiling the front library")
+                try:
+                    front = build_front.compile_library(Path(tmp) / "front.so")
+                except build_front.BuildError as exc:
+                    print(f"error: {exc}", file=sys.stderr)
+                    return 1
+                done("compiled  fmu_front/fmu_front.c (the FMUs' linux64 library)", t0)
+            else:
+                done("skipped   fmu_front/fmu_front.c (every FMU is fresh)")
+            for block in BLOCKS:
+                t0 = time.perf_counter()
+                if block not in todo:
+                    done(f"fresh     {args.dest / block.name}.fmu (--force rebuilds it)")
+                    continue
+                bar.set_description(f"building {block.name}.fmu")
+                done(f"built     {build(block, args.dest, front)}", t0)
+                built += 1
+        sys.path.insert(0, str(ROOT / "cplant_fmu"))
+        import build_cplant  # the C chain plant (issue 5): compiled with the system C compiler
+
+        t0 = time.perf_counter()
+        bar.set_description("building CChainPlant.fmu")
+        done(f"built     {build_cplant.build(args.dest)}", t0)
+        built += 1
+    print(f"{built} FMU(s) built, {len(BLOCKS) + 1 - built} fresh, in {args.dest} "
+          f"({time.perf_counter() - start:.1f} s)")
     return 0
 
 

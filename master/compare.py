@@ -8,23 +8,26 @@ same; parameters the baseline does not have are dropped and listed).  Writes DIR
 DIR/metrics.md (per controller and channel, see :mod:`master.metrics`) and DIR/overlay.png
 (errors with the envelope, |error| on a log scale, u).  For a scenario with a late perturbation
 (a plant ``kick_*`` or an unmatched pulse ``du_pulse_start``), the reconvergence time after it.
+
+Three co-simulations: about 6 s for Sec. 4.1 (10 s, 3 FMUs) and 25 s for the aircraft (20 s, 8
+FMU instances) on an idle core here.  On a terminal a progress bar shows the controller and the
+simulated time; one line per controller (on stderr) says how its run went and how long it took.
 """
 
 from __future__ import annotations
 
-import argparse
 import copy
 import csv
-import json
 import math
 import sys
+import time
 from pathlib import Path
 from typing import Dict, List, Optional
 
 if __package__ in (None, ""):
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from master import cosim, scenario  # noqa: E402
+from master import cli, cosim, progress, scenario  # noqa: E402
 from master.metrics import TrackingMetrics, tracking_metrics  # noqa: E402
 
 VARIANTS = {"GPT (proposed)": "GPTController.fmu", "FAPTC": "FAPTCController.fmu",
@@ -72,22 +75,30 @@ def variant(data: dict, fmu_name: str, base: Path) -> tuple[dict, Dict[str, List
 
 
 def compare(path: Path, out_dir: Path) -> List[dict]:
-    data = json.loads(path.read_text())
+    data = scenario.read_json(path)  # ScenarioError for a missing or malformed file
     base = path.parent
+    scenario.from_dict(data, base=base, path=path)  # every problem of the scenario, one per line
     names = controllers_of(data)
     if not names:
         raise scenario.ScenarioError([f"components: no component uses "
                                       f"{VARIANTS['GPT (proposed)']}"])
     t0 = perturbation_time(data)
     rows, runs = [], {}
+    outer = progress.bar(len(VARIANTS), "compare", unit="controller", leave=False)
     for label, fmu in VARIANTS.items():
+        outer.set_description(f"compare: {label}")
         vdata, dropped = variant(data, fmu, base)
         sc = scenario.from_dict(vdata, base=base, path=path)
         failure = None
+        started = time.perf_counter()
         try:
-            result = cosim.simulate(sc)
+            with progress.simulation(sc, desc=label, leave=False) as report:
+                result = cosim.simulate(sc, progress=report)
         except cosim.SimulationError as exc:
             failure, result = str(exc), None  # reported by its message, not plotted
+        outer.update()
+        progress.write(f"{label}: {'failed: ' + failure if failure else 'ran'} "
+                       f"({time.perf_counter() - started:.1f} s)", file=sys.stderr)
         runs[label] = result
         for name in names:
             comp = sc.components[name]
@@ -98,12 +109,31 @@ def compare(path: Path, out_dir: Path) -> List[dict]:
                                      float(comp.start("rhoT")), t0)
                 row.update(m.as_dict())
             rows.append(row)
+    outer.close()
     out_dir.mkdir(parents=True, exist_ok=True)
     write_tables(rows, out_dir)
     from master.plotting import plot_comparison
 
-    plot_comparison(runs, names, out_dir / "overlay.png", title=data.get("description", ""))
+    plot_comparison(runs, names, out_dir / "overlay.png", title=data.get("description", ""),
+                    units=plot_units(sc, names),
+                    T={name: float(sc.components[name].start("T")) for name in names})
     return rows
+
+
+def plot_units(sc: scenario.Scenario, names: List[str]) -> Dict[str, tuple]:
+    """{controller: (unit of Delta1, unit of u)} for the plot: degrees when the controller
+    converts radians to degrees (unit_scale = 180/pi, the aircraft), else the dimensionless
+    chain ("-" and 1/s^n).
+
+    sc: the scenario; names: the controller components."""
+    out = {}
+    for name in names:
+        comp = sc.components[name]
+        n = int(comp.start("n"))
+        per_s = "/s" if n == 1 else f"/s^{n}"
+        degrees = abs(float(comp.start("unit_scale")) - 180.0 / math.pi) < 1e-9
+        out[name] = ("deg", "deg" + per_s) if degrees else ("-", "1" + per_s)
+    return out
 
 
 FIELDS = ["controller", "channel"] + list(TrackingMetrics.__dataclass_fields__) + \
@@ -132,9 +162,13 @@ def write_tables(rows: List[dict], out_dir: Path) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("scenario", type=Path)
-    parser.add_argument("--out-dir", type=Path, help="default: out/compare/<scenario stem>")
+    """Command line: see the module docstring.  argv: the arguments (default: sys.argv[1:])."""
+    parser = cli.parser(__doc__)
+    parser.add_argument("scenario", type=Path,
+                        help="scenario JSON file with at least one GPTController.fmu component")
+    parser.add_argument("--out-dir", type=Path, metavar="DIR",
+                        help="folder for metrics.csv, metrics.md and overlay.png (default: "
+                             "out/compare/<scenario stem>, relative to the current folder)")
     args = parser.parse_args(argv)
     out = args.out_dir or Path("out") / "compare" / args.scenario.stem
     try:

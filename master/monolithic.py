@@ -16,16 +16,54 @@ Sec. 4.2 aircraft (Gauss-Seidel order observers, controllers, linearisation, pla
 per channel, then delta_c = B^-1 (w - F) and the plant step with delta_c held; under Jacobi the
 linearisation reads the controllers' previous w and the plant its previous delta_c.
 
+Events, with the semantics of the plant FMUs (plant_fmu/gptc_chain_plant.py,
+plant_fmu/gptc_aircraft_plant.py), t_k = start + k h:
+
+- **State kick** (``kick_x1..kick_x5``; aircraft ``kick_alpha, kick_beta, kick_bank, kick_wx,
+  kick_wy, kick_wz``), once, at ``kick_time``: the state jumps x <- x + kick at the start of the
+  plant step from the first t_k >= kick_time - h/2, i.e. just *after* the sample at t_k.  The
+  controller's u_k was computed from the unkicked x(t_k); the first sample that sees the kick
+  is x(t_(k+1)), after one step of open-loop evolution from the kicked state.  (Chain: only
+  kick_x1..kick_xn act; no kick if they are all 0.)  ``kick_timing="sample"`` (an extension of
+  this reference with no FMU counterpart, used by :mod:`master.domain`) applies the jump at the
+  end of the step that ends at the first t_(k+1) >= kick_time - h/2 instead, just *before* that
+  sample, which then sees it.
+- **Unmatched disturbance** (chain, ``du_eq`` = i > 0): x_i' = x_(i+1) + d_u(t) with d_u = const
+  + sin term + rectangular pulse (``du_*``), evaluated at the RK4 stage times like the matched
+  d(t) (:class:`gptc.chain.ChainPlant`); the observer sees only x_n.
+- **Disturbance pulses** (chain ``d_pulse_*``, in x_n'; aircraft ``Md{x,y,z}_pulse_*``, in the
+  external moments): one more term of d(t) / Md(t) (:class:`gptc.disturbance.Disturbance`),
+  active for pulse_start <= t < pulse_start + width, evaluated at the RK4 stage times.
+- **Servo limits** (aircraft, ``delta_rate_max``, ``delta_max``, 0 = off): at each step the
+  command held over the step is limited, first in rate on the initial servo rate of the step
+  (|delta_c - delta| <= delta_rate_max tau), then in deflection (|delta_c| <= delta_max); the
+  limited value is what acts and what the plant's third-derivative outputs use.  The first time
+  a limit changes the command of an axis, the warning the plant FMU logs is appended to
+  :attr:`AircraftLoop.warnings` with the same text.
+
+The limit and the kick rule are written in the plant FMU scripts, not in gptc, so this module
+repeats them (a few lines each); tests/test_monolithic_events.py asserts that both agree bit for
+bit.  Failures: the exception of the core code (e.g. :class:`gptc.performance.EnvelopeViolation`,
+:class:`gptc.linearization.SingularLinearization`) propagates, with ``partial`` set to the rows
+before the failing step, as the master's SimulationError has them; a non-finite plant output
+raises FloatingPointError.
+
 Row 0 holds the initial outputs, row k + 1 the outputs after the step to t_(k+1), exactly as the
 master records them.  Parameter values come from the scenario, defaults from the FMUs'
 modelDescription start values, so the reference and the co-simulation cannot disagree on a
-default.  Used by the tests and benchmarks to isolate what the co-simulation itself adds.
+default.  The scenario object is the one :mod:`master.scenario` reads; this module imports
+nothing of the FMI path (no fmpy, no master.cosim: tests/test_reference_independent.py).  Used
+by the tests and benchmarks to isolate what the co-simulation itself adds, and by
+:mod:`master.domain` (``state`` / ``restore`` continue a loop from a saved state, like
+fmi2GetFMUstate / fmi2SetFMUstate).
 """
 
 from __future__ import annotations
 
-from dataclasses import fields
-from typing import Dict
+import copy
+import math
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Dict, List, Optional
 
 import numpy as np
 
@@ -39,14 +77,30 @@ from gptc.observer import OBSERVER_LAW_NAMES, PTObserver
 from gptc.performance import PerformanceFunction
 from gptc.timing import DelayCompensator, InputDelay
 
-from .cosim import Result
-from .scenario import Scenario
+if TYPE_CHECKING:  # only for annotations: importing master.scenario would import fmpy
+    from .scenario import Scenario
 
 CHAIN_LOOP = {("observer", "d_hat", "controller", "d_hat"), ("controller", "u", "observer", "u"),
               ("controller", "u_cmd", "plant", "u")}
+KICK_TIMINGS = ("step", "sample")
+#: the parameters of the chain plant FMU's unmatched disturbance d_u (du_<name>)
+UNMATCHED_TERMS = ("const", "sin_amp", "sin_freq", "pulse_amp", "pulse_start", "pulse_width")
 
 
-def _values(sc: Scenario, name: str) -> Dict[str, object]:
+@dataclass
+class Result:
+    """Recorded trajectories, with the layout of :class:`master.cosim.Result` (a class of its
+    own so that this module does not import the master)."""
+
+    names: List[str]        # "time", then "component.variable"
+    data: np.ndarray        # one row per communication point
+
+    def column(self, name: str) -> np.ndarray:
+        """The column of ``name`` ("time" or "component.variable")."""
+        return self.data[:, self.names.index(name)]
+
+
+def _values(sc: "Scenario", name: str) -> Dict[str, object]:
     comp = sc.components[name]
     values = {v.name: v.start for v in comp.variables.values() if v.start is not None}
     values = {k: (int(v) if comp.variables[k].type == "Integer" else float(v))
@@ -71,13 +125,20 @@ def _reference(v):
     return [v["x1d"]] + [v[f"x1d_d{k}"] for k in range(1, v["n"] + 1)]
 
 
-def _check(sc: Scenario, expected, order) -> bool:
+def _check(sc: "Scenario", expected, order) -> bool:
     """Whether the scenario steps Jacobi; ValueError unless it is the loop covered here."""
     if set(sc.connections) != expected or (sc.algorithm == "gauss-seidel"
                                            and list(sc.components) != order):
         raise ValueError("the scenario is not the loop this monolithic reference covers "
                          f"(connections, Gauss-Seidel order {', '.join(order)}, or Jacobi)")
     return sc.algorithm == "jacobi"
+
+
+def is_event_parameter(name: str) -> bool:
+    """Whether a plant parameter only configures an event (kick, unmatched disturbance, matched
+    pulse): the parameters in which a loop may differ from the one whose state it restores."""
+    return name.startswith(("kick_", "du_", "d_pulse_")) or \
+        (name.startswith("Md") and "_pulse_" in name)
 
 
 class _Controller:
@@ -99,6 +160,15 @@ class _Controller:
         return {"u": r.u, "u_cmd": r.u / (self.b * self.k), "delta1": delta1, "rho": rho,
                 "e1": r.errors[0]}
 
+    def state(self):
+        return list(self.delay.in_flight)
+
+    def restore(self, state):
+        self.delay.in_flight = list(state)
+
+
+_OBSERVER_STATE = ("started", "xhat", "e", "e_tilde", "d_hat")
+
 
 class _Observer:
     """The observer with its input delay and unit scaling, as the FMU adapter wires them."""
@@ -112,127 +182,324 @@ class _Observer:
         d_hat = self.model.update(self.k * x_n, F, u, h)
         return {"d_hat": d_hat, "e_tilde": self.model.e_tilde}
 
+    def state(self):
+        return {**{k: getattr(self.model, k) for k in _OBSERVER_STATE},
+                "acted": self.acted.state()}
 
-def _record(sc: Scenario, out) -> list:
-    missing = [f"{c}.{v}" for c, v in sc.record if (c, v) not in out]
-    if missing:
-        raise ValueError(f"the monolithic reference does not compute {', '.join(missing)}")
-    return [out[key] for key in sc.record]
+    def restore(self, state):
+        for k in _OBSERVER_STATE:
+            setattr(self.model, k, state[k])
+        self.acted.restore(state["acted"])
 
 
-def run_chain_loop(sc: Scenario) -> Result:
-    """Run the plant/observer/controller loop of the scenario without FMI."""
-    n = _values(sc, "plant")["n"]
-    expected = CHAIN_LOOP | {("plant", f"x{i}", "controller", f"x{i}") for i in range(1, n + 1)} \
-        | {("plant", f"x{n}", "observer", "x_n")}
-    jacobi = _check(sc, expected, ["observer", "controller", "plant"])
-    P, Ob, C = (_values(sc, c) for c in ("plant", "observer", "controller"))
+class _Loop:
+    """What the chain and aircraft loops share: time, recording, saved states."""
 
-    if P["du_eq"] or any(P[f"kick_x{i}"] for i in range(1, 6)):
-        raise ValueError("the monolithic reference has no unmatched disturbance or state kick")
-    dist = Disturbance(**{k[2:]: P[k] for k in P if k.startswith("d_")})
-    plant = ChainPlant(n, P["b"], [P[f"x{i}_0"] for i in range(1, n + 1)], dist, P["substeps"])
-    observer, controller = _Observer(Ob), _Controller(C)
+    kind = ""
 
-    out = {("observer", k): Ob[k] for k in ("d_hat", "e_tilde")}
-    out.update({("controller", k): C[k] for k in ("u", "u_cmd", "delta1", "rho", "e1")})
+    def __init__(self, sc: "Scenario", kick_timing: str):
+        if kick_timing not in KICK_TIMINGS:
+            raise ValueError(f"kick_timing must be one of {', '.join(KICK_TIMINGS)}, "
+                             f"got {kick_timing!r}")
+        self.sc, self.kick_timing = sc, kick_timing
+        self.start, self.h, self.k = sc.start, sc.step, 0
+        self.t_out = sc.start  # the time of the outputs in ``out``: t_k + h after a step, as the
+        self.out: Dict[tuple, float] = {}  # master computes it (not start + (k+1) h)
+        self.kicked = True
+        self.fixed = {name: {p: v for p, v in _values(sc, name).items()
+                             if not (name == "plant" and is_event_parameter(p))}
+                      for name in sc.components}
 
-    def plant_outputs(t):
+    @property
+    def t(self) -> float:
+        """The current communication point t_k = start + k h."""
+        return self.start + self.k * self.h
+
+    def _kick_due(self, t: float, kick_time: float) -> bool:
+        return not self.kicked and t >= kick_time - self.h / 2
+
+    def step(self) -> None:  # pragma: no cover - defined by the subclasses
+        raise NotImplementedError
+
+    def record(self, names) -> List[float]:
+        """The current values of the (component, variable) pairs ``names``."""
+        missing = [f"{c}.{v}" for c, v in names if (c, v) not in self.out]
+        if missing:
+            raise ValueError(f"the monolithic reference does not compute {', '.join(missing)}")
+        return [self.out[key] for key in names]
+
+    def run(self, n_steps: Optional[int] = None) -> Result:
+        """Step to the scenario's stop (or ``n_steps`` steps) and return the recorded rows
+        (row 0: the outputs now)."""
+        sc = self.sc
+        n = sc.n_steps - self.k if n_steps is None else n_steps
+        names = ["time"] + [f"{c}.{v}" for c, v in sc.record]
+        data = np.empty((n + 1, len(names)))
+        data[0] = [self.t_out] + self.record(sc.record)
+        for i in range(n):
+            try:
+                self.step()
+            except Exception as exc:
+                exc.partial = Result(names, data[:i + 1].copy())
+                raise
+            data[i + 1] = [self.t_out] + self.record(sc.record)
+        return Result(names, data)
+
+    def state(self) -> dict:
+        """The dynamic state of every block (plain data, picklable): restore it into a loop of
+        the same scenario, or of one that differs only in the plant's event parameters."""
+        return copy.deepcopy({"kind": self.kind, "k": self.k, "h": self.h, "start": self.start,
+                              "fixed": self.fixed, "out": list(self.out.items()),
+                              "t_out": self.t_out,
+                              "blocks": self._state()})
+
+    def restore(self, state: dict) -> None:
+        """Continue from a :meth:`state` (the parameters that are not plant event parameters,
+        the step and the start must be those of the loop that saved it)."""
+        mine = {"kind": self.kind, "h": self.h, "start": self.start, "fixed": self.fixed}
+        if any(state[key] != value for key, value in mine.items()):
+            raise ValueError("the saved state is of another loop (only the plant's event "
+                             "parameters kick_*, du_*, d_pulse_*, Md*_pulse_* may differ)")
+        state = copy.deepcopy(state)
+        self.k, self.t_out = state["k"], state["t_out"]
+        self.out = dict(state["out"])
+        self._restore(state["blocks"])
+        last = self.t_out if self.kick_timing == "sample" else self.t - self.h
+        if not self.kicked and self.k and self._kick_due(last, self.P["kick_time"]):
+            raise ValueError(f"the saved state (t = {self.t_out:.6g}) is past this loop's kick "
+                             f"at kick_time = {self.P['kick_time']:.6g}")
+
+    def _state(self) -> dict:  # pragma: no cover - defined by the subclasses
+        raise NotImplementedError
+
+    def _restore(self, blocks: dict) -> None:  # pragma: no cover
+        raise NotImplementedError
+
+
+class ChainLoop(_Loop):
+    """The Sec. 4.1 loop (plant, observer, controller) of a scenario, one macro-step per
+    :meth:`step`; ``out`` holds every block's outputs at the current communication point.
+
+    sc: the scenario (master.scenario.Scenario) of that loop, Gauss-Seidel in the order observer,
+    controller, plant, or Jacobi; kick_timing: "step" (the FMU's) or "sample" (module
+    docstring)."""
+
+    kind = "chain"
+
+    def __init__(self, sc: "Scenario", kick_timing: str = "step"):
+        super().__init__(sc, kick_timing)
+        n = _values(sc, "plant")["n"]
+        expected = CHAIN_LOOP | {("plant", f"x{i}", "controller", f"x{i}")
+                                 for i in range(1, n + 1)} | {("plant", f"x{n}", "observer", "x_n")}
+        self.jacobi = _check(sc, expected, ["observer", "controller", "plant"])
+        P, Ob, C = (_values(sc, c) for c in ("plant", "observer", "controller"))
+        if not 1 <= n <= 5:
+            raise ValueError(f"parameter n must lie in 1..5, got {n}")
+        self.n, self.P = n, P
+        self.dist = Disturbance(**{k[2:]: P[k] for k in P if k.startswith("d_")})
+        unmatched = Disturbance(**{name: P[f"du_{name}"] for name in UNMATCHED_TERMS})
+        self.plant = ChainPlant(n, P["b"], [P[f"x{i}_0"] for i in range(1, n + 1)], self.dist,
+                                P["substeps"], P["du_eq"], unmatched)
+        self.kick = [P[f"kick_x{i}"] for i in range(1, n + 1)]
+        self.kicked = not any(self.kick)
+        self.observer, self.controller = _Observer(Ob), _Controller(C)
+        self.out = {("observer", k): Ob[k] for k in ("d_hat", "e_tilde")}
+        self.out.update({("controller", k): C[k] for k in ("u", "u_cmd", "delta1", "rho", "e1")})
+        self._plant_outputs(self.t)
+
+    def _plant_outputs(self, t):
+        out, x = self.out, self.plant.x
         for i in range(1, 6):
-            out[("plant", f"x{i}")] = plant.x[i - 1] if i <= n else 0.0
-        out[("plant", "d")] = dist(t)
+            value = x[i - 1] if i <= self.n else 0.0
+            if not math.isfinite(value):
+                raise FloatingPointError(f"plant variable 'x{i}' is {value!r} at t = {t:.6g}: "
+                                         f"the simulation diverged")
+            out[("plant", f"x{i}")] = value
+        out[("plant", "d")] = self.dist(t)
 
-    h = sc.step
-    data = np.empty((sc.n_steps + 1, 1 + len(sc.record)))
-    plant_outputs(sc.start)
-    data[0] = [sc.start] + _record(sc, out)
-    for k in range(sc.n_steps):
-        t = sc.start + k * h
+    def step(self) -> None:
+        """One macro-step from t_k to t_(k+1)."""
+        out, h, n, t = self.out, self.h, self.n, self.t
         d_hat_before, u_cmd_before = out[("observer", "d_hat")], out[("controller", "u_cmd")]
         out.update({("observer", key): v for key, v in
-                    observer(plant.x[n - 1], out[("controller", "u")], h).items()})
-        d_hat = d_hat_before if jacobi else out[("observer", "d_hat")]
+                    self.observer(self.plant.x[n - 1], out[("controller", "u")], h).items()})
+        d_hat = d_hat_before if self.jacobi else out[("observer", "d_hat")]
         out.update({("controller", key): v for key, v in
-                    controller(t, plant.x, d_hat, h).items()})
-        plant.step(t, h, u_cmd_before if jacobi else out[("controller", "u_cmd")])
-        plant_outputs(t + h)
-        data[k + 1] = [t + h] + _record(sc, out)
-    return Result(["time"] + [f"{c}.{v}" for c, v in sc.record], data)
+                    self.controller(t, self.plant.x, d_hat, h).items()})
+        kick_time = self.P["kick_time"]
+        if self.kick_timing == "step" and self._kick_due(t, kick_time):
+            self.plant.kick(self.kick)  # at the start of the step from the first t_k >= kick_time
+            self.kicked = True
+        self.plant.step(t, h, u_cmd_before if self.jacobi else out[("controller", "u_cmd")])
+        if self.kick_timing == "sample" and self._kick_due(t + h, kick_time):
+            self.plant.kick(self.kick)  # just before the sample at t_(k+1)
+            self.kicked = True
+        self.k, self.t_out = self.k + 1, t + h
+        self._plant_outputs(self.t_out)
+
+    def _state(self):
+        return {"x": list(self.plant.x), "kick_done": self.kicked and any(self.kick),
+                "observer": self.observer.state(), "controller": self.controller.state()}
+
+    def _restore(self, blocks):
+        self.plant.x = list(blocks["x"])
+        self.kicked = blocks["kick_done"] or not any(self.kick)
+        self.observer.restore(blocks["observer"])
+        self.controller.restore(blocks["controller"])
+
+
+def run_chain_loop(sc: "Scenario", kick_timing: str = "step") -> Result:
+    """Run the plant/observer/controller loop of the scenario without FMI (see
+    :class:`ChainLoop` for the parameters)."""
+    return ChainLoop(sc, kick_timing).run()
 
 
 CHANNELS = ("alpha", "beta", "bank")
 _STATE = ("alpha", "beta", "bank", "wx", "wy", "wz", "dx", "dy", "dz")
+SERVOS = ("dx", "dy", "dz")
+#: the aircraft plant's kickable states, in the order of its state vector
+AIRCRAFT_KICKS = ("alpha", "beta", "bank", "wx", "wy", "wz")
 
 
-def run_aircraft_loop(sc: Scenario) -> Result:
-    """Run the three-channel aircraft loop of the scenario without FMI."""
-    expected = {("plant", s, "fl", s) for s in _STATE} \
-        | {("fl", f"{s}_c", "plant", f"{s}_c") for s in ("dx", "dy", "dz")}
-    for ch in CHANNELS:
-        o, c = f"obs_{ch}", f"ctl_{ch}"
-        expected |= {("plant", ch, c, "x1"), ("plant", f"{ch}_d1", c, "x2"),
-                     ("plant", f"{ch}_d2", c, "x3"), ("plant", f"{ch}_d2", o, "x_n"),
-                     (c, "u", o, "u"), (o, "d_hat", c, "d_hat"), (c, "u_cmd", "fl", f"w_{ch}")}
-    jacobi = _check(sc, expected, [f"obs_{ch}" for ch in CHANNELS]
-                    + [f"ctl_{ch}" for ch in CHANNELS] + ["fl", "plant"])
-    P, FL = _values(sc, "plant"), _values(sc, "fl")
-    Ob = {ch: _values(sc, f"obs_{ch}") for ch in CHANNELS}
-    C = {ch: _values(sc, f"ctl_{ch}") for ch in CHANNELS}
-    vehicle = [f.name for f in fields(AircraftParameters)]
-    aircraft = Aircraft(AircraftParameters(**{k: P[k] for k in vehicle}),
-                        [Disturbance(**{k[4:]: P[k] for k in P if k.startswith(f"Md{a}_")})
-                         for a in "xyz"])
-    fl = FeedbackLinearization(AircraftParameters(**{k: FL[k] for k in vehicle}),
-                               FL["max_abs_beta"])
-    if P["delta_max"] or P["delta_rate_max"] or any(P[k] for k in P if k.startswith("kick_")
-                                                     and k != "kick_time"):
-        raise ValueError("the monolithic reference has no servo limits or state kicks")
-    observers = {ch: _Observer(Ob[ch]) for ch in CHANNELS}
-    controllers = {ch: _Controller(C[ch]) for ch in CHANNELS}
-    x = [P[f"{s}_0"] for s in _STATE]
-    applied = [0.0, 0.0, 0.0]
+class AircraftLoop(_Loop):
+    """The three-channel Sec. 4.2 loop (observers, controllers, linearisation, plant) of a
+    scenario, one macro-step per :meth:`step`; ``warnings``: the plant's servo-limit warnings.
 
-    out = {}
-    for ch in CHANNELS:
-        out[(f"obs_{ch}", "d_hat")] = Ob[ch]["d_hat"]
-        out.update({(f"ctl_{ch}", k): C[ch][k] for k in ("u", "u_cmd", "delta1", "rho", "e1")})
-        out[("fl", f"F_{ch}")] = FL[f"F_{ch}"]
-    out.update({("fl", f"{s}_c"): FL[f"{s}_c"] for s in ("dx", "dy", "dz")})
+    sc: the scenario of that loop (Gauss-Seidel in the order obs_*, ctl_*, fl, plant, or Jacobi);
+    kick_timing: "step" (the FMU's) or "sample" (module docstring)."""
 
-    def plant_outputs(t):
-        X = aircraft.taylor(t, x, applied, 3)
+    kind = "aircraft"
+
+    def __init__(self, sc: "Scenario", kick_timing: str = "step"):
+        super().__init__(sc, kick_timing)
+        expected = {("plant", s, "fl", s) for s in _STATE} \
+            | {("fl", f"{s}_c", "plant", f"{s}_c") for s in SERVOS}
+        for ch in CHANNELS:
+            o, c = f"obs_{ch}", f"ctl_{ch}"
+            expected |= {("plant", ch, c, "x1"), ("plant", f"{ch}_d1", c, "x2"),
+                         ("plant", f"{ch}_d2", c, "x3"), ("plant", f"{ch}_d2", o, "x_n"),
+                         (c, "u", o, "u"), (o, "d_hat", c, "d_hat"), (c, "u_cmd", "fl", f"w_{ch}")}
+        self.jacobi = _check(sc, expected, [f"obs_{ch}" for ch in CHANNELS]
+                             + [f"ctl_{ch}" for ch in CHANNELS] + ["fl", "plant"])
+        P, FL = _values(sc, "plant"), _values(sc, "fl")
+        Ob = {ch: _values(sc, f"obs_{ch}") for ch in CHANNELS}
+        C = {ch: _values(sc, f"ctl_{ch}") for ch in CHANNELS}
+        if not P["substeps"] >= 1:
+            raise ValueError(f"parameter substeps must be >= 1, got {P['substeps']}")
+        for name in ("delta_max", "delta_rate_max"):
+            if not P[name] >= 0.0:
+                raise ValueError(f"parameter {name} must be >= 0 (0 = off), got {P[name]!r}")
+        vehicle = [f.name for f in fields(AircraftParameters)]
+        self.P = P
+        self.aircraft = Aircraft(AircraftParameters(**{k: P[k] for k in vehicle}),
+                                 [Disturbance(**{k[4:]: P[k] for k in P
+                                                 if k.startswith(f"Md{a}_")}) for a in "xyz"])
+        self.fl = FeedbackLinearization(AircraftParameters(**{k: FL[k] for k in vehicle}),
+                                        FL["max_abs_beta"])
+        self.observers = {ch: _Observer(Ob[ch]) for ch in CHANNELS}
+        self.controllers = {ch: _Controller(C[ch]) for ch in CHANNELS}
+        self.x = [P[f"{s}_0"] for s in _STATE]
+        self.kick = [P[f"kick_{s}"] for s in AIRCRAFT_KICKS] + [0.0] * 3
+        self.kicked = not any(self.kick)
+        self.applied = [0.0, 0.0, 0.0]
+        self.limited: set = set()
+        self.warnings: List[str] = []
+        # the third derivatives are the costliest outputs and feed nothing back: only if recorded
+        self.degree = 3 if any(c == "plant" and v.endswith("_d3") for c, v in sc.record) else 2
+        out = self.out
+        for ch in CHANNELS:
+            out[(f"obs_{ch}", "d_hat")] = Ob[ch]["d_hat"]
+            out.update({(f"ctl_{ch}", k): C[ch][k] for k in ("u", "u_cmd", "delta1", "rho", "e1")})
+            out[("fl", f"F_{ch}")] = FL[f"F_{ch}"]
+        out.update({("fl", f"{s}_c"): FL[f"{s}_c"] for s in SERVOS})
+        self._plant_outputs(self.t)
+
+    def _plant_outputs(self, t):
+        out, x = self.out, self.x
+        for i, v in enumerate(x):
+            if not math.isfinite(v):
+                raise FloatingPointError(f"plant variable {_STATE[i]!r} is {v!r} at t = {t:.6g}: "
+                                         f"the simulation diverged")
+        X = self.aircraft.taylor(t, x, self.applied, self.degree)
         for i, ch in enumerate(CHANNELS):
             out[("plant", ch)] = X[i][0]
-            for k, factor in ((1, 1.0), (2, 2.0), (3, 6.0)):
+            for k, factor in ((1, 1.0), (2, 2.0), (3, 6.0))[:self.degree]:
                 out[("plant", f"{ch}_d{k}")] = factor * X[i][k]
         for i, s in enumerate(_STATE[3:], start=3):
             out[("plant", s)] = x[i]
-        for a, m in zip("xyz", aircraft.md):
+        for a, m in zip("xyz", self.aircraft.md):
             out[("plant", f"Md{a}")] = m(t)
 
-    h = sc.step
-    data = np.empty((sc.n_steps + 1, 1 + len(sc.record)))
-    plant_outputs(sc.start)
-    data[0] = [sc.start] + _record(sc, out)
-    for k in range(sc.n_steps):
-        t = sc.start + k * h
+    def _limit(self, i: int, cmd: float, t: float) -> float:
+        """The command applied on axis i (the plant FMU's AircraftPlant._limit): rate limit on
+        the initial servo rate of the step, then deflection limit; warns the first time."""
+        delta, limited = self.x[6 + i], cmd
+        r = self.P["delta_rate_max"] * self.aircraft.p.tau
+        if r > 0.0:
+            limited = delta + max(-r, min(r, limited - delta))
+        if self.P["delta_max"] > 0.0:
+            limited = max(-self.P["delta_max"], min(self.P["delta_max"], limited))
+        if limited != cmd and SERVOS[i] not in self.limited:
+            self.limited.add(SERVOS[i])
+            self.warnings.append(f"{SERVOS[i]}: servo limit active from t = {t:.6g} s "
+                                 f"(command {cmd:.6g} rad, applied {limited:.6g} rad)")
+        return limited
+
+    def step(self) -> None:
+        """One macro-step from t_k to t_(k+1)."""
+        out, h, t = self.out, self.h, self.t
         before = dict(out)  # the outputs at t_k (what every block reads under Jacobi)
         for ch in CHANNELS:
-            out.update({(f"obs_{ch}", key): v for key, v in observers[ch](
+            out.update({(f"obs_{ch}", key): v for key, v in self.observers[ch](
                 out[("plant", f"{ch}_d2")], out[(f"ctl_{ch}", "u")], h).items()})
-            d_hat = (before if jacobi else out)[(f"obs_{ch}", "d_hat")]
+            d_hat = (before if self.jacobi else out)[(f"obs_{ch}", "d_hat")]
             states = [out[("plant", s)] for s in (ch, f"{ch}_d1", f"{ch}_d2")]
             out.update({(f"ctl_{ch}", key): v
-                        for key, v in controllers[ch](t, states, d_hat, h).items()})
-        w = [(before if jacobi else out)[(f"ctl_{ch}", "u_cmd")] for ch in CHANNELS]
+                        for key, v in self.controllers[ch](t, states, d_hat, h).items()})
+        w = [(before if self.jacobi else out)[(f"ctl_{ch}", "u_cmd")] for ch in CHANNELS]
         measured = [out[("plant", s)] for s in _STATE]
-        dc, F = fl.delta_c(measured, w)
-        applied = [before[("fl", f"{s}_c")] for s in ("dx", "dy", "dz")] if jacobi else dc
-        for s, v in zip(("dx", "dy", "dz"), dc):
+        dc, F = self.fl.delta_c(measured, w)
+        command = [before[("fl", f"{s}_c")] for s in SERVOS] if self.jacobi else dc
+        for s, v in zip(SERVOS, dc):
             out[("fl", f"{s}_c")] = v
         for ch, v in zip(CHANNELS, F):
             out[("fl", f"F_{ch}")] = v
-        x = aircraft.step(t, h, x, applied, P["substeps"])
-        plant_outputs(t + h)
-        data[k + 1] = [t + h] + _record(sc, out)
-    return Result(["time"] + [f"{c}.{v}" for c, v in sc.record], data)
+        kick_time = self.P["kick_time"]
+        if self.kick_timing == "step" and self._kick_due(t, kick_time):
+            self.x = [a + b for a, b in zip(self.x, self.kick)]  # from the first t_k >= kick_time
+            self.kicked = True
+        self.applied = [self._limit(i, command[i], t) for i in range(3)]
+        self.x = self.aircraft.step(t, h, self.x, self.applied, self.P["substeps"])
+        if self.kick_timing == "sample" and self._kick_due(t + h, kick_time):
+            self.x = [a + b for a, b in zip(self.x, self.kick)]  # just before the sample
+            self.kicked = True
+        self.k, self.t_out = self.k + 1, t + h
+        self._plant_outputs(self.t_out)
+
+    def _state(self):
+        return {"x": list(self.x), "applied": list(self.applied),
+                "kick_done": self.kicked and any(self.kick),
+                "limited": sorted(self.limited), "warnings": list(self.warnings),
+                "observers": {ch: o.state() for ch, o in self.observers.items()},
+                "controllers": {ch: c.state() for ch, c in self.controllers.items()}}
+
+    def _restore(self, blocks):
+        self.x, self.applied = list(blocks["x"]), list(blocks["applied"])
+        self.kicked = blocks["kick_done"] or not any(self.kick)
+        self.limited, self.warnings = set(blocks["limited"]), list(blocks["warnings"])
+        for ch in CHANNELS:
+            self.observers[ch].restore(blocks["observers"][ch])
+            self.controllers[ch].restore(blocks["controllers"][ch])
+
+
+def run_aircraft_loop(sc: "Scenario", kick_timing: str = "step",
+                      warnings: Optional[list] = None) -> Result:
+    """Run the three-channel aircraft loop of the scenario without FMI (see
+    :class:`AircraftLoop` for the parameters); ``warnings``: a list that receives the plant's
+    servo-limit warnings (also when the run fails)."""
+    loop = AircraftLoop(sc, kick_timing)
+    try:
+        return loop.run()
+    finally:
+        if warnings is not None:
+            warnings.extend(loop.warnings)

@@ -1,36 +1,40 @@
 """Result files: CSV with ``time`` first, then ``component.variable`` columns, in the layout of
-fmpy's ``write_csv`` (quoted names, one row per communication point), readable with
-``fmpy.util.read_csv``.  Files are written atomically: a failed run never leaves a half-written
-or overwritten result behind."""
+fmpy's ``write_csv`` (quoted names, one row per communication point, 17 significant digits),
+readable with ``fmpy.util.read_csv``.  Files are written atomically, with the user's umask
+(master.outputs): a failed run never leaves a half-written or overwritten result behind."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from .cosim import Result
+from .outputs import atomic_write
+
+
+def _writer(result: Result):
+    header = ",".join(f'"{n}"' for n in result.names)
+
+    def write(f) -> None:
+        np.savetxt(f, result.data, delimiter=",", fmt="%.17g", header=header, comments="")
+    return write
 
 
 def write_csv(result: Result, path: str | Path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    header = ",".join(f'"{n}"' for n in result.names)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            np.savetxt(f, result.data, delimiter=",", fmt="%.17g", header=header, comments="")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    """Write the result to path atomically; returns the path.  OSError when it cannot be
+    written (nothing is left behind then)."""
+    return atomic_write(Path(path), _writer(result))
+
+
+def csv_writer(result: Result):
+    """The function that writes the result into an open text file (for
+    master.outputs.write_with_fallback)."""
+    return _writer(result)
 
 
 def read_csv(path: str | Path) -> Result:
-    """Read a result CSV back (names and data)."""
+    """Read the result CSV at ``path`` back (names and data)."""
     with open(path) as f:
         names = [n.strip('"') for n in f.readline().strip().split(",")]
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)

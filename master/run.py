@@ -1,43 +1,67 @@
-"""Run a co-simulation:  python master/run.py SCENARIO [--output results.csv] [--plot out.png]
+"""Run a co-simulation:  python master/run.py SCENARIO [--output FILE.csv] [--plot FILE.png]
 
 SCENARIO is a scenario JSON file, an SSP 1.0 package (.ssp) or a SystemStructure.ssd next to its
-FMUs (see master/ssp.py).
+FMUs (see master/ssp.py).  The result goes to --output, by default out/<scenario stem>.csv under
+the current folder (the line "wrote ..." at the end says where).  Every run prints a summary:
+the max |value| of each recorded variable, its unit (from the FMU's modelDescription) and when
+it occurred.
+
+Isolation: --isolate runs every component (--isolate plant,controller: those) in a worker process
+of its own that answers the master's FMI calls (master/isolate), as does "isolate" in the
+scenario; a crash of an FMU (a signal, exit(), abort()) or a call that takes longer than
+--step-timeout then ends only that process, and the run stops with one line naming the
+component, the call and the time, keeping the rows so far.  Without it the FMUs run in this
+process (faster; a crash of an FMU then ends the master).
 
 Logging: every FMU log message goes to the master's log with the component name and the
 simulation time ("[WARNING] plant t=0.25: ..."): warnings and errors on stderr, every message
 with -v, and all of them into --log FILE.  --fmi-logging traces every FMI call (function,
 arguments, status) to the same log.
 
-Exit status: 0 on success, 2 for an invalid scenario (one line per problem, nothing written),
-1 when the simulation fails (the message names the component, the call or variable and the
-time).  A failed run never writes the result file (an existing one stays as it was): the rows
-computed before the failure go to <output stem>.partial.csv, every value finite; a successful
-run removes a stale partial file of the same output.  130 when interrupted (Ctrl-C), with the
-rows so far in the partial file too.
+Files: the output, its partial file (<output stem>.partial.csv), --log and --plot are checked
+before the run (writable, not a folder, not the scenario, an FMU or each other, a name short
+enough for the temporary file); each is written atomically with the permissions of the user's
+umask.  A failed run never writes the result file (an existing one stays as it was): the rows
+computed before the failure go to the partial file, every value finite; a successful run removes
+a stale partial file of the same output.  If the result cannot be written after the run (a full
+disk), it is written to a fallback file whose name is printed.
+
+Archives are untrusted input: an FMU or SSP package that unpacks to more than
+--max-unpacked-size, or whose modelDescription.xml / SystemStructure.ssd is larger than
+--max-xml-size, is refused; an SSD component's source must lie inside the package (or next to
+the .ssd) unless --allow-external-sources is given.
+
+Exit status: 0 on success; 2 for an invalid command line or scenario (one line per problem,
+nothing run, nothing written); 1 when the simulation fails (the message names the component,
+the call or variable, the FMI status and the time) or the result could not be written where
+asked; 128 + the signal when stopped by SIGINT (Ctrl-C, 130), SIGTERM (143) or SIGHUP (129), at
+the next communication point, with the rows so far in the partial file too (a signal that
+arrives while the result is being written waits until it is complete).
 """
 
 from __future__ import annotations
 
-import argparse
 import logging
+import math
 import sys
 from pathlib import Path
-from typing import List
+from typing import Dict, List, Optional
 
 if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from master import cosim, results, scenario  # noqa: E402
+from master import archive, cli, cosim, outputs, results, scenario, signals  # noqa: E402
+from master.errors import signal_name  # noqa: E402
 
-
-def _progress(fraction: float) -> None:
-    if sys.stderr.isatty():
-        end = "\n" if fraction >= 1.0 else ""
-        print(f"\r  {100 * fraction:5.1f} %", end=end, file=sys.stderr, flush=True)
+TITLE_CHARS = 200  # of the scenario's description in a plot title
+PLOT_TYPES = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp",
+              "pgf", "raw", "rgba")
 
 
 def envelope_of(sc: scenario.Scenario, name: str = "controller"):
-    """The performance function of the named controller component, if it has one."""
+    """The performance function of the named controller component, if it has one.
+
+    sc: the scenario; name: the controller component (default "controller")."""
     from gptc.performance import PerformanceFunction
 
     comp = sc.components.get(name)
@@ -46,18 +70,30 @@ def envelope_of(sc: scenario.Scenario, name: str = "controller"):
     return PerformanceFunction(*(_start(sc, name, n) for n in ("rho0", "rhoT", "T")))
 
 
-def load(path: Path) -> scenario.Scenario:
-    """A scenario from a JSON file, an .ssp package or an .ssd; raises ScenarioError."""
+def load(path: Path, isolate=None, allow_external: bool = False) -> scenario.Scenario:
+    """A scenario from a JSON file, an .ssp package or an .ssd; raises ScenarioError.
+
+    path: the file; isolate: components to isolate besides the scenario's (see
+    scenario.from_dict); allow_external: let an SSD's component sources lie outside the
+    package or the .ssd's folder."""
+    path = Path(path)
     if path.suffix in (".ssp", ".ssd"):
         from master import ssp
 
-        data, base = ssp.load(path)
-        return scenario.from_dict(data, base=base, path=path)
-    return scenario.load(path)
+        data, base = ssp.load(path, allow_external=allow_external)
+        return scenario.from_dict(data, base=base, path=path, isolate=isolate)
+    return scenario.load(path, isolate=isolate)
 
 
 def partial_path(output: Path) -> Path:
+    """Where a failed run keeps its rows: <output stem>.partial.csv next to the output."""
     return output.with_name(output.stem + ".partial.csv")
+
+
+def default_output(scenario_path: Path) -> Path:
+    """The default output of the scenario file ``scenario_path``: out/<its stem>.csv under the
+    current folder."""
+    return Path("out") / f"{scenario_path.stem or 'result'}.csv"
 
 
 def _setup_logging(args) -> List[logging.Handler]:
@@ -67,6 +103,7 @@ def _setup_logging(args) -> List[logging.Handler]:
                      logging.INFO if args.fmi_logging else logging.WARNING)
     handlers: List[logging.Handler] = [console]
     if args.log:
+        args.log.parent.mkdir(parents=True, exist_ok=True)
         to_file = logging.FileHandler(args.log, mode="w")
         to_file.setFormatter(logging.Formatter("%(relativeCreated)9.0f ms %(name)s %(message)s"))
         handlers.append(to_file)
@@ -80,80 +117,289 @@ def _setup_logging(args) -> List[logging.Handler]:
     return handlers
 
 
-def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description="Run a co-simulation scenario with fmpy.")
+def build_parser():
+    """The command line (see the module docstring)."""
+    parser = cli.parser(__doc__)
     parser.add_argument("scenario", type=Path, help="scenario JSON file, .ssp package or .ssd")
-    parser.add_argument("--output", type=Path, help="result CSV (default: <scenario>.csv here)")
-    parser.add_argument("--plot", type=Path, help="write a PNG of the run")
-    parser.add_argument("-v", "--verbose", action="store_true", help="show every FMU log message")
-    parser.add_argument("--log", type=Path, metavar="FILE",
-                        help="write every FMU log message (and the FMI trace) to FILE")
+    parser.add_argument("--output", metavar="FILE",
+                        help="result CSV (default: out/<scenario stem>.csv under the current "
+                             "folder)")
+    parser.add_argument("--plot", metavar="FILE",
+                        help="write a plot of the run (.png, .pdf, .svg, ...; default: none)")
+    parser.add_argument("-v", "--verbose", action="store_true",
+                        help="show every FMU log message (default: warnings and errors only)")
+    parser.add_argument("--log", metavar="FILE",
+                        help="write every FMU log message (and the FMI trace) to FILE "
+                             "(default: none)")
     parser.add_argument("--fmi-logging", action="store_true",
-                        help="trace every FMI call (function, arguments, status)")
-    args = parser.parse_args(argv)
-    try:
-        handlers = _setup_logging(args)
-    except OSError as exc:
-        print(f"error: --log: cannot write {args.log}: {exc.strerror}", file=sys.stderr)
-        return 2
-    try:
-        return _run(args)
-    finally:
-        for name in ("gptc.master", "gptc.fmi"):
-            for h in handlers:
-                logging.getLogger(name).removeHandler(h)
-        for h in handlers[1:]:
-            h.close()
+                        help="trace every FMI call: function, arguments, status (default: off)")
+    parser.add_argument("--isolate", nargs="?", const="all", metavar="COMPONENTS",
+                        help="run every component (or the comma-separated COMPONENTS) in a "
+                             "worker process of its own (default: those the scenario's "
+                             "\"isolate\" names, else none)")
+    parser.add_argument("--step-timeout", type=float, metavar="S",
+                        help="seconds any one FMI call of an isolated component may take "
+                             "before its process is killed (default: no limit)")
+    parser.add_argument("--max-unpacked-size", metavar="SIZE", default="1G",
+                        help="largest size an FMU or SSP archive may unpack to, e.g. 4G "
+                             "(default: %(default)s)")
+    parser.add_argument("--max-xml-size", metavar="SIZE", default="64M",
+                        help="largest modelDescription.xml or SystemStructure.ssd (default: "
+                             "%(default)s)")
+    parser.add_argument("--allow-external-sources", action="store_true",
+                        help="let an SSD's component sources point outside the package "
+                             "(absolute or ../ paths; default: refused)")
+    parser.add_argument("--guarantee", action="store_true",
+                        help="after the run, the guarantee report (master/guarantee.py), also "
+                             "written as <output stem>.guarantee.md/.json/.png (default: off)")
+    return parser
 
 
-def _run(args) -> int:
-    try:
-        sc = load(args.scenario)
-    except scenario.ScenarioError as exc:
-        for line in exc.problems:
-            print(f"error: {args.scenario}: {line}", file=sys.stderr)
+def _option_problems(args) -> List[str]:
+    """What is wrong with the options (and the paths made Path objects)."""
+    problems = []
+    for option in ("output", "log", "plot"):
+        value = getattr(args, option)
+        if value == "":
+            problems.append(f"--{option}: an empty file name")
+        setattr(args, option, Path(value) if value else None)
+    if args.step_timeout is not None and not (args.step_timeout > 0 and
+                                              math.isfinite(args.step_timeout)):
+        problems.append(f"--step-timeout: expected a positive number of seconds, got "
+                        f"{args.step_timeout:g}")
+    for option, attr in (("--max-unpacked-size", "unpacked"), ("--max-xml-size", "xml")):
+        try:
+            setattr(archive.LIMITS, attr, archive.parse_size(
+                getattr(args, option[2:].replace("-", "_"))))
+        except ValueError as exc:
+            problems.append(f"{option}: {exc}")
+    if args.plot is not None and args.plot.suffix.lower().lstrip(".") not in PLOT_TYPES:
+        problems.append(f"--plot: {str(args.plot)!r} has no plot file extension (one of "
+                        f"{', '.join('.' + t for t in PLOT_TYPES[:6])}, ...)")
+    return problems
+
+
+def main(argv=None) -> int:
+    """Command line: see the module docstring.  argv: the arguments (default: sys.argv[1:]).
+    Returns the exit status."""
+    args = build_parser().parse_args(argv)
+    problems = _option_problems(args)
+    if problems:
+        for line in problems:
+            print(f"error: {line}", file=sys.stderr)
         return 2
-    output = args.output or Path(args.scenario.stem + ".csv")
-    partial = partial_path(output)
-    try:
-        result = cosim.simulate(sc, progress=_progress, fmi_logging=args.fmi_logging)
-    except (cosim.SimulationError, KeyboardInterrupt) as exc:
-        kept = getattr(exc, "partial", None)
-        print(f"error: {args.scenario}: {str(exc) or 'interrupted'}", file=sys.stderr)
-        if kept is not None:
-            results.write_csv(kept, partial)
-            print(f"error: {args.scenario}: kept the {kept.data.shape[0]} row(s) up to t = "
-                  f"{kept.data[-1, 0]:.6g} in {partial} (partial; {output} not written)",
-                  file=sys.stderr)
-        return 1 if isinstance(exc, cosim.SimulationError) else 130
-    results.write_csv(result, output)
-    partial.unlink(missing_ok=True)  # a stale partial file of an earlier failed run
-    print(f"wrote {output} ({result.data.shape[0]} rows, {len(result.names) - 1} variables)")
-    print_summary(result)
-    if args.plot:
+    run = _Run(args)
+    with signals.stop_on_signals(run.stop, on_hang=run.abandon):
+        return run.main()
+
+
+class _Run:
+    """One invocation of the command line: the scenario, the paths, the stop request."""
+
+    def __init__(self, args):
+        self.args = args
+        self.stop = signals.Stop()
+        self.name = args.scenario
+        self.output: Optional[Path] = None
+        self.partial: Optional[Path] = None
+
+    def say(self, line: str) -> None:
+        """An error line on stderr (a closed terminal, SIGHUP, must not raise here)."""
+        try:
+            print(f"error: {self.name}: {line}", file=sys.stderr, flush=True)
+        except (OSError, ValueError):
+            pass
+
+    def main(self) -> int:
+        args = self.args
+        isolate = None
+        if args.isolate is not None:
+            isolate = True if args.isolate == "all" else \
+                [c.strip() for c in args.isolate.split(",") if c.strip()]
+        try:
+            sc = load(args.scenario, isolate=isolate, allow_external=args.allow_external_sources)
+        except scenario.ScenarioError as exc:
+            for line in exc.problems:
+                self.say(line)
+            return 2
+        if args.step_timeout is not None and not sc.isolated:
+            self.say("--step-timeout: applies to isolated components (--isolate), and none is "
+                     "isolated (a call in the master's own process cannot be stopped)")
+            return 2
+        self.output = args.output if args.output is not None else default_output(args.scenario)
+        self.partial = partial_path(self.output) if self.output.name not in ("", ".", "..") \
+            else self.output
+        problems = self.check_outputs(sc)
+        if problems:
+            for line in problems:
+                self.say(line)
+            return 2
+        if self.stop.signum:
+            return self.stopped_before()
+        try:
+            handlers = _setup_logging(args)
+        except OSError as exc:
+            self.say(f"--log: cannot write {args.log}: {exc.strerror}")
+            return 2
+        try:
+            return self.simulate(sc)
+        finally:
+            for name in ("gptc.master", "gptc.fmi"):
+                for h in handlers:
+                    logging.getLogger(name).removeHandler(h)
+            for h in handlers[1:]:
+                h.close()
+
+    def check_outputs(self, sc) -> List[str]:
+        args = self.args
+        files: Dict[str, Path] = {"--output": self.output, "partial file": self.partial}
+        suffixes = {}
+        if args.log is not None:
+            files["--log"] = args.log
+        if args.plot is not None:
+            files["--plot"] = args.plot
+            suffixes["--plot"] = args.plot.suffix
+        inputs = [("the scenario", args.scenario)] + [
+            (f"the FMU of component {c.name!r}", c.fmu) for c in sc.components.values()]
+        found = outputs.problems(files, inputs, suffixes)
+        if any(line.startswith("--output:") for line in found):  # the same cause, said once
+            found = [line for line in found if not line.startswith("partial file:")]
+        return found
+
+    def simulate(self, sc) -> int:
+        from master import progress
+
+        args = self.args
+        try:
+            with progress.simulation(sc) as report:
+                result = cosim.simulate(sc, progress=report, fmi_logging=args.fmi_logging,
+                                        step_timeout=args.step_timeout, stop=self.stop)
+        except (cosim.SimulationError, KeyboardInterrupt) as exc:
+            self.say(str(exc) or "interrupted")
+            self.keep_partial(getattr(exc, "partial", None))
+            if isinstance(exc, cosim.SimulationError):
+                return 1
+            return 128 + getattr(exc, "signum", 2)
+        code = self.write_result(result)
+        if code == 0:
+            print_summary(result, sc)
+            if args.guarantee:  # the predefined-time guarantee of this run (master/guarantee/)
+                from master.guarantee.cli import report_after_run
+
+                report_after_run(self.name, result, self.output)
+            code = self.plot(sc, result)
+        if self.stop.signum:  # a signal while the files were written: they are complete
+            self.say(f"stopped by {signal_name(self.stop.signum)} after the run had ended "
+                     f"(the files above are complete)")
+            return 128 + self.stop.signum
+        return code
+
+    def write_result(self, result) -> int:
+        written, error = outputs.write_with_fallback(self.output, results.csv_writer(result))
+        if error is None:
+            self.partial.unlink(missing_ok=True)  # a stale partial file of an earlier failed run
+            default = "" if self.args.output is not None else \
+                " (the default output; --output FILE to choose)"
+            print(f"wrote {self.output} ({result.data.shape[0]} rows, "
+                  f"{len(result.names) - 1} variables){default}")
+            return 0
+        why = f"cannot write {self.output}: {error.strerror or error}"
+        if written is not None:
+            self.say(f"{why}; the result ({result.data.shape[0]} rows) is kept in {written}")
+        else:
+            self.say(f"{why}, nor a fallback file in the current, temporary or home folder: "
+                     f"the result is lost")
+        return 1
+
+    def keep_partial(self, kept) -> None:
+        if kept is None or not kept.data.shape[0]:
+            return
+        written, error = outputs.write_with_fallback(self.partial, results.csv_writer(kept))
+        where = self.partial if error is None else written
+        if where is None:
+            self.say(f"cannot write the {kept.data.shape[0]} row(s) computed to {self.partial}: "
+                     f"{error.strerror or error}")
+            return
+        note = "" if error is None else f" (cannot write {self.partial}: {error.strerror})"
+        self.say(f"kept the {kept.data.shape[0]} row(s) up to t = {kept.data[-1, 0]:.6g} in "
+                 f"{where}{note} (partial; {self.output} not written)")
+
+    def plot(self, sc, result) -> int:
+        args = self.args
+        if not args.plot:
+            return 0
         from master import plotting
 
-        if "plant.alpha" in result.names:
-            commands = {ch: _start(sc, f"ctl_{ch}", "x1d") for ch in ("alpha", "beta", "bank")}
-            plotting.plot_aircraft_loop(result, args.plot, envelope_of(sc, "ctl_alpha"),
-                                        commands, title=sc.description)
-        else:
-            plotting.plot_chain_loop(result, args.plot, envelope_of(sc), title=sc.description)
+        title = sc.description if len(sc.description) <= TITLE_CHARS else \
+            sc.description[:TITLE_CHARS - 4] + " ..."
+
+        def draw(path):
+            if "plant.alpha" in result.names:
+                commands = {ch: _start(sc, f"ctl_{ch}", "x1d") for ch in ("alpha", "beta", "bank")}
+                plotting.plot_aircraft_loop(result, path, envelope_of(sc, "ctl_alpha"),
+                                            commands, title=title)
+            else:
+                plotting.plot_chain_loop(result, path, envelope_of(sc), title=title)
+        try:
+            outputs.atomic_write(args.plot, draw, binary=None, suffix=args.plot.suffix)
+        except (OSError, ValueError, RuntimeError) as exc:
+            self.say(f"--plot: cannot write {args.plot}: {type(exc).__name__}: "
+                     f"{getattr(exc, 'strerror', None) or exc} (the result is in "
+                     f"{self.output})")
+            return 1
         print(f"wrote {args.plot}")
-    return 0
+        return 0
+
+    def stopped_before(self) -> int:
+        self.say(f"interrupted by {signal_name(self.stop.signum)} before the run: nothing "
+                 f"written")
+        return 128 + self.stop.signum
+
+    def abandon(self, stop: signals.Stop) -> None:
+        """Called by the signal watcher with the ``stop`` request when an FMU call in this
+        process does not return: keep the rows so far and end the process without freeing the
+        FMUs (master.signals)."""
+        from master.process import hard_exit
+
+        rows = stop.rows() if stop.rows is not None else None
+        t = f" at t = {rows.data[-1, 0]:.6g}" if rows is not None and rows.data.shape[0] else ""
+        self.say(f"interrupted by {signal_name(stop.signum)}{t}: an FMU call in the master's "
+                 f"process did not return within {signals.GRACE:g} s, so the master stops "
+                 f"without freeing the FMUs (--isolate runs them in processes that can be "
+                 f"stopped)")
+        if self.partial is not None:
+            self.keep_partial(rows)
+        hard_exit(128 + stop.signum)
 
 
 def _start(sc, component, variable):
     return float(sc.components[component].start(variable))
 
 
-def print_summary(result) -> None:
-    """Max |value| of every recorded variable, and when it occurred."""
-    print(f"{'variable':<28} {'max |value|':>14} {'at t':>9}")
+def units_of(result, sc) -> Dict[str, str]:
+    """The unit of every recorded column of ``result``, from the modelDescriptions of the
+    scenario ``sc``'s FMUs ("" if none)."""
+    units = {}
+    for name in result.names[1:]:
+        comp, _, var = name.partition(".")
+        v = sc.components[comp].variables.get(var) if comp in sc.components else None
+        unit = getattr(v, "unit", None) or getattr(getattr(v, "declaredType", None), "unit",
+                                                   None)
+        units[name] = unit or ""
+    return units
+
+
+def print_summary(result, sc=None) -> None:
+    """Max |value| of every recorded variable, its unit and when it occurred.
+
+    result: the run's Result; sc: its scenario (for the units; None: no unit column)."""
+    units = units_of(result, sc) if sc is not None else {}
+    print(f"{'variable':<28} {'max |value|':>14} {'unit':<8} {'at t / s':>9}")
     for i, name in enumerate(result.names[1:], start=1):
         col = result.data[:, i]
         k = int(abs(col).argmax())
-        print(f"{name:<28} {abs(col[k]):14.6g} {result.data[k, 0]:9.4g}")
+        print(f"{name:<28} {abs(col[k]):14.6g} {units.get(name, ''):<8} "
+              f"{result.data[k, 0]:9.4g}")
 
 
 if __name__ == "__main__":

@@ -9,14 +9,21 @@ in) and the variables to record (default: every output).  See ``master/scenario.
 Validation collects every problem as one line "field.path: message (value)", like fmpy's own
 validation, and :class:`ScenarioError` carries them all.  Checked beyond the schema:
 
-- the file is UTF-8 JSON without duplicate keys;
-- each FMU is a zip archive with a readable modelDescription.xml, FMI 2.0, with a CoSimulation
-  element and a binary for this platform (and used by one component only if it can be
-  instantiated only once per process);
+- the file is a regular file of at most :data:`MAX_JSON_BYTES` (a FIFO or a device is refused
+  before it is opened), UTF-8 JSON without duplicate keys;
+- each FMU is a zip archive that master.archive accepts (unpacked size, member names), with a
+  modelDescription.xml within the XML size limit, FMI 2.0, with a CoSimulation element whose
+  modelIdentifier is a C identifier (it names the shared library inside the FMU) and a binary
+  for this platform (and used by one component only if it can be instantiated only once per
+  process);
+- the FMUs of the components that share the master's process (not isolated) bring no
+  Python module of one name in two versions (master.fmu_modules);
 - start values name a parameter or input of the FMU and have its type (Real: a finite number;
   Integer: a 32-bit integer; Boolean; String), inside a declared min/max;
 - connections go from a Real output to a Real input, one writer per input;
-- ``order`` names every component exactly once, ``record`` names Real variables;
+- ``order`` names every component exactly once, ``record`` names Real variables (checked in
+  linear time: a record of 100 000 entries is no slower to refuse than one of ten);
+- ``isolate`` (true, or a list of components) names components of the scenario;
 - timing parameters a block declares (master/timing.py) get the value the stepping and the
   connections imply, unless the scenario sets them (then a differing value is noted);
 - the experiment is finite, stop > start, the step divides stop - start into a whole number of
@@ -27,9 +34,12 @@ validation, and :class:`ScenarioError` carries them all.  Checked beyond the sch
 
 from __future__ import annotations
 
+import collections
 import functools
 import json
 import math
+import re
+import reprlib
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,7 +50,7 @@ import jsonschema
 from fmpy import platform as FMI_PLATFORM
 from fmpy import read_model_description, sharedLibraryExtension
 
-from . import timing
+from . import archive, fmu_modules, timing
 
 SCHEMA_PATH = Path(__file__).with_name("scenario.schema.json")
 
@@ -50,6 +60,11 @@ MAX_RESULT_BYTES = 2 * 2**30
 #: so that every communication time start + k h is exact to 1e-6 h.
 MIN_STEP_ULPS = 1e6
 INT32 = (-2**31, 2**31 - 1)
+#: The largest scenario (or sweep) file read: larger ones are refused without reading them all.
+MAX_JSON_BYTES = 16 * 2**20
+#: At most this many problem lines are reported (then one line with how many more there are).
+MAX_PROBLEMS = 100
+_C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
 class ScenarioError(Exception):
@@ -58,6 +73,9 @@ class ScenarioError(Exception):
     def __init__(self, problems: List[str]):
         problems = [" | ".join(ln.strip() for ln in str(p).splitlines() if ln.strip())
                     for p in problems]
+        if len(problems) > MAX_PROBLEMS + 1:
+            problems = problems[:MAX_PROBLEMS] + [
+                f"... and {len(problems) - MAX_PROBLEMS} more problems"]
         super().__init__("\n".join(problems))
         self.problems = problems
 
@@ -71,6 +89,7 @@ class Component:
     variables: Dict[str, object] = field(default_factory=dict)
     timing_rules: List[timing.Rule] = field(default_factory=list)
     derived: Dict[str, int] = field(default_factory=dict)  # timing parameters the master sets
+    isolated: bool = False  # runs in a worker process of its own (master.isolate)
 
     def start_values(self) -> Dict[str, object]:
         """Every start value the master sets: the derived timing parameters and the scenario's."""
@@ -95,10 +114,22 @@ class Scenario:
     description: str = ""
     notes: List[str] = field(default_factory=list)  # warnings the run should print
 
+    @property
+    def isolated(self) -> List[str]:
+        """Names of the components that run in worker processes of their own."""
+        return [n for n, c in self.components.items() if c.isolated]
+
+
+_REPR = reprlib.Repr()
+_REPR.maxstring, _REPR.maxother, _REPR.maxlong = 72, 72, 40
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 8
+_REPR.maxlevel = 3
+
 
 def _short(value: object, limit: int = 80) -> str:
-    """repr of a value, cut to about ``limit`` characters."""
-    text = repr(value)
+    """repr of a value, cut to about ``limit`` characters (built without the whole repr of a
+    huge value: a 100 MB list costs no more than a short one)."""
+    text = _REPR.repr(value)
     return text if len(text) <= limit else f"{text[:limit - 4]} ..."
 
 
@@ -116,9 +147,8 @@ class _Object(dict):
 
     def __init__(self, pairs):
         super().__init__(pairs)
-        keys = [k for k, _ in pairs]
-        self.duplicates = sorted({k for k in keys if keys.count(k) > 1}) \
-            if len(keys) != len(self) else []
+        self.duplicates = sorted(k for k, n in collections.Counter(k for k, _ in pairs).items()
+                                 if n > 1) if len(pairs) != len(self) else []
 
 
 def _duplicate_keys(data) -> Iterator[str]:
@@ -135,12 +165,15 @@ def _duplicate_keys(data) -> Iterator[str]:
 
 
 def read_json(path: Path, what: str = "scenario") -> object:
-    """The JSON value of a UTF-8 file without duplicate keys (scenario and sweep files); raises
-    ScenarioError with lines starting "<what>: "."""
+    """The JSON value of the UTF-8 file at ``path`` without duplicate keys (scenario and sweep
+    files); raises ScenarioError with lines starting "<what>: ".  Only a regular file of at
+    most :data:`MAX_JSON_BYTES` is read."""
     try:
-        raw = path.read_bytes()
+        raw = archive.read_bounded(Path(path), MAX_JSON_BYTES)
     except OSError as exc:
         raise ScenarioError([f"{what}: cannot read {path}: {exc.strerror}"]) from None
+    except ValueError as exc:
+        raise ScenarioError([f"{what}: {exc}"]) from None
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -153,16 +186,21 @@ def read_json(path: Path, what: str = "scenario") -> object:
                              f"{exc.colno}"]) from None
     except RecursionError:
         raise ScenarioError([f"{what}: JSON nested too deeply"]) from None
+    except ValueError as exc:  # an integer literal of more than 4300 digits
+        detail = "an integer literal of more than 4300 digits" if "digits" in str(exc) \
+            else str(exc)
+        raise ScenarioError([f"{what}: not valid JSON: {detail}"]) from None
     duplicates = sorted(_duplicate_keys(data))
     if duplicates:
         raise ScenarioError(duplicates)
     return data
 
 
-def load(path: str | Path) -> Scenario:
-    """Read, validate and resolve a scenario file; raises ScenarioError."""
+def load(path: str | Path, isolate=None) -> Scenario:
+    """Read, validate and resolve the scenario file at ``path``; raises ScenarioError.
+    isolate: as for :func:`from_dict`."""
     path = Path(path)
-    return from_dict(read_json(path), base=path.parent, path=path)
+    return from_dict(read_json(path), base=path.parent, path=path, isolate=isolate)
 
 
 _TYPE_WORDS = {"object": "an object", "array": "a list", "string": "a string",
@@ -216,13 +254,26 @@ def _schema_problems(data: object) -> List[str]:
             problems.append(f"{where}: expected \"component.variable\", got {_short(inst)}")
         elif kind in ("minItems", "maxItems") and path[:1] == ["connections"]:
             problems.append(f"{where}: expected a pair [output, input], got {_short(inst)}")
-        elif kind == "uniqueItems":
-            for j, item in enumerate(inst):
-                if item in inst[:j]:
-                    problems.append(f"{_join(path, j)}: {_short(item)} is listed twice (first "
-                                    f"at {_join(path, inst.index(item))})")
         else:
             problems.append(f"{where}: {_short(err.message, 200)}")
+    if isinstance(data, dict):
+        for key in ("order", "record"):
+            if isinstance(data.get(key), list):
+                problems += _listed_twice(data[key], key)
+    return problems
+
+
+def _listed_twice(items: list, where: str) -> List[str]:
+    """One line per repeated string of the list (linear time)."""
+    first: Dict[str, int] = {}
+    problems = []
+    for j, item in enumerate(items):
+        if isinstance(item, str):
+            if item in first:
+                problems.append(f"{where}.{j}: {_short(item)} is listed twice (first at "
+                                f"{where}.{first[item]})")
+            else:
+                first[item] = j
     return problems
 
 
@@ -237,9 +288,17 @@ def _read_fmu(comp: Component, ref: str) -> Optional[str]:
         if not zipfile.is_zipfile(fmu):
             return f"{ref!r} is not an FMU: not a zip archive ({fmu})"
         with zipfile.ZipFile(fmu) as zf:
+            problem = archive.archive_problem(zf)
+            if problem:
+                return f"{ref!r} is refused: {problem}"
             names = set(zf.namelist())
-            with zf.open("modelDescription.xml") as f:  # the version first: fmpy reads
-                _, root = next(ElementTree.iterparse(f, events=("start",)))  # 1.0 to 3.0
+            info = zf.getinfo("modelDescription.xml")
+            if info.file_size > archive.LIMITS.xml:
+                return (f"{ref!r} is refused: its modelDescription.xml is "
+                        f"{archive.size_text(info.file_size)}, more than the limit of "
+                        f"{archive.size_text(archive.LIMITS.xml)} (--max-xml-size raises it)")
+            with zf.open(info) as f:  # the version first: fmpy reads 1.0 to 3.0
+                _, root = next(ElementTree.iterparse(f, events=("start",)))
         version = root.get("fmiVersion")
         if version != "2.0":
             return f"{ref!r} is an FMI {version} FMU, the master runs FMI 2.0 only"
@@ -251,6 +310,10 @@ def _read_fmu(comp: Component, ref: str) -> Optional[str]:
     if md.coSimulation is None:
         return (f"{ref!r} has no CoSimulation element (model exchange only), the master runs "
                 f"co-simulation FMUs")
+    identifier = md.coSimulation.modelIdentifier or ""
+    if not _C_IDENTIFIER.fullmatch(identifier):
+        return (f"{ref!r} declares modelIdentifier {_short(identifier)}, which is not a C "
+                f"identifier (FMI 2.0): it names the shared library inside the FMU, refused")
     lib = f"binaries/{FMI_PLATFORM}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
     if lib not in names:
         have = sorted({n.split("/")[1] for n in names
@@ -262,17 +325,26 @@ def _read_fmu(comp: Component, ref: str) -> Optional[str]:
     return None
 
 
-def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None) -> Scenario:
+def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None,
+              isolate=None) -> Scenario:
+    """Validate a scenario (the JSON value of a scenario file) and resolve it; raises
+    ScenarioError with every problem.
+
+    data: the scenario; base: the folder its FMU paths are relative to; path: the file it was
+    read from (for messages); isolate: components to run in worker processes of their own in
+    addition to the scenario's ``isolate`` (True: all, an iterable: those names)."""
     problems = _schema_problems(data)
     if problems:
         raise ScenarioError(problems)
 
     components: Dict[str, Component] = {}
+    isolated = _isolated(data, isolate, problems)
     users: Dict[Path, str] = {}
     for name, spec in data["components"].items():
         where = f"components.{name}.fmu"
         comp = Component(name, Path(spec["fmu"]), dict(spec.get("parameters", {})))
         components[name] = comp
+        comp.isolated = name in isolated
         try:
             comp.fmu = (base / spec["fmu"]).resolve()
             problem = _read_fmu(comp, spec["fmu"])
@@ -281,11 +353,17 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None) -
         if problem:
             problems.append(f"{where}: {problem}")
             continue
+        if comp.isolated:
+            continue  # a process of its own
         other = users.setdefault(comp.fmu, name)
         if other != name and comp.model_description.coSimulation \
                 .canBeInstantiatedOnlyOncePerProcess:
             problems.append(f"{where}: {spec['fmu']!r} can be instantiated only once per "
-                            f"process and component {other!r} uses it already")
+                            f"process and component {other!r} uses it already (run it "
+                            f"isolated: --isolate)")
+    shared = [c for c in components.values() if c.variables and not c.isolated]
+    for name, problem in fmu_modules.clashes(shared, imported={}):
+        problems.append(f"components.{name}.fmu: {problem}")
 
     for name, comp in components.items():
         if not comp.variables:  # the FMU itself is already reported
@@ -373,6 +451,23 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None) -
                     connections=connections, start=start, stop=stop, step=step,
                     n_steps=n_steps, algorithm=algorithm, record=record,
                     description=data.get("description", ""), notes=notes)
+
+
+def _isolated(data: dict, isolate, problems: List[str]) -> set:
+    """Names of the components to isolate: the scenario's ``isolate`` and the caller's."""
+    names = set()
+    for source, value in (("isolate", data.get("isolate", False)), ("--isolate", isolate)):
+        if value is True:
+            names |= set(data["components"])
+        elif isinstance(value, (list, tuple, set, frozenset)):
+            for i, name in enumerate(value):
+                if name in data["components"]:
+                    names.add(name)
+                else:
+                    where = f"isolate.{i}" if source == "isolate" else "--isolate"
+                    problems.append(f"{where}: unknown component {_short(name)} (components: "
+                                    f"{', '.join(data['components'])})")
+    return names
 
 
 def _timing(components: Dict[str, Component], order: List[str], connections, algorithm: str,

@@ -22,16 +22,21 @@ them again for its own algorithm, so the package runs there as the scenario does
 
 Reading: SSP 1.0 and the SSP 2.0 that OMSimulator writes (with the SSP 1.0 namespaces); without
 an ``org.gptc.master`` annotation the step comes from OMSimulator's fixed-step master and the
-algorithm is Jacobi, as OMSimulator would run it.
+algorithm is Jacobi, as OMSimulator would run it.  A package is untrusted input: it is checked
+and extracted by master.archive (unpacked size, member names, the SSD's size), and every
+component's ``source`` must be a relative path inside the package (or, for an .ssd, inside its
+folder): an absolute, ``file:`` or ``../`` source is refused unless the caller allows external
+sources (``master/run.py --allow-external-sources``).
+
+Export: FMUs of the same file name from different folders (a GPTController.fmu and another
+GPTController.fmu) go into the package under different names; the package is written
+atomically (master.outputs) and never over the scenario or one of its FMUs.
 """
 
 from __future__ import annotations
 
-import argparse
-import os
 import re
 import sys
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -40,6 +45,7 @@ from typing import Dict, Tuple
 if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from master import archive, cli, outputs  # noqa: E402
 from master.scenario import ScenarioError, from_dict, read_json  # noqa: E402
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -152,8 +158,10 @@ def to_ssd(data: dict, sources: dict, name: str = "system",
 
 
 def export(scenario_path: Path, ssp_path: Path, timing_for: str = "jacobi") -> Path:
-    """Write the scenario as an SSP package (see the module docstring); raises ScenarioError for
-    an invalid scenario or an output path that would overwrite one of its inputs."""
+    """Write the scenario file ``scenario_path`` as the SSP package ``ssp_path`` (see the
+    module docstring), with the timing parameters derived for the stepping ``timing_for``;
+    raises ScenarioError for an invalid scenario or an output path that would overwrite one of
+    its inputs."""
     scenario_path, ssp_path = Path(scenario_path), Path(ssp_path)
     data = read_json(scenario_path)
     base = scenario_path.parent
@@ -164,35 +172,38 @@ def export(scenario_path: Path, ssp_path: Path, timing_for: str = "jacobi") -> P
         raise ScenarioError([f"output: {ssp_path} is an input of the export (the scenario or "
                              f"one of its FMUs)"])
     sources, files = {}, {}
+    by_fmu = {}
     for name, comp in sc.components.items():
-        arc = f"resources/{comp.fmu.name}"
-        if files.get(arc, comp.fmu) != comp.fmu:  # another FMU of the same file name
-            arc = f"resources/{comp.fmu.stem}_{name}{comp.fmu.suffix}"
-        files[arc] = comp.fmu
+        arc = by_fmu.get(comp.fmu)
+        if arc is None:  # a new FMU: its own name in the package, unless another one has it
+            arc, n = f"resources/{comp.fmu.name}", 1
+            while arc in files:
+                arc = f"resources/{comp.fmu.stem}_{name}{'_' + str(n) if n > 1 else ''}" \
+                      f"{comp.fmu.suffix}"
+                n += 1
+            by_fmu[comp.fmu] = arc
+            files[arc] = comp.fmu
         sources[name] = (arc, comp.fmu)
+    problems = outputs.problems({"output": ssp_path}, [("the scenario", scenario_path)] + [
+        (f"the FMU of component {n!r}", c.fmu) for n, c in sc.components.items()])
+    if problems:
+        raise ScenarioError(problems)
     root = to_ssd(data, sources, name=scenario_path.stem,
                   derived={n: c.derived for n, c in sc.components.items() if c.derived})
     ET.indent(root)
-    ssp_path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{ssp_path.name}.", suffix=".tmp", dir=ssp_path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f, zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as z:
+
+    def write(f):
+        with zipfile.ZipFile(f, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr("SystemStructure.ssd",
                        ET.tostring(root, encoding="UTF-8", xml_declaration=True))
             for arc, fmu in files.items():
                 z.write(fmu, arc)
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, ssp_path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    try:
+        outputs.atomic_write(ssp_path, write, binary=True)
+    except OSError as exc:
+        raise ScenarioError([f"output: cannot write {ssp_path}: {exc.strerror or exc}"]) \
+            from None
     return ssp_path
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _value(el: ET.Element):
@@ -201,15 +212,46 @@ def _value(el: ET.Element):
             "String": str}.get(kind, str)(v)
 
 
-def from_ssd(root: ET.Element) -> dict:
-    """A scenario dict (FMU paths as in the SSD's sources) from a SystemStructureDescription."""
+def source_problem(source: str, allow_external: bool = False) -> "str | None":
+    """Why a component's ``source`` is refused: it must be a relative path inside the package
+    (no absolute path, URI scheme, ``..`` part or NUL) unless ``allow_external``."""
+    if not source:
+        return "has no source"
+    if "\0" in source:
+        return f"source {source[:80]!r} contains a NUL character"
+    if allow_external:
+        return None
+    if re.match(r"^[A-Za-z][A-Za-z0-9+.-]*:", source) or source.startswith(("/", "\\")):
+        return (f"source {source[:120]!r} lies outside the package (an absolute path or a URI; "
+                f"--allow-external-sources allows it)")
+    if ".." in re.split(r"[/\\]", source):
+        return (f"source {source[:120]!r} points outside the package (a '..' part; "
+                f"--allow-external-sources allows it)")
+    return None
+
+
+def from_ssd(root: ET.Element, allow_external: bool = False) -> dict:
+    """A scenario dict (FMU paths as in the SSD's sources) from the SystemStructureDescription
+    element ``root``; raises ScenarioError for a component without a name or with a refused
+    source (see :func:`source_problem`, ``allow_external``)."""
     system = root.find("ssd:System", NS)
     data = {"components": {}, "connections": []}
-    for el in system.findall("ssd:Elements/ssd:Component", NS):
+    problems = []
+    for i, el in enumerate(system.findall("ssd:Elements/ssd:Component", NS)):
+        name = el.get("name")
+        if not name:
+            problems.append(f"System.Elements.Component {i + 1}: has no name")
+            continue
+        problem = source_problem(el.get("source") or "", allow_external)
+        if problem:
+            problems.append(f"components.{name}.fmu: {problem}")
+            continue
         params = {p.get("name"): _value(p[0]) for p in el.findall(
             "ssd:ParameterBindings/ssd:ParameterBinding/ssd:ParameterValues/ssv:ParameterSet/"
-            "ssv:Parameters/ssv:Parameter", NS)}
-        data["components"][el.get("name")] = {"fmu": el.get("source"), "parameters": params}
+            "ssv:Parameters/ssv:Parameter", NS) if len(p)}
+        data["components"][name] = {"fmu": el.get("source"), "parameters": params}
+    if problems:
+        raise ScenarioError(problems)
     for c in system.findall("ssd:Connections/ssd:Connection", NS):
         data["connections"].append([f"{c.get('startElement')}.{c.get('startConnector')}",
                                     f"{c.get('endElement')}.{c.get('endConnector')}"])
@@ -244,51 +286,80 @@ def from_ssd(root: ET.Element) -> dict:
     return data
 
 
-def load(path: Path) -> Tuple[dict, Path]:
+def load(path: Path, allow_external: bool = False) -> Tuple[dict, Path]:
     """(scenario dict, base folder of its FMU paths) from an .ssp (extracted to a temporary
     folder that lives as long as the process) or an .ssd next to its resources.  Raises
-    ScenarioError (naming the file and the problem) for an unreadable package or SSD."""
+    ScenarioError (naming the file and the problem) for an unreadable, oversized or unsafe
+    package or SSD.  allow_external: accept component sources outside the package."""
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError([f"scenario: cannot read {path}: no such file"])
-    if path.suffix == ".ssp":
-        if not zipfile.is_zipfile(path):
-            raise ScenarioError([f"scenario: {path} is not an SSP package (not a zip archive)"])
-        folder = Path(tempfile.mkdtemp(prefix="gptc_ssp_"))
-        import atexit
-        import shutil
-
-        atexit.register(shutil.rmtree, folder, True)
-        with zipfile.ZipFile(path) as z:
-            if "SystemStructure.ssd" not in z.namelist():
-                raise ScenarioError([f"scenario: {path}: the package has no SystemStructure.ssd"])
-            z.extractall(folder)
-        ssd, base = folder / "SystemStructure.ssd", folder
-    else:
-        ssd, base = path, path.parent
+    problem = archive.regular_file_problem(path)
+    if problem:
+        raise ScenarioError([f"scenario: {problem}"])
     try:
-        root = ET.parse(ssd).getroot()
+        if path.suffix == ".ssp":
+            if not zipfile.is_zipfile(path):
+                raise ScenarioError([f"scenario: {path} is not an SSP package (not a zip "
+                                     f"archive)"])
+            with zipfile.ZipFile(path) as z:
+                if "SystemStructure.ssd" not in z.namelist():
+                    raise ScenarioError([f"scenario: {path}: the package has no "
+                                         f"SystemStructure.ssd"])
+                text = archive.read_member(z, "SystemStructure.ssd")
+            root = _parse(text, path)
+            data = _from_ssd_checked(root, path, allow_external)  # before extracting
+            folder = Path(archive.extract(path, prefix="gptc_ssp_"))
+            import atexit
+            import shutil
+
+            atexit.register(shutil.rmtree, folder, True)
+            base = folder
+        else:
+            text = archive.read_bounded(path, archive.LIMITS.xml)
+            root = _parse(text, path)
+            data, base = _from_ssd_checked(root, path, allow_external), path.parent
+    except (archive.ArchiveError, ValueError) as exc:  # the message names the file
+        raise ScenarioError([f"scenario: {exc}"]) from None
+    except (OSError, zipfile.BadZipFile) as exc:
+        raise ScenarioError([f"scenario: cannot read {path}: "
+                             f"{getattr(exc, 'strerror', None) or exc}"]) from None
+    return data, base
+
+
+def _parse(text: bytes, path: Path) -> ET.Element:
+    """The SSD's root element, checked to be a SystemStructureDescription with a System."""
+    try:
+        root = ET.fromstring(text)
     except ET.ParseError as exc:
         raise ScenarioError([f"scenario: {path}: SystemStructure.ssd is not valid XML: "
                              f"{exc}"]) from None
     if root.tag != _q("ssd:SystemStructureDescription") or root.find("ssd:System", NS) is None:
         raise ScenarioError([f"scenario: {path}: not an SSP 1.0 SystemStructureDescription "
-                             f"with a System (root element {root.tag!r})"])
+                             f"with a System (root element {root.tag[:80]!r})"])
+    return root
+
+
+def _from_ssd_checked(root: ET.Element, path: Path, allow_external: bool) -> dict:
     try:
-        return from_ssd(root), base
-    except (TypeError, ValueError, IndexError) as exc:
+        return from_ssd(root, allow_external)
+    except (TypeError, ValueError, IndexError, AttributeError) as exc:
         raise ScenarioError([f"scenario: {path}: unreadable SSD element: {exc}"]) from None
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
-    ex = sub.add_parser("export", help="scenario.json -> system.ssp")
+    """Command line: see the module docstring.  argv: the arguments (default: sys.argv[1:])."""
+    parser = cli.parser(__doc__)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                help="export (the only command; export --help for its options)")
+    ex = sub.add_parser("export", help="write a scenario JSON file as an SSP 1.0 package",
+                        description="Write SCENARIO as the SSP 1.0 package SSP: "
+                                    "SystemStructure.ssd plus the scenario's FMUs under "
+                                    "resources/.  Run it with python master/run.py SSP.")
     ex.add_argument("scenario", type=Path, help="scenario JSON file")
-    ex.add_argument("ssp", type=Path, help="the SSP package to write")
+    ex.add_argument("ssp", type=Path, help="the SSP package to write (.ssp)")
     ex.add_argument("--timing-for", choices=("jacobi", "gauss-seidel"), default="jacobi",
                     help="the stepping the timing parameters in the parameter sets are derived "
-                         "for (default: jacobi, as OMSimulator and fmpy.ssp step)")
+                         "for (default: jacobi, as OMSimulator and fmpy.ssp step; gauss-seidel: "
+                         "in the scenario's order)")
     args = parser.parse_args(argv)
     try:
         print(f"wrote {export(args.scenario, args.ssp, args.timing_for)}")

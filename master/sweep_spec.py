@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import copy
 import itertools
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -112,7 +111,13 @@ def load_sweep(path: str | Path) -> Sweep:
 
 
 def _is_number(x) -> bool:
-    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+    """A finite int or float (not a bool; an int beyond the range of doubles is not)."""
+    if not isinstance(x, (int, float)) or isinstance(x, bool):
+        return False
+    try:
+        return math.isfinite(x)
+    except OverflowError:
+        return False
 
 
 def sweep_from_dict(data: object, base: Path = Path("."), path: Optional[Path] = None) -> Sweep:
@@ -221,9 +226,16 @@ def sweep_from_dict(data: object, base: Path = Path("."), path: Optional[Path] =
             if kind == "uniform" and not (ok and value[0] < value[1]):
                 problems.append(f"{where}.uniform: expected [low, high] with low < high, got "
                                 f"{value!r}")
+            elif kind == "uniform" and not math.isfinite(float(value[1]) - float(value[0])):
+                problems.append(f"{where}.uniform: high - low overflows the range of doubles, "
+                                f"got {value!r}")
             elif kind == "normal" and not (ok and value[1] > 0):
                 problems.append(f"{where}.normal: expected [mean, sd] with sd > 0, got "
                                 f"{value!r}")
+            elif kind == "normal" and not math.isfinite(abs(float(value[0])) +
+                                                        40 * float(value[1])):
+                problems.append(f"{where}.normal: draws would overflow the range of doubles "
+                                f"(|mean| + 40 sd), got {value!r}")
             elif var is not None and var.type != "Real":
                 problems.append(f"{where}.{kind}: draws real numbers, {var_name!r} is "
                                 f"{var.type} (use a grid or a choice)")
@@ -261,7 +273,7 @@ def sweep_from_dict(data: object, base: Path = Path("."), path: Optional[Path] =
     if problems:
         raise SweepError(problems)
 
-    raw = json.loads(Path(sc.path).read_text())
+    raw = scenario_mod.read_json(Path(sc.path))
     for name, comp in raw["components"].items():
         comp["fmu"] = str(sc.components[name].fmu)  # absolute: workers may run elsewhere
     raw.setdefault("experiment", {}).update(experiment)

@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import re
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Tuple
 
+from master import archive
 from master.metrics import TrackingMetrics
+from master.outputs import atomic_write
 from master.sweep_spec import Sweep, SweepError
 
 METRICS = tuple(TrackingMetrics.__dataclass_fields__)
@@ -51,14 +52,15 @@ def _parse(column: str, text: str, keys):
 
 
 def write_table(sweep: Sweep, rows: List[dict], path: Path) -> None:
+    """The table (one row per case, sorted by case), written atomically (master.outputs)."""
     cols, keys = columns(sweep), set(sweep.keys)
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as f:
+
+    def write(f):
         w = csv.writer(f)
         w.writerow(cols)
         for r in sorted(rows, key=lambda r: r["case"]):
             w.writerow([_cell(c, r.get(c), keys) for c in cols])
-    os.replace(tmp, path)
+    atomic_write(path, write)
 
 
 def read_table(path: str | Path, keys: Optional[Iterable[str]] = None) -> List[dict]:
@@ -88,23 +90,59 @@ def _partial_writer(sweep: Sweep, path: Path):
     return f, add
 
 
-def load_rerun(sweep: Sweep, table: Path) -> Tuple[List[dict], List[int], Dict[int, int]]:
-    """The rows of TABLE to keep (status ok), the case ids to run again (failed or missing ones)
-    and the attempts so far per case."""
-    problems = []
+def _table_lines(table: Path) -> List[List[str]]:
+    """The cells of a table file, as written by write_table; SweepError (one line naming the
+    file and the problem) for anything that is not such a file."""
+    where = f"--rerun-failed: {table}"
+    problem = archive.regular_file_problem(table)
+    if problem:
+        raise SweepError([f"--rerun-failed: {problem}"])
     try:
-        with open(table, newline="") as f:
-            header = next(csv.reader(f), [])
+        with open(table, newline="", encoding="utf-8") as f:
+            return list(csv.reader(f))
     except OSError as exc:
         raise SweepError([f"--rerun-failed: cannot read {table}: {exc.strerror}"]) from None
+    except UnicodeDecodeError as exc:
+        raise SweepError([f"{where}: not UTF-8 text (byte {exc.object[exc.start]:#04x} at "
+                          f"offset {exc.start})"]) from None
+    except csv.Error as exc:  # a field beyond csv's limit, a NUL byte, ...
+        raise SweepError([f"{where}: not a readable CSV table: {exc}"]) from None
+
+
+def load_rerun(sweep: Sweep, table: Path) -> Tuple[List[dict], List[int], Dict[int, int]]:
+    """The rows of TABLE to keep (status ok), the case ids to run again (failed or missing ones)
+    and the attempts so far per case; SweepError naming the row and column of every problem
+    (a table of another sweep, a cell that is not what write_table writes, a short row)."""
+    problems = []
+    lines = _table_lines(table)
+    header = lines[0] if lines else []
     missing = [c for c in ("case", "status") + tuple(sweep.keys) if c not in header]
     if missing:
         raise SweepError([f"--rerun-failed: {table}: no column(s) {', '.join(missing)} "
                           f"(not a table of this sweep?)"])
-    try:
-        rows = read_table(table, keys=sweep.keys)
-    except (ValueError, json.JSONDecodeError) as exc:
-        raise SweepError([f"--rerun-failed: {table}: unreadable cell: {exc}"]) from None
+    keys = set(sweep.keys)
+    rows = []
+    for i, line in enumerate(lines[1:], start=1):
+        if len(line) != len(header):
+            problems.append(f"--rerun-failed: {table}: row {i}: {len(line)} cells, the header "
+                            f"has {len(header)}")
+            continue
+        try:
+            row = {}
+            for c, v in zip(header, line):
+                try:
+                    row[c] = _parse(c, v, keys)
+                except (ValueError, json.JSONDecodeError):
+                    raise ValueError(f"column {c!r}: unreadable cell {v[:40]!r}") from None
+            if not isinstance(row["case"], int) or isinstance(row["case"], bool):
+                raise ValueError(f"column 'case': expected a case number, got "
+                                 f"{line[header.index('case')][:40]!r}")
+        except ValueError as exc:
+            problems.append(f"--rerun-failed: {table}: row {i}: {exc}")
+            continue
+        rows.append(row)
+    if problems:
+        raise SweepError(problems[:10])
     cases = sweep.cases()
     keep, seen = [], set()
     for i, r in enumerate(rows):
@@ -135,7 +173,13 @@ def _error_kind(message: str) -> str:
         return "worker process died"
     if message.startswith("invalid scenario"):
         return "invalid scenario"
-    m = re.search(r"failed: ([A-Za-z_][A-Za-z0-9_]*):", message)
+    m = re.search(r"the FMU (crashed|ended) its worker process \((SIG[A-Z]+|exit status -?\d+)",
+                  message)
+    if m:
+        return f"FMU {m.group(1)} its process ({m.group(2)})"
+    if "no answer within" in message:
+        return "FMU call timed out"
+    m = re.search(r"failed(?: \(fmi2\w+\))?: ([A-Za-z_][A-Za-z0-9_]*):", message)
     if m:
         return m.group(1)
     if "diverged" in message:
@@ -175,7 +219,8 @@ def summarize(sweep: Sweep, rows: List[dict]) -> dict:
             "missing": n - len(rows), "ok": len(ok), "failed": len(failed),
             "success": len(success), "success_rate": len(success) / n if n else float("nan"),
             "settling_metric": sweep.settling, "settling": settling,
-            "failures": {k: v for k, v in sorted(kinds.items(), key=lambda kv: -len(kv[1]))},
+            "failures": {k: sorted(v) for k, v in sorted(kinds.items(),
+                                                         key=lambda kv: -len(kv[1]))},
             "run_time_s": {"total": float(sum(times)),
                            "mean": float(sum(times) / len(times)) if times else None},
             "samples": sweep.samples, "seed": sweep.seed}
@@ -303,8 +348,8 @@ def write_outputs(sweep: Sweep, rows: List[dict], out: Path) -> dict:
     if parquet is None:
         (out / "table.parquet").unlink(missing_ok=True)  # never leave a stale one beside
     s = summarize(sweep, rows)
-    (out / "summary.json").write_text(json.dumps(s, indent=2) + "\n")
-    (out / "summary.md").write_text(summary_markdown(s))
+    atomic_write(out / "summary.json", lambda f: f.write(json.dumps(s, indent=2) + "\n"))
+    atomic_write(out / "summary.md", lambda f: f.write(summary_markdown(s)))
     plot_settling(sweep, rows, s, out / "settling.png")
     s["files"] = [str(out / n) for n in ("table.csv", "summary.md", "summary.json",
                                          "settling.png")] + ([str(parquet)] if parquet else [])

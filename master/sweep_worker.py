@@ -3,14 +3,19 @@
 Why run_case looks the way it does:
 - the task functions live here, in an importable module: functions of ``__main__`` would be
   pickled by value and lose the per-process state (extracted FMUs, loaded libraries);
-- master.cosim extracts each FMU once per process and keeps its library loaded (pythonfmu 0.7
+- by default every FMU of a case runs isolated, in a process of its own started for the case
+  (master.isolate; plain subprocesses, which a daemonic Dask worker may start, unlike
+  multiprocessing children): an FMU that crashes, calls exit() or hangs past the case's
+  ``step_timeout`` fails its case with one line naming the component, the call and the time,
+  and the Dask worker goes on with the next case;
+- with ``isolate`` false (``sweep.py --in-process``) the FMUs run in the worker process itself:
+  master.cosim extracts each FMU once per process and keeps its library loaded (pythonfmu 0.7
   crashes the next garbage collection after an unload), so a worker reuses both across cases;
+  a process keeps the first module of a given name, so master.cosim refuses a case whose FMU
+  brings another version of a module this worker imported (master.fmu_modules); and a crash of
+  an FMU kills the worker (the case is then reported by the driver);
 - pythonfmu inserts each instance's resources folder at the front of sys.path and never takes it
   out: run_case restores sys.path after every case;
-- a process keeps the first module of a given name, so a worker that has imported the Python
-  modules of one build of an FMU would run a different build with the old code: run_case
-  fingerprints the modules in each FMU's resources and fails the case with a clear error instead;
-- Dask workers are daemon processes and cannot start children: the run happens in the worker;
 - a process that ran several co-simulations can abort in C++ static destructors at exit: worker
   processes end with os._exit after the atexit handlers that remove the extracted FMUs.
 """
@@ -18,22 +23,18 @@ Why run_case looks the way it does:
 from __future__ import annotations
 
 import atexit
-import hashlib
 import logging
 import os
 import socket
 import sys
 import tempfile
 import time
-import zipfile
 from pathlib import Path
-from typing import Dict, List, Tuple
+from typing import Dict, List
 
 from master import scenario as scenario_mod
 
 _WORKER_STATE: Dict[str, object] = {"guard": False}
-_FMU_MODULES: Dict[tuple, Dict[str, str]] = {}        # (path, mtime, size) -> {module: digest}
-_MODULES_SEEN: Dict[str, Tuple[str, str]] = {}        # module -> (digest, FMU it came from)
 
 
 def _in_dask_worker() -> bool:
@@ -71,49 +72,6 @@ def _worker_setup() -> None:
     atexit.register(_end)  # atexit is LIFO: runs after master.cosim's cleanup
 
 
-def _fmu_module_digests(fmu: Path) -> Dict[str, str]:
-    """Top-level Python modules / packages in the FMU's resources, each with a digest of its
-    files (names and CRCs from the archive directory; nothing is decompressed)."""
-    st = fmu.stat()
-    key = (str(fmu), st.st_mtime_ns, st.st_size)
-    if key not in _FMU_MODULES:
-        groups: Dict[str, List[str]] = {}
-        with zipfile.ZipFile(fmu) as z:
-            for info in z.infolist():
-                parts = info.filename.split("/")
-                if len(parts) < 2 or parts[0] != "resources" or info.is_dir() \
-                        or "__pycache__" in parts:
-                    continue
-                if len(parts) == 2:
-                    if not parts[1].endswith(".py"):
-                        continue
-                    name = parts[1][:-3]
-                else:
-                    name = parts[1]
-                groups.setdefault(name, []).append(f"{info.filename}:{info.CRC:08x}")
-        _FMU_MODULES[key] = {n: hashlib.sha1("\n".join(sorted(v)).encode()).hexdigest()[:16]
-                             for n, v in groups.items()}
-    return _FMU_MODULES[key]
-
-
-def _check_modules(sc) -> None:
-    """Fail (ValueError) if a Python module that an FMU of the case brings has another version
-    than the one this process imported (or will import first, from another FMU of the case):
-    a process keeps the first module of a name, so the FMU would run with the other's code."""
-    seen = dict(_MODULES_SEEN)
-    for comp in sc.components.values():
-        for name, digest in _fmu_module_digests(comp.fmu).items():
-            first = seen.setdefault(name, (digest, str(comp.fmu)))
-            if first[0] != digest:
-                raise ValueError(
-                    f"component {comp.name!r}: {comp.fmu.name} brings Python module {name!r} in "
-                    f"another version than {first[1]}, which this worker process imports "
-                    f"first (a process keeps the first module of a name): rebuild the FMUs "
-                    f"from one source tree, or restart the workers (client.restart()) after a "
-                    f"rebuild")
-    _MODULES_SEEN.update(seen)
-
-
 def _one_line(text: str) -> str:
     return " | ".join(ln.strip() for ln in str(text).splitlines() if ln.strip())
 
@@ -122,7 +80,9 @@ def run_case(payload: dict) -> dict:
     """Run one case (a full co-simulation) and return its row of metrics; never raises.
 
     payload: {"case": id, "scenario": scenario dict (absolute FMU paths), "base": folder,
-    "channels": [...], "settling": metric name}."""
+    "channels": [...], "settling": metric name, "isolate": run every FMU in a process of its
+    own (default true), "step_timeout": seconds per FMI call of an isolated FMU (default
+    none)}."""
     _worker_setup()
     from master import compare, cosim
     from master.metrics import tracking_metrics
@@ -141,12 +101,12 @@ def run_case(payload: dict) -> dict:
     sc = None
     try:
         data = payload["scenario"]
-        sc = scenario_mod.from_dict(data, base=Path(payload["base"]))
-        _check_modules(sc)
+        isolate = bool(payload.get("isolate", True))
+        sc = scenario_mod.from_dict(data, base=Path(payload["base"]), isolate=isolate or None)
         try:
-            result = cosim.simulate(sc)
+            result = cosim.simulate(sc, step_timeout=payload.get("step_timeout"))
             row["status"] = "ok"
-        except cosim.SimulationError as exc:
+        except (cosim.SimulationError, cosim.Interrupted) as exc:
             row["error"] = _one_line(exc)  # no metrics of a run cut short
         if result is not None:
             t0 = compare.perturbation_time(data)

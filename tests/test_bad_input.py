@@ -7,6 +7,8 @@ checks that the base itself is accepted, so each failure below comes from the on
 Fake FMUs (a zip with a hand-written modelDescription.xml) stand for FMUs of the wrong kind."""
 
 import json
+import os
+import re
 import subprocess
 import sys
 import zipfile
@@ -36,11 +38,18 @@ def scenario_file(tmp_path, mutate):
     return path
 
 
+FMU_LINE = re.compile(r"^\[(ERROR|FATAL|WARNING|DISCARD)\] [A-Za-z_][A-Za-z0-9_]* t=")
+
+
 def run_cli(capsys, path, out):
+    """Exit status and the master's "error:" lines (the other lines on stderr may only be
+    messages the FMUs logged, "[ERROR] controller t=0: ...")."""
     code = run.main([str(path), "--output", str(out)])
     captured = capsys.readouterr()
     assert "Traceback" not in captured.err + captured.out
-    return code, captured.err.strip().splitlines()
+    lines = captured.err.strip().splitlines()
+    assert all(ln.startswith("error: ") or FMU_LINE.match(ln) for ln in lines), lines
+    return code, [ln for ln in lines if ln.startswith("error: ")]
 
 
 def _set(path, value):
@@ -379,3 +388,104 @@ def test_cli_exit_status_without_traceback(tmp_path, built_fmus):
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "missing.fmu" in proc.stderr
     assert not (tmp_path / "o.csv").exists()
+
+
+# -- validation that could hang or eat memory ------------------------------------------------------
+# Hang guards, not speed measurements: a quadratic check of 100 000 entries or a read that waits
+# for a FIFO writer would run for hours; these finish in seconds.  Run in a subprocess with a
+# generous timeout, so that a regression fails instead of blocking the suite.
+HANG_GUARD = 300
+
+
+def cli(tmp_path, *args):
+    proc = subprocess.run([sys.executable, str(ROOT / "master" / "run.py"), *map(str, args),
+                           "--output", str(tmp_path / "o.csv")], capture_output=True, text=True,
+                          timeout=HANG_GUARD)
+    assert "Traceback" not in proc.stderr, proc.stderr
+    return proc.returncode, proc.stderr.strip().splitlines()
+
+
+@pytest.mark.parametrize("kind,words", [("fifo", "is a FIFO, not a regular file"),
+                                        ("device", "/dev/zero is a device, not a regular file"),
+                                        ("directory", "is a directory, not a file"),
+                                        ("too large", "is larger than 16 MiB")])
+def test_a_scenario_that_is_not_a_small_regular_file_is_refused_unread(tmp_path, kind, words):
+    path = tmp_path / "s.json"
+    if kind == "fifo":
+        os.mkfifo(path)
+    elif kind == "device":
+        path = Path("/dev/zero")
+    elif kind == "directory":
+        path.mkdir()
+    else:
+        path.write_text('{"description": "' + "x" * (17 * 2**20) + '"}')
+    code, err = cli(tmp_path, path)
+    assert code == 2 and len(err) == 1, err
+    assert words in err[0], err[0]
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_a_record_of_100000_repeated_entries_is_refused_in_linear_time(tmp_path):
+    data = base_scenario()
+    data["record"] = ["plant.x1"] * 100_000
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(data))
+    code, err = cli(tmp_path, path)
+    assert code == 2
+    assert err[0].endswith("record.1: 'plant.x1' is listed twice (first at record.0)")
+    assert len(err) == scenario.MAX_PROBLEMS + 1  # the rest is counted, not printed
+    assert err[-1].endswith(f"... and {99_999 - scenario.MAX_PROBLEMS} more problems")
+
+
+def test_a_large_array_under_an_unknown_key_is_one_line(tmp_path):
+    data = base_scenario()
+    data["junk"] = list(range(1_500_000))  # about 12 MB of JSON
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(data))
+    code, err = cli(tmp_path, path)
+    assert code == 2 and len(err) == 1, err
+    assert "junk: unknown key 'junk'" in err[0] and len(err[0]) < 400
+
+
+@pytest.mark.parametrize("where", ["experiment.stop", "components.plant.parameters.x1_0"])
+def test_an_integer_literal_of_5000_digits_is_one_line(tmp_path, where):
+    text = json.dumps(base_scenario())
+    text = text.replace('"stop": 0.01', '"stop": ' + "7" * 5000) if where.startswith("exp") \
+        else text.replace('"x1_0": 2.0', '"x1_0": ' + "7" * 5000)
+    path = tmp_path / "s.json"
+    path.write_text(text)
+    code, err = cli(tmp_path, path)
+    assert code == 2 and len(err) == 1, err
+    assert "scenario: not valid JSON: an integer literal of more than 4300 digits" in err[0]
+
+
+def test_a_huge_description_does_not_stall_the_plot(tmp_path, built_fmus):
+    data = base_scenario()
+    data["description"] = "d" * 2_000_000
+    path = tmp_path / "s.json"
+    path.write_text(json.dumps(data))
+    code, err = cli(tmp_path, path, "--plot", tmp_path / "p.png")
+    assert code == 0, err
+    assert (tmp_path / "p.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("script,args,words", [
+    ("compare.py", ["MISSING"], "scenario: cannot read"),
+    ("compare.py", ["MALFORMED"], "scenario: not valid JSON"),
+    ("compare.py", ["ARRAY"], "scenario: expected an object"),
+    ("ssp.py", ["export", "MISSING", "OUT"], "scenario: cannot read"),
+    ("ssp.py", ["export", "MALFORMED", "OUT"], "scenario: not valid JSON"),
+    ("ssp.py", ["export", "ARRAY", "OUT"], "scenario: expected an object"),
+])
+def test_compare_and_export_on_a_bad_scenario_are_one_line(tmp_path, script, args, words):
+    (tmp_path / "bad.json").write_text('{"components": ')
+    (tmp_path / "array.json").write_text("[1, 2]")
+    names = {"MISSING": tmp_path / "none.json", "MALFORMED": tmp_path / "bad.json",
+             "ARRAY": tmp_path / "array.json", "OUT": tmp_path / "x.ssp"}
+    proc = subprocess.run([sys.executable, str(ROOT / "master" / script),
+                           *[str(names.get(a, a)) for a in args]],
+                          capture_output=True, text=True, timeout=HANG_GUARD)
+    err = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(err) == 1, proc.stderr
+    assert err[0].startswith("error: ") and words in err[0]
+    assert not (tmp_path / "x.ssp").exists()

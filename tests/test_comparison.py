@@ -79,7 +79,8 @@ def test_aircraft_proposed_and_faptc_inside_envelope_and_residual_ratio(built_fm
 @pytest.mark.parametrize("name", ["global_pulse_chain_kick", "global_pulse_chain_unmatched"])
 def test_proposed_reconverges_within_T_after_a_late_perturbation(built_fmus, name):
     """Kick x1 += 0.05 at t0 = 5 s: back below 1e-6 after 1.24 s; unmatched pulse 0.5 in x1'
-    over [5, 5.1] s: after 1.30 s (T = 3 s).  FAPTC does not get below 1e-6 in the 5 s left."""
+    over [5, 5.1] s: after 1.30 s (T = 3 s), at h = 1 ms, eps = 1e-6 (both inside the domain the
+    study measured at every h and eps).  FAPTC does not get below 1e-6 in the 5 s left."""
     data = json.loads((SCENARIOS / f"{name}.json").read_text())
     t0 = perturbation_time(data)
     assert t0 == 5.0
@@ -95,11 +96,26 @@ def test_proposed_reconverges_within_T_after_a_late_perturbation(built_fmus, nam
 @pytest.mark.xfail(strict=True, raises=cosim.SimulationError, reason=(
     "measured: a kick of x1 by 0.09 (0.9 rhoT) at t0 = 5 s drives |Delta1| to the envelope at "
     "t = 5.043 s (0.203 > rho = 0.1): near the boundary the tan-transform gain k1 is ~60x its "
-    "value at zero and the loop sampled at h = 1 ms overshoots; the claim holds for kicks up to "
-    "0.05 (README, Comparison)"))
+    "value at zero and the loop sampled at h = 1 ms overshoots, whatever eps (domain study, "
+    "README 'Late perturbations'); at h = 0.1 ms it reconverges (next test)"))
 def test_proposed_reconverges_after_a_kick_near_the_envelope(built_fmus):
     _, r = run_variant("global_pulse_chain_kick", GPT, kick_x1=0.09)
     assert tracking_metrics(r, "controller", 3.0, 0.1, 5.0).reconvergence < 3.0
+
+
+def test_the_kick_near_the_envelope_reconverges_with_a_smaller_step(built_fmus):
+    """The same kick (x1 to 0.9 rhoT at t0 = 5 s) with h = 0.1 ms (plant RK4 sub-step 0.1 ms as
+    at 1 ms): back below 1e-6 within T (measured 1.54 s), inside the envelope throughout; the
+    monolithic reference, which equals the co-simulation bit for bit with kicks
+    (tests/test_monolithic_events.py)."""
+    data = json.loads((SCENARIOS / "global_pulse_chain_kick.json").read_text())
+    data["components"]["plant"]["parameters"].update(kick_x1=0.09, substeps=1)
+    data["experiment"].update(step=1e-4, stop=8.5)
+    data["record"] = [f"controller.{v}" for v in ("delta1", "rho", "u", "u_cmd")]
+    r = monolithic.run_chain_loop(scenario.from_dict(data, base=SCENARIOS))
+    m = tracking_metrics(r, "controller", 3.0, 0.1, 5.0)
+    assert m.envelope_left_at is None
+    assert m.reconvergence is not None and m.reconvergence < 3.0
 
 
 def _settling(T, x1, x2):

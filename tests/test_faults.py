@@ -5,6 +5,7 @@ written or overwritten by a failed run; FMU log messages and the FMI call trace 
 master's log with the component name and the time."""
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -34,10 +35,18 @@ def big_kick(stop=None):
     return data
 
 
+FMU_LINE = re.compile(r"^\[(ERROR|FATAL|WARNING|DISCARD|FMI)\] [A-Za-z_][A-Za-z0-9_]* t=")
+
+
 def main(capsys, *argv):
+    """Exit status and the master's own "error:" lines; every other line on stderr must be a
+    message an FMU logged ("[ERROR] controller t=5.001: ...")."""
     code = run.main([str(a) for a in argv])
     captured = capsys.readouterr()
-    return code, captured.err.strip().splitlines()
+    lines = captured.err.strip().splitlines()
+    assert all(ln.startswith("error: ") or FMU_LINE.match(ln) for ln in lines), lines
+    assert "Traceback" not in captured.err + captured.out
+    return code, [ln for ln in lines if ln.startswith("error: ")]
 
 
 def test_envelope_reached_keeps_partial_rows_and_leaves_the_result_alone(tmp_path, capsys,
@@ -47,7 +56,7 @@ def test_envelope_reached_keeps_partial_rows_and_leaves_the_result_alone(tmp_pat
     code, err = main(capsys, write_scenario(tmp_path, big_kick()), "--output", out)
     assert code == 1
     assert "component 'controller'" in err[0] and "fmi2DoStep" in err[0]
-    assert "t = 5.001" in err[0] and "envelope" in err[0]
+    assert "t = 5.001" in err[0] and "envelope" in err[0] and "(fmi2Error)" in err[0]
     assert out.read_text() == "complete result of an earlier run\n"
     partial = results.read_csv(tmp_path / "out.partial.csv")
     assert str(tmp_path / "out.partial.csv") in err[1]
@@ -165,7 +174,7 @@ def test_ctrl_c_stops_between_steps_and_keeps_the_rows(tmp_path, built_fmus):
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
-    assert "Traceback" not in err and "interrupted at t = " in err
+    assert "Traceback" not in err and "interrupted by SIGINT at t = " in err
     assert not out.exists()
     partial = results.read_csv(tmp_path / "out.partial.csv")
     assert partial.data.shape[0] > 100 and np.isfinite(partial.data).all()
@@ -201,5 +210,90 @@ def test_every_fmu_refuses_a_nan_input_naming_it(built_fmus, fmu, name):
         assert info.value.partial.data.shape[0] == 1
         assert np.isfinite(info.value.partial.data).all()
     else:
-        assert "setting start values at t = 0 failed" in str(info.value)
+        assert "fmi2SetReal of the start values at t = 0 failed (fmi2Error)" in str(info.value)
         assert info.value.partial is None  # no communication point reached
+
+
+# -- FMU errors said as they are -------------------------------------------------------------------
+# The C plant compiled with a fault (tests/faulty_fmus.py): a status returned without a message,
+# a logged error, a NULL from fmi2Instantiate, a GUID that does not match.
+
+@pytest.fixture(scope="module")
+def faulty_plants(tmp_path_factory):
+    import faulty_fmus
+
+    folder = tmp_path_factory.mktemp("faulty_plants")
+    faults = ("discard", "error", "fatal", "logged_error")
+    plants = {f: faulty_fmus.build(folder, f, "fmi2DoStep", at=0.5, name=f) for f in faults}
+    plants["null"] = faulty_fmus.build(folder, "null", "fmi2Instantiate", name="null")
+    plants["guid"] = faulty_fmus.build(folder, "guid", name="guid")
+    return plants
+
+
+def cplant_scenario(tmp_path, plant, name="c.json"):
+    data = json.loads((ROOT / "scenarios" / "sec41_case_a_cplant.json").read_text())
+    for comp in data["components"].values():
+        comp["fmu"] = str(ROOT / "fmus" / Path(comp["fmu"]).name)
+    data["components"]["plant"]["fmu"] = str(plant)
+    data["experiment"] = {"start": 0.0, "stop": 1.0, "step": 0.01}
+    path = tmp_path / name
+    path.write_text(json.dumps(data))
+    return path
+
+
+@pytest.mark.parametrize("isolate", [[], ["--isolate"]])
+@pytest.mark.parametrize("fault,status", [("discard", "fmi2Discard"), ("error", "fmi2Error"),
+                                          ("fatal", "fmi2Fatal")])
+def test_a_status_without_a_message_is_named_and_not_confused_with_an_old_message(
+        tmp_path, capsys, faulty_plants, fault, status, isolate):
+    """The plant logged "fmi2Instantiate: CChainPlant (guid ...)" long before: the error must
+    not repeat it, but name the status and say that the FMU said nothing."""
+    out = tmp_path / "out.csv"
+    code, err = main(capsys, cplant_scenario(tmp_path, faulty_plants[fault]), "--output", out,
+                     *isolate)
+    assert code == 1
+    assert err[0].endswith(f"component 'plant': fmi2DoStep at t = 0.5 failed ({status}): the "
+                           f"FMU logged no message"), err
+    assert "kept the 51 row(s) up to t = 0.5" in err[1]
+
+
+def test_an_error_the_fmu_logs_is_printed_and_quoted(tmp_path, capsys, faulty_plants):
+    code = run.main([str(cplant_scenario(tmp_path, faulty_plants["logged_error"])), "--output",
+                     str(tmp_path / "out.csv")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1
+    assert err[0] == "[ERROR] plant t=0.5: InjectedFault: the test plant refuses this call"
+    assert err[1].endswith("component 'plant': fmi2DoStep at t = 0.5 failed (fmi2Error): "
+                           "InjectedFault: the test plant refuses this call")
+
+
+@pytest.mark.parametrize("isolate", [[], ["--isolate"]])
+def test_after_fmi2_fatal_no_call_is_made_to_the_instance(tmp_path, capsys, faulty_plants,
+                                                         isolate):
+    log = tmp_path / "run.log"
+    code, _ = main(capsys, cplant_scenario(tmp_path, faulty_plants["fatal"]), "--output",
+                   tmp_path / "o.csv", "--fmi-logging", "--log", log, *isolate)
+    assert code == 1
+    trace = [ln for ln in log.read_text().splitlines() if "[FMI]" in ln]
+    fatal = next(i for i, ln in enumerate(trace) if "-> FATAL" in ln)
+    assert "[FMI] plant t=0.5: fmi2DoStep(" in trace[fatal]
+    after = trace[fatal + 1:]
+    assert not any("[FMI] plant " in ln for ln in after), after  # not even fmi2FreeInstance
+    assert sum("fmi2FreeInstance" in ln for ln in after) == 2  # the observer and the controller
+
+
+@pytest.mark.parametrize("isolate", [[], ["--isolate"]])
+@pytest.mark.parametrize("fault,words", [
+    ("guid", "fmi2Instantiate failed (returned NULL): fmi2Instantiate: wrong GUID "
+             "{00000000-0000-0000-0000-000000000000}, expected "
+             "{f853f844-aad1-4c7d-8882-356d5f3c7c7d}"),
+    ("null", "fmi2Instantiate failed (returned NULL): the FMU logged no message"),
+])
+def test_an_instantiation_failure_is_one_line(tmp_path, capsys, faulty_plants, fault, words,
+                                              isolate):
+    out = tmp_path / "out.csv"
+    code, err = main(capsys, cplant_scenario(tmp_path, faulty_plants[fault]), "--output", out,
+                     *isolate)
+    assert code == 1 and len(err) == 1, err
+    assert err[0].endswith(f"component 'plant': {words}"), err
+    assert not out.exists() and not (tmp_path / "out.partial.csv").exists()

@@ -16,11 +16,26 @@ finite.
 Derandomized (the same examples in every run).  One parameter is kept in a safe range: the plant's
 ``substeps`` costs linear time (2**31 - 1 is a valid value that would run for days), so values
 between 100 and 2**31 are not generated.
+
+The same property is checked for three more inputs:
+
+- SSP packages (our export of the same scenario, its SystemStructure.ssd mutated: elements
+  deleted, attributes replaced by wrong, unsafe or extreme values, sources pointing outside the
+  package, the XML truncated or corrupted; the zip itself changed: members added with unsafe
+  names, the SSD removed, the package truncated) through ``master.run.main``;
+- sweep files (the test sweep mutated as the scenarios are) through ``master.sweep.main``, with
+  the cluster replaced by a stub once the sweep validated (property: exit 0 or 2, one
+  "error: SWEEP: ..." line per problem, nothing written on 2);
+- command-line paths (--output, --log, --plot among empty, ".", folders, /proc, /dev/null, a
+  file used as a folder, over-long names, names with a NUL, the scenario, an FMU, one path for
+  two options): exit 0, 1 or 2, no traceback, the scenario and its FMUs byte for byte as they
+  were, nothing written on exit 2, the result where asked on exit 0.
 """
 
 import copy
 import json
 import re
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -33,9 +48,11 @@ from master import run
 
 ROOT = Path(__file__).resolve().parent.parent
 FMUS = ROOT / "fmus"
-# A warning an FMU logged (the master shows them on stderr), e.g. the aircraft's servo limits.
-# an FMU's message ("[WARNING] plant t=0.25: ...") or the master's own ("[WARNING] master: ...")
-FMU_LOG_LINE = re.compile(r"\[(WARNING|DISCARD)\] ([A-Za-z_][A-Za-z0-9_]* t=|master: )")
+# A message an FMU logged with status Warning or worse (the master shows them on stderr), e.g.
+# the aircraft's servo limits or a block's own error: "[WARNING] plant t=0.25: ...",
+# "[ERROR] controller t=0: ...", or the master's own warning ("[WARNING] master: ...")
+FMU_LOG_LINE = re.compile(r"\[(WARNING|DISCARD|ERROR|FATAL)\] ([A-Za-z_][A-Za-z0-9_]* t=|"
+                          r"master: )")
 
 
 def _base():
@@ -245,3 +262,250 @@ def test_malformed_scenarios_fail_cleanly(text, workdir, capsys, built_fmus):
         table = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
         assert table.shape[0] >= 2 and np.isfinite(table).all()
         assert (np.diff(table[:, 0]) > 0).all()
+
+
+
+# -- SSP packages ------------------------------------------------------------------------------
+
+import hashlib  # noqa: E402
+import zipfile  # noqa: E402
+import xml.etree.ElementTree as ET  # noqa: E402
+
+from master import ssp as ssp_mod  # noqa: E402
+
+SSD_VALUES = ["", "0", "-1", "nan", "inf", "1e400", "abc", "resources/ChainPlant.fmu",
+              "/etc/passwd", "../ChainPlant.fmu", "file:///tmp/x.fmu", "resources/../../x.fmu",
+              "resources/missing.fmu", "plant", "plant.x1", "x" * 300, "\u00e9", "1" * 5000,
+              "gauss-seidel", "jacobi", "rk4", "0.001", "0.0007", "true"]
+MEMBER_NAMES = ["../evil.txt", "/abs.txt", "resources/" + "n" * 300, "a\\b.txt",
+                "resources/x", "resources/x/y", "SystemStructure.ssd", "resources/ok.txt"]
+
+
+@pytest.fixture(scope="module")
+def ssp_base(tmp_path_factory, built_fmus):
+    folder = tmp_path_factory.mktemp("ssp_base")
+    data = _base()
+    path = folder / "base.json"
+    path.write_text(json.dumps(data))
+    package = ssp_mod.export(path, folder / "base.ssp")
+    with zipfile.ZipFile(package) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    return members
+
+
+@st.composite
+def ssp_packages(draw, members):
+    members = dict(members)
+    root = ET.fromstring(members["SystemStructure.ssd"])
+    elements = list(root.iter())
+    for _ in range(draw(st.integers(1, 4))):
+        kind = draw(st.sampled_from(["attribute", "attribute", "delete", "text", "member",
+                                     "drop ssd"]))
+        el = draw(st.sampled_from(elements))
+        if kind == "attribute" and el.attrib:
+            key = draw(st.sampled_from(sorted(el.attrib)))
+            el.set(key, draw(st.sampled_from(SSD_VALUES)))
+        elif kind == "delete":
+            parents = [p for p in elements if el in list(p)]
+            if parents:
+                parents[0].remove(el)
+        elif kind == "text":
+            el.text = draw(st.sampled_from(SSD_VALUES))
+        elif kind == "member":
+            members[draw(st.sampled_from(MEMBER_NAMES))] = b"content"
+        elif kind == "drop ssd":
+            members.pop("SystemStructure.ssd", None)
+    if "SystemStructure.ssd" in members:
+        text = ET.tostring(root)
+        corruption = draw(st.sampled_from(["none"] * 6 + ["truncate", "garbage"]))
+        if corruption == "truncate":
+            text = text[:draw(st.integers(0, len(text) - 1))]
+        elif corruption == "garbage":
+            i = draw(st.integers(0, len(text)))
+            text = text[:i] + draw(st.sampled_from([b"<", b"&", b"\x00", b"]]>"])) + text[i:]
+        members["SystemStructure.ssd"] = text
+    truncate_zip = draw(st.sampled_from([False] * 9 + [True]))
+    return members, truncate_zip
+
+
+def _write_package(path, members, truncate):
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # duplicate member names are part of the game
+        with zipfile.ZipFile(path, "w") as z:
+            for name, data in members.items():
+                z.writestr(name, data)
+    if truncate:
+        data = path.read_bytes()
+        path.write_bytes(data[:len(data) // 2])
+
+
+def _check_cli_result(code, captured, out, lines_ok=None):
+    assert code in (0, 1, 2), (code, captured.err)
+    assert "Traceback" not in captured.err + captured.out, captured.err
+    lines = captured.err.splitlines()
+    if code:
+        assert lines, "a failure must say why"
+        assert all(ln.startswith("error:") or FMU_LOG_LINE.match(ln) for ln in lines), \
+            captured.err
+        assert not out.exists()
+    else:
+        table = np.loadtxt(out, delimiter=",", skiprows=1, ndmin=2)
+        assert table.shape[0] >= 2 and np.isfinite(table).all()
+
+
+
+def test_malformed_ssp_packages_fail_cleanly(ssp_base, workdir, capsys, built_fmus):
+    @settings(max_examples=300, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
+                                     HealthCheck.data_too_large])
+    @given(case=ssp_packages(ssp_base))
+    def check(case):
+        members, truncate = case
+        path = workdir / "fuzz.ssp"
+        out = workdir / "fuzz_ssp.csv"
+        _write_package(path, members, truncate)
+        out.unlink(missing_ok=True)
+        capsys.readouterr()
+        code = run.main([str(path), "--output", str(out)])
+        captured = capsys.readouterr()
+        event(f"ssp: exit status {code}")
+        _check_cli_result(code, captured, out)
+    check()
+
+
+# -- sweep files ------------------------------------------------------------------------------
+
+from master import sweep as sweep_mod  # noqa: E402
+
+SWEEP_BASE = {"description": "fuzz", "scenario": str(ROOT / "scenarios" / "sec41_case_a.json"),
+              "experiment": {"stop": 0.01},
+              "parameters": {"plant.x1_0": {"grid": [1.0, 2.0]},
+                             "plant.d_sin_amp": {"uniform": [0.5, 1.5]},
+                             "controller.p": {"choice": [0.5, 1.0]}},
+              "samples": 2, "seed": 3, "settling": "t_below_1e6"}
+SWEEP_KEYS = ["scenario", "experiment", "parameters", "samples", "seed", "settling",
+              "description", "sample", "grid"]
+SPECS = [{"grid": []}, {"grid": [1]}, {"grid": ["a"]}, {"uniform": [1, 0]},
+         {"uniform": [-1e308, 1e308]}, {"normal": [0, 0]}, {"normal": [0, 1e308]},
+         {"choice": []}, {"grid": [1], "uniform": [0, 1]}, {"poisson": 3}, 1.0, "x", None,
+         {"uniform": [0, 1]}, {"normal": [0, 1]}, {"grid": [2**31]}, {"choice": [True, 1]}]
+PARAM_NAMES = ["plant.x1_0", "plant.n", "plant.x9", "ctrl.T", "plant", ".x", "plant.x1",
+               "controller.T", "observer.T1", "plant.substeps"]
+
+
+@st.composite
+def sweep_files(draw):
+    data = copy.deepcopy(SWEEP_BASE)
+    for _ in range(draw(st.integers(1, 4))):
+        kind = draw(st.sampled_from(["key", "param", "delete", "whole", "experiment"]))
+        if kind == "key":
+            data[draw(st.sampled_from(SWEEP_KEYS))] = draw(weird)
+        elif kind == "param" and isinstance(data.get("parameters"), dict):
+            data["parameters"][draw(st.sampled_from(PARAM_NAMES))] = draw(
+                st.sampled_from(SPECS))
+        elif kind == "delete" and data:
+            data.pop(draw(st.sampled_from(sorted(data))), None)
+        elif kind == "experiment":
+            data["experiment"] = {draw(st.sampled_from(["start", "stop", "step", "x"])):
+                                  draw(st.sampled_from(STOPS + STEPS))}
+        elif kind == "whole":
+            data = draw(st.one_of(st.lists(st.integers(), max_size=2), st.none(),
+                                  st.text(max_size=3)))
+            break
+    text = json.dumps(data)
+    if draw(st.sampled_from([False] * 9 + [True])):
+        text = text[:draw(st.integers(0, len(text)))]
+    return text
+
+
+def test_malformed_sweep_files_fail_cleanly(workdir, capsys, built_fmus, monkeypatch):
+    ran = []
+
+    def stub(sw, out, **kwargs):  # instead of a cluster: the cases of a valid sweep
+        ran.append(len(sw.cases()))
+        (out / "summary.md").write_text("stub\n")
+        return []
+    monkeypatch.setattr(sweep_mod, "run_sweep", stub)
+
+    @settings(max_examples=400, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+    @given(text=sweep_files())
+    def check(text):
+        path = workdir / "fuzz_sweep.json"
+        out = workdir / "fuzz_sweep_out"
+        path.write_text(text)
+        shutil.rmtree(out, ignore_errors=True)
+        capsys.readouterr()
+        code = sweep_mod.main([str(path), "--out", str(out), "--no-progress"])
+        captured = capsys.readouterr()
+        event(f"sweep: exit status {code}")
+        assert code in (0, 2), captured.err
+        assert "Traceback" not in captured.err + captured.out
+        if code == 2:
+            lines = captured.err.strip().splitlines()
+            assert lines and all(ln.startswith(f"error: {path}: ") for ln in lines), lines
+            assert not out.exists()
+    check()
+    assert ran  # some sweeps were valid
+
+
+# -- command-line paths -------------------------------------------------------------------------
+
+PATH_CHOICES = ["", ".", "DIR", "DIR/", "new/deep/out.csv", "/proc/x.csv", "/dev/null",
+                "FILE/x.csv", "x" * 252 + ".csv", "y" * 240 + ".csv", "SCENARIO", "FMU", "a\x00b",
+                "out.csv", "out.partial.csv", "p.png", "p.txt", "log.txt", "DIR/o.csv",
+                "rel.csv"]
+
+
+@st.composite
+def command_lines(draw):
+    args = []
+    for option in ("--output", "--log", "--plot"):
+        if draw(st.booleans()):
+            args += [option, draw(st.sampled_from(PATH_CHOICES))]
+    return args
+
+
+def test_command_line_paths_fail_cleanly(tmp_path, capsys, built_fmus, monkeypatch):
+    work = tmp_path / "work"
+    work.mkdir()
+    (work / "DIR").mkdir()
+    (work / "FILE").write_text("a file\n")
+    fmu = work / "PTObserver.fmu"
+    shutil.copy(FMUS / "PTObserver.fmu", fmu)
+    data = _base()
+    data["components"]["observer"]["fmu"] = str(fmu)
+    scen = work / "scenario.json"
+    scen.write_text(json.dumps(data))
+    monkeypatch.chdir(work)
+    inputs = {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in (scen, fmu)}
+    keep = {"DIR", "FILE", "PTObserver.fmu", "scenario.json"}
+
+    @settings(max_examples=250, deadline=None, derandomize=True, database=None,
+              suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+    @given(args=command_lines())
+    def check(args):
+        for p in work.iterdir():  # back to the start
+            if p.name not in keep:
+                shutil.rmtree(p) if p.is_dir() else p.unlink()
+        for p in (work / "DIR").iterdir():
+            shutil.rmtree(p) if p.is_dir() else p.unlink()
+        args = [{"SCENARIO": str(scen), "FMU": str(fmu)}.get(a, a) for a in args]
+        before = sorted(str(p) for p in work.rglob("*"))
+        capsys.readouterr()
+        code = run.main([str(scen), *args])
+        captured = capsys.readouterr()
+        event(f"paths: exit status {code}")
+        assert code in (0, 1, 2), captured.err
+        assert "Traceback" not in captured.err + captured.out, captured.err
+        assert {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in inputs} == inputs
+        if code == 2:
+            assert all(ln.startswith("error:") for ln in captured.err.splitlines()), captured.err
+            assert sorted(str(p) for p in work.rglob("*")) == before  # nothing written
+        if code == 0:
+            out = args[args.index("--output") + 1] if "--output" in args else "out/scenario.csv"
+            table = np.loadtxt(work / out, delimiter=",", skiprows=1, ndmin=2)
+            assert table.shape[0] >= 2 and np.isfinite(table).all()
+    check()

@@ -3,7 +3,7 @@ same model variables, same numbers, valid, with honest FMU-state support and par
 
 The C FMU is built from source into a temporary folder once per session (gcc); measured: the
 Sec. 4.1 case (a) co-simulation with it is bit-identical to the one with the Python plant, and so
-is every output for random parameters, inputs and step sizes, n = 1..5.
+is every output for random parameters, inputs and step sizes, n = 1..5 (asserted with == 0).
 """
 
 import contextlib
@@ -113,12 +113,12 @@ def _cplant_scenario(fmu):
 
 
 def test_cosimulation_with_the_c_plant_equals_the_python_plant(built_fmus, cplant):
-    """Sec. 4.1 case (a), 10 s, every recorded column (measured: bit-identical)."""
+    """Sec. 4.1 case (a), 10 s, every recorded column bit-identical (the README's claim)."""
     py = cosim_run("sec41_case_a")
     c = cosim.simulate(_cplant_scenario(cplant))
     assert c.names == py.names
     for j, name in enumerate(py.names):
-        assert np.max(np.abs(c.data[:, j] - py.data[:, j])) <= 1e-9, name
+        assert np.max(np.abs(c.data[:, j] - py.data[:, j])) == 0.0, name
 
 
 def test_open_loop_response(cplant):
@@ -193,15 +193,15 @@ def _random_case(rng, n):
 @pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
 def test_random_parameters_inputs_and_steps_agree_with_the_python_plant(built_fmus, cplant, n):
     """Every output after init and after each of 300 steps of random length, with random
-    matched and unmatched disturbances and state jumps (measured: bit-identical; the bound
-    allows for a libm or compiler that rounds differently)."""
+    matched and unmatched disturbances and state jumps: bit-identical (both plants evaluate
+    the same operations in the same order, with the same libm; a compiler that contracted
+    a*b + c into an FMA would break this, and the claim with it)."""
     p, us, hs = _random_case(random.Random(1000 + n), n)
     with _instance(built_fmus / "ChainPlant.fmu", f"py_plant_{n}", p) as inst:
         py = _drive(inst, us, hs)
     with _instance(cplant, f"c_plant_{n}", p) as inst:
         c = _drive(inst, us, hs)
-    scale = np.maximum(1.0, np.abs(py))
-    assert np.max(np.abs(c - py) / scale) <= 1e-12
+    assert np.max(np.abs(c - py)) == 0.0
 
 
 # -- errors ---------------------------------------------------------------------------------------

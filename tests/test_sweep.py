@@ -15,7 +15,6 @@ import pytest
 
 from master import cosim, scenario
 from master import sweep as sweep_mod
-from master import sweep_worker
 from master.metrics import tracking_metrics
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -232,6 +231,10 @@ BAD = [
      "parameters.plant.x1_0.uniform: expected [low, high] with low < high"),
     (params(**{"plant.x1_0": {"normal": [0.0, 0.0]}}),
      "parameters.plant.x1_0.normal: expected [mean, sd] with sd > 0"),
+    (params(**{"plant.x1_0": {"uniform": [-1e308, 1e308]}}),
+     "parameters.plant.x1_0.uniform: high - low overflows the range of doubles"),
+    (params(**{"plant.x1_0": {"normal": [0.0, 1e307]}}),
+     "parameters.plant.x1_0.normal: draws would overflow the range of doubles"),
     (params(**{"plant.n": {"uniform": [1, 3]}}),
      "parameters.plant.n.uniform: draws real numbers, 'n' is Integer"),
     (params(**{"plant.n": {"grid": [2, 3.5]}}),
@@ -280,12 +283,17 @@ def test_invalid_json_and_options(tmp_path, built_fmus, capsys):
     assert "--rerun-failed: cannot read" in capsys.readouterr().err
 
 
-def test_other_build_of_a_module_is_refused(tmp_path, built_fmus, monkeypatch):
-    """A process keeps the first module of a name: a case whose FMU brings another version of a
-    module that the (worker) process already imported fails with that reason, in-process here."""
+def test_other_build_of_a_module_is_refused_in_process_and_runs_isolated(tmp_path, built_fmus,
+                                                                        monkeypatch):
+    """A process keeps the first module of a name: a case run in the worker's own process
+    (--in-process) whose FMU brings another version of a module that the process already
+    imported fails with that reason, in-process here; the same case isolated (the default) runs,
+    each FMU in a process of its own."""
     import zipfile
 
-    monkeypatch.setattr(sweep_worker, "_MODULES_SEEN", {})
+    from master import fmu_modules
+
+    monkeypatch.setattr(fmu_modules, "IMPORTED", {})
     other = tmp_path / "ChainPlant.fmu"
     with zipfile.ZipFile(built_fmus / "ChainPlant.fmu") as src, \
             zipfile.ZipFile(other, "w", zipfile.ZIP_DEFLATED) as dst:
@@ -297,7 +305,7 @@ def test_other_build_of_a_module_is_refused(tmp_path, built_fmus, monkeypatch):
     data = copy.deepcopy(SWEEP)
     data["experiment"]["stop"] = 0.01
     sw = sweep_mod.sweep_from_dict(data)
-    payload = sweep_mod.payload_of(sw, 0, sw.cases()[0])
+    payload = sweep_mod.payload_of(sw, 0, sw.cases()[0], isolate=False)
     row = sweep_mod.run_case(payload)
     assert row["status"] == "ok", row["error"]
     payload["scenario"]["components"]["plant"]["fmu"] = str(other)
@@ -305,3 +313,122 @@ def test_other_build_of_a_module_is_refused(tmp_path, built_fmus, monkeypatch):
     assert row["status"] == "failed"
     assert "brings Python module 'gptc_chain_plant' in another version" in row["error"]
     assert "component 'plant'" in row["error"]
+    isolated = sweep_mod.run_case({**payload, "isolate": True})
+    assert isolated["status"] == "ok", isolated["error"]
+    assert isolated["controller:iae"] == sweep_mod.run_case(
+        sweep_mod.payload_of(sw, 0, sw.cases()[0]))["controller:iae"]
+
+
+def test_more_invalid_command_lines_and_files(tmp_path, built_fmus, capsys):
+    """Each one line, exit 2, nothing run: --out that is a file, a 5000-digit integer, a step
+    timeout with --in-process."""
+    good = write_sweep(tmp_path)
+    (tmp_path / "afile").write_text("not a folder\n")
+    assert sweep_mod.main([str(good), "--out", str(tmp_path / "afile")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and f"--out: {tmp_path / 'afile'} is a file, not a folder" in err[0]
+    huge = tmp_path / "huge.json"
+    huge.write_text(json.dumps(SWEEP).replace('"seed": 7', '"seed": ' + "7" * 5000))
+    assert sweep_mod.main([str(huge)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"error: {huge}: sweep: not valid JSON: an integer literal of more than 4300 "
+                   f"digits"]
+    assert sweep_mod.main([str(good), "--in-process", "--step-timeout", "5"]) == 2
+    assert "--step-timeout: applies to isolated FMUs" in capsys.readouterr().err
+
+
+def _valid_table(tmp_path):
+    """A table of SWEEP as write_table writes it (the cases ok, no metrics)."""
+    from master import sweep_table
+
+    sw = sweep_mod.sweep_from_dict(copy.deepcopy(SWEEP))
+    rows = [{"case": i, "status": "ok", "success": True, "attempt": 1, **values}
+            for i, values in enumerate(sw.cases())]
+    path = tmp_path / "table.csv"
+    sweep_table.write_table(sw, rows, path)
+    return path
+
+
+@pytest.mark.parametrize("tamper,words", [
+    ("empty case cell", "row 2: column 'case': expected a case number, got ''"),
+    ("short row", "row 3: 2 cells, the header has"),
+    ("over-long field", "not a readable CSV table: field larger than field limit"),
+    ("invalid UTF-8", "not UTF-8 text (byte 0xff at offset"),
+    ("not a number", "row 1: column 'run_time_s': unreadable cell 'fast'"),
+    ("a FIFO", "is a FIFO, not a regular file"),
+])
+def test_a_tampered_rerun_table_is_one_line(tmp_path, built_fmus, capsys, tamper, words):
+    table = _valid_table(tmp_path)
+    lines = table.read_text().splitlines()
+    header = lines[0].split(",")
+    if tamper == "empty case cell":
+        lines[2] = "," + lines[2].split(",", 1)[1]
+    elif tamper == "short row":
+        lines[3] = "2,ok"
+    elif tamper == "over-long field":
+        lines[1] = lines[1] + ",\"" + "x" * 200_000 + "\""
+    elif tamper == "not a number":
+        cells = lines[1].split(",")
+        cells[header.index("run_time_s")] = "fast"
+        lines[1] = ",".join(cells)
+    if tamper == "invalid UTF-8":
+        table.write_bytes(table.read_bytes() + b"\xff\xfe\n")
+    elif tamper == "a FIFO":
+        table.unlink()
+        os.mkfifo(table)
+    else:
+        table.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    rc = sweep_mod.main([str(write_sweep(tmp_path)), "--rerun-failed", str(table), "--out",
+                         str(out), "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert err[0].startswith("error: ") and words in err[0], err[0]
+    assert not (out / "table.csv").exists()
+
+
+def _faulty_sweep(tmp_path, fault):
+    """SWEEP on Sec. 4.1 (a) with the C plant faulting at t = 0.5 (tests/faulty_fmus.py)."""
+    import faulty_fmus
+
+    plant = faulty_fmus.build(tmp_path / "fmus", fault, at=0.5)
+    base = json.loads((ROOT / "scenarios" / "sec41_case_a_cplant.json").read_text())
+    for comp in base["components"].values():
+        comp["fmu"] = str(ROOT / "fmus" / Path(comp["fmu"]).name)
+    base["components"]["plant"]["fmu"] = str(plant)
+    (tmp_path / "base.json").write_text(json.dumps(base))
+    data = {**GRID_ONLY, "scenario": str(tmp_path / "base.json"),
+            "parameters": {"plant.x1_0": {"grid": [2.0, -1.0, 0.5]}}}
+    return write_sweep(tmp_path, data)
+
+
+def test_a_crashing_fmu_fails_its_cases_and_the_workers_go_on(tmp_path, cluster, capsys):
+    """Isolated by default: the FMU's process dies in every case, the Dask workers do not."""
+    out = tmp_path / "out"
+    pids_before = set(cluster.run(os.getpid).values())
+    rc = sweep_mod.main([str(_faulty_sweep(tmp_path, "segv")), "--scheduler",
+                         cluster.scheduler.address, "--out", str(out), "--no-progress",
+                         *TIMEOUT_ARGS])
+    assert rc == 1
+    rows = sweep_mod.read_table(out / "table.csv")
+    assert [r["status"] for r in rows] == ["failed"] * 3
+    for r in rows:
+        assert r["error"] == ("component 'plant': fmi2DoStep at t = 0.5 failed: the FMU crashed "
+                              "its worker process (SIGSEGV: Segmentation fault)")
+    assert set(cluster.run(os.getpid).values()) == pids_before  # no worker died
+    assert {r["pid"] for r in rows} <= pids_before
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failures"] == {"FMU crashed its process (SIGSEGV)": [0, 1, 2]}
+
+
+def test_a_hanging_fmu_fails_its_case_after_the_step_timeout(tmp_path, cluster, capsys):
+    out = tmp_path / "out"
+    rc = sweep_mod.main([str(_faulty_sweep(tmp_path, "hang")), "--scheduler",
+                         cluster.scheduler.address, "--out", str(out), "--no-progress",
+                         "--step-timeout", "2", *TIMEOUT_ARGS])
+    assert rc == 1
+    rows = sweep_mod.read_table(out / "table.csv")
+    assert all(r["error"] == "component 'plant': fmi2DoStep at t = 0.5 failed: no answer within "
+               "2 s (--step-timeout), its worker process was killed" for r in rows), rows
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["failures"] == {"FMU call timed out": [0, 1, 2]}

@@ -1,0 +1,43 @@
+"""The exceptions a co-simulation run ends with (raised by master.cosim, caught by the CLIs)."""
+
+from __future__ import annotations
+
+import signal
+from typing import Optional
+
+
+class SimulationError(Exception):
+    """A run failed; the message (one line) names the component, the FMI call or variable, the
+    status and the time.  ``partial``: the Result up to the last communication point reached
+    (every value finite), None if none was reached."""
+
+    partial = None
+
+
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped by a signal (SIGINT, SIGTERM, SIGHUP) at a communication point, or
+    while an isolated component was in a call.  ``signum``: the signal; ``partial``: as for
+    SimulationError."""
+
+    partial = None
+
+    def __init__(self, message: str, signum: int = signal.SIGINT):
+        super().__init__(message)
+        self.signum = signum
+
+
+class StopRequested(Exception):
+    """Raised inside a wait for an isolated component when a signal asked the run to stop;
+    the step loop turns it into :class:`Interrupted` with the rows so far."""
+
+    def __init__(self, signum: int, doing: Optional[str] = None):
+        super().__init__(signal_name(signum))
+        self.signum, self.doing = signum, doing
+
+
+def signal_name(signum: int) -> str:
+    """The name of the signal ``signum``: SIGINT, SIGTERM, ... (or "signal N")."""
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"

@@ -1,0 +1,290 @@
+"""An FMU worker process:  python -m master.isolate.worker REQUEST_FD REPLY_FD PAGE_FD PARENT
+
+Started by master.isolate.proxy, one per isolated component: it loads the component's FMU (an
+extracted folder the master made) with fmpy and answers the master's frames
+(master.isolate.protocol) until ``QUIT`` or the end of the request pipe, then ends with
+``os._exit`` (no interpreter finalisation: a process that ran pythonfmu FMUs can abort in their
+C++ static destructors, see master/process.py).
+
+The methods a ``CALL`` frame names: ``load`` (guid, unzipdir, modelIdentifier, instanceName,
+fmi_logging), ``instantiate`` (loggingOn, instanceName), ``setupExperiment`` (start, stop), ``set`` (type,
+value references, values), ``enterInitializationMode``, ``exitInitializationMode``, ``bind``
+(input value references, output value references), ``setInputs`` (values), ``getOutputs``,
+``terminate``, ``free``.  Each answers ``{"status": s}`` (and ``"value"``), ``{"status": null}``
+for an fmi2Instantiate that returned NULL, or ``{"error": text}`` when fmpy raised (a library
+that does not load).
+
+The worker dies with the master (PR_SET_PDEATHSIG, and the end of the request pipe), runs in a
+session of its own (a Ctrl-C in the terminal reaches only the master, which decides), and
+sends the FMU's log messages as soon as they are logged.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import mmap
+import os
+import signal
+import struct
+import sys
+import threading
+
+from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Real,
+                       fmi2ValueReference)
+
+from master.isolate.protocol import (ANSWER, CALL, CALL_INDEX, HEADER, LOG, QUIT, STEP,
+                                     STEPPED, TRACE, frame, write_all)
+
+_SET, _STEP, _GET = CALL_INDEX["fmi2SetReal"], CALL_INDEX["fmi2DoStep"], \
+    CALL_INDEX["fmi2GetReal"]
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _die_with(parent: int) -> None:
+    """SIGKILL this process when the master's thread that started it ends (Linux)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+    except (OSError, AttributeError):  # pragma: no cover - not Linux: the pipe's end remains
+        pass
+    if os.getppid() != parent:  # the master ended before prctl took effect
+        os._exit(1)
+
+
+class Worker:
+    """The loop answering the master's frames (see the module docstring)."""
+
+    def __init__(self, request_fd: int, reply_fd: int, page_fd: int):
+        self.rfd, self.wfd = request_fd, reply_fd
+        self.page = mmap.mmap(page_fd, mmap.PAGESIZE)
+        self.lock = threading.Lock()  # LOG frames may come from an FMU's own threads
+        self.buf = b""
+        self.fmu = None
+        self.raw = None
+        self.n_in = self.n_out = 0
+        self.callbacks = None
+        self.step_frame = None  # struct of a whole STEP frame, after bind
+
+    # -- frames ---------------------------------------------------------------------------
+    def send(self, data: bytes) -> None:
+        with self.lock:
+            write_all(self.wfd, data)
+
+    def answer(self, **value) -> None:
+        self.send(frame(ANSWER, json.dumps(value, allow_nan=True).encode()))
+
+    def read_frame(self):
+        """(kind, payload), or None when the master closed the pipe.  A STEP frame that
+        arrives alone is handled at once (kind None)."""
+        if not self.buf and self.step_frame is not None:  # the step loop: one frame per read
+            data = os.read(self.rfd, 1 << 16)
+            if not data:
+                return None
+            if len(data) == self.step_frame.size and data[4] == STEP:
+                self.step(data)
+                return (None, None)
+            self.buf = data
+        while True:
+            if len(self.buf) >= HEADER.size:
+                n, kind = HEADER.unpack_from(self.buf)
+                if len(self.buf) >= HEADER.size + n:
+                    payload = self.buf[HEADER.size:HEADER.size + n]
+                    self.buf = self.buf[HEADER.size + n:]
+                    return kind, payload
+            chunk = os.read(self.rfd, 1 << 16)
+            if not chunk:
+                return None
+            self.buf = self.buf + chunk if self.buf else chunk
+
+    def serve(self) -> None:
+        while True:
+            got = self.read_frame()
+            if got is None or got[0] == QUIT:
+                return
+            kind, payload = got
+            if kind == STEP:
+                self.step(HEADER.pack(len(payload), STEP) + payload)
+            elif kind == CALL:
+                method, *args = json.loads(payload)
+                try:
+                    getattr(self, f"do_{method}")(*args)
+                except Exception as exc:  # fmpy: a library that does not load, ...
+                    self.page[0] = 0
+                    self.answer(error=f"{type(exc).__name__}: {exc}")
+
+    # -- the FMU's messages -------------------------------------------------------------
+    def _log(self, env, instance_name, status, category, message) -> None:
+        text = message.decode("utf-8", "replace") if message else ""
+        self.send(frame(LOG, bytes([min(max(int(status), 0), 255)]) + text.encode()))
+
+    def _trace(self, message: str) -> None:
+        self.send(frame(TRACE, message.encode("utf-8", "replace")))
+
+    def _enter(self, function: str) -> None:
+        self.page[0] = CALL_INDEX[function]
+
+    def _status(self, function: str, call) -> None:
+        """Run an fmpy wrapper and answer with its status."""
+        self._enter(function)
+        try:
+            result = call()
+            status = result if isinstance(result, int) else 0
+        except FMICallException as exc:
+            status = exc.status
+        self.page[0] = 0
+        self.answer(status=status)
+
+    # -- calls ------------------------------------------------------------------------------
+    def do_load(self, guid, unzipdir, model_identifier, instance_name, fmi_logging) -> None:
+        """Load the FMU extracted in ``unzipdir`` (fmpy's FMU2Slave with the ``guid``,
+        ``model_identifier`` and ``instance_name``; ``fmi_logging``: trace every call)."""
+        self._enter("loading the FMU")
+        self.fmu = FMU2Slave(guid=guid, unzipDirectory=unzipdir, instanceName=instance_name,
+                             modelIdentifier=model_identifier,
+                             fmiCallLogger=self._trace if fmi_logging else None)
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(self._log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(cb))
+        except Exception:  # pragma: no cover - messages stay unformatted
+            pass
+        self.callbacks = cb
+        names = ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")
+        raw = getattr(self.fmu, "_functions", None) if not fmi_logging else None
+        if raw and all(n in raw for n in names):
+            self.raw = tuple(raw[n] for n in names)
+        else:
+            self.raw = tuple(getattr(self.fmu, n) for n in names)
+        self.page[0] = 0
+        self.answer(status=0)
+
+    def do_instantiate(self, logging_on, instance_name=None) -> None:
+        if instance_name is not None:  # a worker reused for another component
+            self.fmu.instanceName = instance_name
+        self._enter("fmi2Instantiate")
+        try:
+            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=bool(logging_on))
+            status = 0
+        except Exception:  # fmpy: "Failed to instantiate model" (NULL)
+            status = None
+        self.page[0] = 0
+        self.answer(status=status)
+
+    def do_setupExperiment(self, start, stop) -> None:
+        self._status("fmi2SetupExperiment",
+                     lambda: self.fmu.setupExperiment(startTime=start, stopTime=stop))
+
+    def do_set(self, kind, vrs, values) -> None:
+        if kind == "String":
+            values = [str(v) for v in values]
+        self._status(f"fmi2Set{kind}", lambda: getattr(self.fmu, f"set{kind}")(vrs, values))
+
+    def do_enterInitializationMode(self) -> None:
+        self._status("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+
+    def do_exitInitializationMode(self) -> None:
+        self._status("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+
+    def do_bind(self, in_vrs, out_vrs) -> None:
+        self.n_in, self.n_out = len(in_vrs), len(out_vrs)
+        self.in_vr = (fmi2ValueReference * self.n_in)(*in_vrs)
+        self.in_val = (fmi2Real * self.n_in)()
+        self.out_vr = (fmi2ValueReference * self.n_out)(*out_vrs)
+        self.out_val = (fmi2Real * self.n_out)()
+        self.c = self.fmu.component
+        self.step_frame = struct.Struct(f"<IBdd{self.n_in}d")
+        self.stepped_head = HEADER.pack(2 + 8 * self.n_out, STEPPED)
+        self.answer(status=0)
+
+    def do_setInputs(self, values) -> None:
+        status = 0
+        if self.n_in:
+            self.in_val[:] = values
+            status = self._call_raw(0, "fmi2SetReal", self.in_vr, self.n_in, self.in_val)
+        self.answer(status=status)
+
+    def do_getOutputs(self) -> None:
+        status = 0
+        if self.n_out:
+            status = self._call_raw(1, "fmi2GetReal", self.out_vr, self.n_out, self.out_val)
+        self.answer(status=status, value=self.out_val[:] if status <= 1 else [])
+
+    def do_terminate(self) -> None:
+        self._status("fmi2Terminate", self.fmu.terminate)
+
+    def do_free(self) -> None:
+        self._enter("fmi2FreeInstance")
+        self.fmu.fmi2FreeInstance(self.fmu.component)  # the library stays loaded
+        self.page[0] = 0
+        self.answer(status=0)
+
+    def _call_raw(self, which: int, function: str, *args) -> int:
+        self._enter(function)
+        try:
+            status = self.raw[which](self.c, *args)
+        except FMICallException as exc:  # fmpy's wrappers (--fmi-logging)
+            status = exc.status
+        self.page[0] = 0
+        return status
+
+    # -- the step loop ----------------------------------------------------------------------
+    def step(self, data: bytes) -> None:
+        """A whole STEP frame (``data``): fmi2SetReal, fmi2DoStep, fmi2GetReal; answers the worst status,
+        the call it came from and the outputs."""
+        page, c = self.page, self.c
+        set_real, get_real, do_step = self.raw
+        _, _, t, h, *inputs = self.step_frame.unpack(data)
+        worst = where = 0
+        try:
+            if self.n_in:
+                self.in_val[:] = inputs
+                page[0] = _SET
+                worst = set_real(c, self.in_vr, self.n_in, self.in_val)
+                where = _SET
+            if worst <= 1:
+                page[0] = _STEP
+                status = do_step(c, t, h, 1)
+                if status > worst:
+                    worst, where = status, _STEP
+            if worst <= 1 and self.n_out:
+                page[0] = _GET
+                status = get_real(c, self.out_vr, self.n_out, self.out_val)
+                if status > worst:
+                    worst, where = status, _GET
+        except FMICallException as exc:  # fmpy's wrappers (--fmi-logging)
+            worst, where = exc.status, page[0]
+        page[0] = 0
+        if worst <= 1:
+            reply = self.stepped_head + bytes((worst, where)) + bytes(self.out_val)
+        else:
+            reply = frame(STEPPED, bytes((min(worst, 255), where)))
+        with self.lock:
+            os.write(self.wfd, reply) if len(reply) <= 4096 else write_all(self.wfd, reply)
+
+
+def main(argv=None) -> None:
+    """The worker process; ``argv``: REQUEST_FD REPLY_FD PAGE_FD PARENT (default sys.argv)."""
+    args = [int(a) for a in (argv if argv is not None else sys.argv[1:])]
+    request_fd, reply_fd, page_fd, parent = args
+    _die_with(parent)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the master decides when to stop
+    try:
+        Worker(request_fd, reply_fd, page_fd).serve()
+    except (BrokenPipeError, ConnectionError, OSError):
+        pass  # the master has gone
+    finally:
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        finally:
+            os._exit(0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,98 @@
+"""FMUs that misbehave, for the tests: the project's C chain plant (cplant_fmu/cchainplant.c)
+compiled from a patched copy with one fault in one FMI function, from a time on.
+
+The shipped plant is not changed: the copy gets, as the first statement of the chosen function,
+``if (<time> >= AT) { FAULT }`` (fmi2DoStep compares its currentCommunicationPoint; the other
+functions fault at every call).  Faults: ``segv`` (a NULL dereference), ``abort``, ``exit0``
+(``exit(0)``), ``hang`` (``pause()`` forever: no CPU used), ``spin`` (an endless busy loop),
+``error`` / ``discard`` / ``fatal`` (the status returned without logging anything), ``null``
+(fmi2Instantiate returns NULL without a message), ``logged_error`` (logs an Error, returns
+fmi2Error).  ``guid`` builds the plant unchanged with another GUID in its modelDescription.xml
+(fmi2Instantiate then logs a GUID mismatch and returns NULL).
+"""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "cplant_fmu"))
+import build_cplant  # noqa: E402
+
+FAULTS = {
+    "segv": "*(volatile int *)0 = 1;",
+    "abort": "abort();",
+    "exit0": "exit(0);",
+    "hang": "for (;;) pause();",
+    "spin": "for (volatile unsigned long i = 0;; i++) { }",
+    "error": "return fmi2Error;",
+    "discard": "return fmi2Discard;",
+    "fatal": "return fmi2Fatal;",
+    "logged_error": 'log_error(c, "InjectedFault: the test plant refuses this call"); '
+                    "return fmi2Error;",
+}
+# the first line of each function's body, after which the fault goes
+_ANCHORS = {
+    "fmi2DoStep": "    (void)noSetFMUStatePriorToCurrentPoint;\n",
+    "fmi2ExitInitializationMode": None,
+    "fmi2GetReal": None,
+    "fmi2SetReal": None,
+    "fmi2Instantiate": None,
+}
+
+
+def _patched_source(function: str, fault: str, at: float) -> str:
+    src = build_cplant.SOURCE.read_text()
+    src = src.replace('#include <string.h>\n', '#include <string.h>\n#include <unistd.h>\n', 1)
+    if fault == "null":
+        body = "return NULL;"
+    else:
+        body = FAULTS[fault]
+    if function == "fmi2DoStep":
+        anchor = _ANCHORS[function]
+        assert src.count(anchor) == 1
+        return src.replace(anchor, anchor + f"    if (currentCommunicationPoint >= {at!r}) "
+                                            f"{{ {body} }}\n", 1)
+    m = re.search(rf"^\S.*\b{function}\([^)]*\)\s*\{{\n", src, flags=re.M | re.S)
+    assert m, function
+    head_end = m.end()
+    # after the declarations at the top of the body (the instance pointer)
+    decl = re.compile(r"    (Instance \*c = \(Instance \*\)comp;|Instance \*c;)\n")
+    d = decl.match(src, head_end)
+    insert = d.end() if d else head_end
+    return src[:insert] + f"    {{ {body} }}\n" + src[insert:]
+
+
+def build(dest: Path, fault: str, function: str = "fmi2DoStep", at: float = 0.5,
+          name: str = None) -> Path:
+    """dest/<name>.fmu: the C plant with the fault in the function (from t >= at for
+    fmi2DoStep); fault ``guid``: unchanged code, another GUID in the modelDescription."""
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    name = name or f"cplant_{fault}_{function}"
+    work = dest / f"{name}.build"
+    work.mkdir(exist_ok=True)
+    source = work / "cchainplant.c"
+    source.write_text(build_cplant.SOURCE.read_text() if fault == "guid" else
+                      _patched_source(function, fault, at))
+    lib = work / "CChainPlant.so"
+    cmd = [build_cplant.compiler(), *build_cplant.CFLAGS, "-Wno-unused-parameter",
+           "-Wno-unreachable-code", f"-I{build_cplant.fmi2_headers()}", str(source), "-o",
+           str(lib), "-lm"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)}: {proc.stderr}")
+    xml = build_cplant.MODEL_DESCRIPTION.read_text()
+    if fault == "guid":
+        xml = re.sub(r'guid="[^"]+"', 'guid="{00000000-0000-0000-0000-000000000000}"', xml)
+    fmu = dest / f"{name}.fmu"
+    with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as z:
+        z.writestr("modelDescription.xml", xml)
+        info = zipfile.ZipInfo("binaries/linux64/CChainPlant.so", date_time=(2020, 1, 1, 0, 0, 0))
+        info.external_attr = 0o755 << 16
+        z.writestr(info, lib.read_bytes())
+    return fmu
