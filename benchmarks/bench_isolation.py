@@ -12,12 +12,11 @@ macro-step of each mode, their ratio (target for the Sec. 4.1 loop: < 2), and ch
 modes give bit-identical results.
 
 --cases N also runs N cases of a sweep of the scenario (x1(0) varied, 1 s each) the way a sweep
-worker does (master.sweep_worker.run_case), in-process and isolated (the default of sweeps)
+worker does (master.sweep.worker.run_case), in-process and isolated (the default of sweeps)
 alternately, and prints the mean time per case of each and their ratio: the isolated cases
 reuse the worker processes of the earlier ones (master/isolate/proxy.py), so this is the
 steady-state cost of a sweep."""
 
-import argparse
 import json
 import sys
 import time
@@ -28,7 +27,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from master import cosim, scenario  # noqa: E402
+from master import cli, cosim, scenario  # noqa: E402
 
 
 def load(path: Path, stop=None, algorithm=None) -> scenario.Scenario:
@@ -40,10 +39,8 @@ def load(path: Path, stop=None, algorithm=None) -> scenario.Scenario:
     return scenario.from_dict(data, base=path.parent, path=path)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter,
-                                     epilog=__doc__.split("\n\n", 1)[1])
+def main(argv=None) -> None:
+    parser = cli.parser(__doc__)
     parser.add_argument("scenario", nargs="?", type=Path,
                         default=ROOT / "scenarios" / "sec41_case_a.json",
                         help="scenario to run (default: scenarios/sec41_case_a.json)")
@@ -52,7 +49,7 @@ def main() -> None:
                         help="override the scenario's algorithm (default: the scenario's)")
     parser.add_argument("--cases", type=int, default=0,
                         help="also time this many sweep cases per mode (default 0: none)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     full = load(args.scenario, algorithm=args.algorithm)
     one = load(args.scenario, stop=full.step, algorithm=args.algorithm)
     modes = {"in-process": None, "isolated": True}

@@ -1,8 +1,8 @@
 """The integrator-chain plant of Sec. 4.1:  x1' = x2, ..., x_(n-1)' = x_n,  x_n' = b u + d(t).
 
 Optionally an unmatched disturbance d_u(t) enters one upper equation, x_i' = x_(i+1) + d_u(t)
-(1 <= i < n), and :meth:`kick` makes the state jump (both beyond the paper: they test the "global"
-claim of Remarks 5-6 with perturbations the observer cannot cancel).
+(1 <= i < n) (beyond the paper, with the state jumps of :mod:`gptc.events`: they test the
+"global" claim of Remarks 5-6 with perturbations the observer cannot cancel).
 
 The input u is held constant over a communication step (zero-order hold) and the state is
 advanced with classical fixed-step RK4 using ``substeps`` sub-steps; d(t) is evaluated at the
@@ -47,10 +47,6 @@ class ChainPlant:
         if self.unmatched_eq:
             dx[self.unmatched_eq - 1] += self.du(t)
         return dx
-
-    def kick(self, dx: Sequence[float]) -> None:
-        """x <- x + dx (a state jump)."""
-        self.x = [a + b for a, b in zip(self.x, dx)]
 
     def step(self, t: float, h: float, u: float) -> List[float]:
         """Advance the state from t to t + h with u held; returns the new state."""

@@ -32,7 +32,6 @@ library does not survive in every case.
 
 from __future__ import annotations
 
-import argparse
 import contextlib
 import ctypes
 import json
@@ -51,8 +50,8 @@ if str(ROOT) not in sys.path:
 
 import numpy as np  # noqa: E402
 
-from master import results, scenario, ssp  # noqa: E402
-from master.cosim import Result  # noqa: E402
+from master import cli, results, scenario, ssp  # noqa: E402
+from master.results import Result  # noqa: E402
 
 HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi", "fmpy-container",
          "fmpy-ssp")
@@ -537,10 +536,11 @@ def run(host: str, sc: scenario.Scenario) -> Result:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("host", choices=HOSTS)
-    parser.add_argument("scenario", type=Path)
-    parser.add_argument("--stop", type=float, help="override experiment.stop")
+    parser = cli.parser(__doc__)
+    parser.add_argument("host", choices=HOSTS, help="the host (see above)")
+    parser.add_argument("scenario", type=Path, help="scenario JSON file")
+    parser.add_argument("--stop", type=float,
+                        help="override experiment.stop (default: the scenario's)")
     parser.add_argument("--output", type=Path, help="result CSV (default: <scenario>_<host>.csv)")
     args = parser.parse_args(argv)
     try:

@@ -41,7 +41,6 @@ import math
 import signal
 import time as _time
 from contextlib import contextmanager
-from dataclasses import dataclass
 from typing import Callable, Dict, Iterable, List, Optional
 
 import numpy as np
@@ -50,6 +49,7 @@ from fmpy.fmi1 import FMICallException
 from . import archive, fmu_modules
 from .errors import Interrupted, SimulationError, StopRequested, signal_name
 from .instance import _LOG_TARGETS, LocalInstance, log  # noqa: F401 (_LOG_TARGETS re-exported)
+from .results import Result
 from .scenario import Scenario
 from .signals import Stop, stop_on_signals
 
@@ -59,14 +59,6 @@ _extracted = archive.extracted
 
 __all__ = ["Result", "SimulationError", "Interrupted", "simulate"]
 
-
-@dataclass
-class Result:
-    names: List[str]        # "time", then "component.variable"
-    data: np.ndarray        # one row per communication point
-
-    def column(self, name: str) -> np.ndarray:
-        return self.data[:, self.names.index(name)]
 
 
 def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = None,

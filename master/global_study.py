@@ -23,8 +23,9 @@ runs of the monolithic reference (bit-identical to the co-simulation) on a local
 (master.sweep), each continued from a state saved just before t0 = 5 s; a few hours of CPU.
 Writes OUT/rows.json (every run), OUT/table.md (a table per plant and the (h, eps) trade-off,
 printed), OUT/global_domain.json (the boundaries) and OUT/global_domain.png (the heat map);
---docs also copies the last two to docs/, --readme writes the tables into README.md between its
-markers <!-- report:global_domain --> and <!-- /report:global_domain -->.
+--docs also copies the last two to docs/, --readme (with --docs) then writes the tables into
+README.md between its markers <!-- report:global_domain --> and <!-- /report:global_domain -->
+(master/report.py's section "global_domain", which reads docs/global_domain.json).
 
 Exit status: 0 done, 1 some run of the domain study failed (not: a perturbation that did not
 reconverge, which is a result), 2 invalid options.
@@ -138,10 +139,10 @@ def domain(args) -> int:
         shutil.copy2(paths["json"], ROOT / "docs" / "global_domain.json")
         shutil.copy2(paths["heatmap"], ROOT / "docs" / "global_domain.png")
         print("wrote docs/global_domain.json, docs/global_domain.png")
-    if args.readme:
-        readme = ROOT / "README.md"
-        readme.write_text(report.replace_between_markers(
-            readme.read_text(), report.readme_markdown(paths["json"])))
+    if args.readme:  # (the README's section reads docs/global_domain.json: --docs first)
+        from master import report as readme_report
+
+        readme_report.update(["global_domain"])
         print("wrote the table into README.md")
     return 1 if failed else 0
 
@@ -168,13 +169,16 @@ def main(argv=None) -> int:
                         help="--domain: copy global_domain.json and global_domain.png to docs/ "
                         "(default: off)")
     parser.add_argument("--readme", action="store_true",
-                        help="--domain: write the tables into README.md between its "
+                        help="--domain --docs: write the tables into README.md between its "
                         "report:global_domain markers (default: off)")
     args = parser.parse_args(argv)
     if args.workers < 0:
         parser.error(f"--workers: expected 0 or more, got {args.workers}")
     if not args.domain and (args.report_only or args.docs or args.readme):
         parser.error("--report-only, --docs and --readme go with --domain")
+    if args.readme and not args.docs:
+        parser.error("--readme goes with --docs (the README's tables are read from "
+                     "docs/global_domain.json)")
     if args.domain:
         return domain(args)
     out = args.out or Path("out") / "global"

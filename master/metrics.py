@@ -12,7 +12,7 @@ from typing import Optional
 
 import numpy as np
 
-from .cosim import Result
+from .results import Result
 
 
 @dataclass

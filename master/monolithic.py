@@ -16,8 +16,8 @@ Sec. 4.2 aircraft (Gauss-Seidel order observers, controllers, linearisation, pla
 per channel, then delta_c = B^-1 (w - F) and the plant step with delta_c held; under Jacobi the
 linearisation reads the controllers' previous w and the plant its previous delta_c.
 
-Events, with the semantics of the plant FMUs (plant_fmu/gptc_chain_plant.py,
-plant_fmu/gptc_aircraft_plant.py), t_k = start + k h:
+Events, with the semantics of the plant FMUs, whose rules are the same objects of
+:mod:`gptc.events` (Kick, ServoLimits), t_k = start + k h:
 
 - **State kick** (``kick_x1..kick_x5``; aircraft ``kick_alpha, kick_beta, kick_bank, kick_wx,
   kick_wy, kick_wz``), once, at ``kick_time``: the state jumps x <- x + kick at the start of the
@@ -41,9 +41,8 @@ plant_fmu/gptc_aircraft_plant.py), t_k = start + k h:
   a limit changes the command of an axis, the warning the plant FMU logs is appended to
   :attr:`AircraftLoop.warnings` with the same text.
 
-The limit and the kick rule are written in the plant FMU scripts, not in gptc, so this module
-repeats them (a few lines each); tests/test_monolithic_events.py asserts that both agree bit for
-bit.  Failures: the exception of the core code (e.g. :class:`gptc.performance.EnvelopeViolation`,
+tests/test_monolithic_events.py asserts that the reference and the co-simulation agree bit for
+bit with every event.  Failures: the exception of the core code (e.g. :class:`gptc.performance.EnvelopeViolation`,
 :class:`gptc.linearization.SingularLinearization`) propagates, with ``partial`` set to the rows
 before the failing step, as the master's SimulationError has them; a non-finite plant output
 raises FloatingPointError.
@@ -62,7 +61,7 @@ from __future__ import annotations
 
 import copy
 import math
-from dataclasses import dataclass, fields
+from dataclasses import fields
 from typing import TYPE_CHECKING, Dict, List, Optional
 
 import numpy as np
@@ -71,11 +70,14 @@ from gptc.aircraft import Aircraft, AircraftParameters
 from gptc.backstepping import GPTController
 from gptc.chain import ChainPlant
 from gptc.disturbance import Disturbance
+from gptc.events import Kick, ServoLimits
 from gptc.laws import PTLaw
 from gptc.linearization import FeedbackLinearization
 from gptc.observer import OBSERVER_LAW_NAMES, PTObserver
 from gptc.performance import PerformanceFunction
 from gptc.timing import DelayCompensator, InputDelay
+
+from .results import Result
 
 if TYPE_CHECKING:  # only for annotations: importing master.scenario would import fmpy
     from .scenario import Scenario
@@ -85,19 +87,6 @@ CHAIN_LOOP = {("observer", "d_hat", "controller", "d_hat"), ("controller", "u", 
 KICK_TIMINGS = ("step", "sample")
 #: the parameters of the chain plant FMU's unmatched disturbance d_u (du_<name>)
 UNMATCHED_TERMS = ("const", "sin_amp", "sin_freq", "pulse_amp", "pulse_start", "pulse_width")
-
-
-@dataclass
-class Result:
-    """Recorded trajectories, with the layout of :class:`master.cosim.Result` (a class of its
-    own so that this module does not import the master)."""
-
-    names: List[str]        # "time", then "component.variable"
-    data: np.ndarray        # one row per communication point
-
-    def column(self, name: str) -> np.ndarray:
-        """The column of ``name`` ("time" or "component.variable")."""
-        return self.data[:, self.names.index(name)]
 
 
 def _values(sc: "Scenario", name: str) -> Dict[str, object]:
@@ -205,7 +194,6 @@ class _Loop:
         self.start, self.h, self.k = sc.start, sc.step, 0
         self.t_out = sc.start  # the time of the outputs in ``out``: t_k + h after a step, as the
         self.out: Dict[tuple, float] = {}  # master computes it (not start + (k+1) h)
-        self.kicked = True
         self.fixed = {name: {p: v for p, v in _values(sc, name).items()
                              if not (name == "plant" and is_event_parameter(p))}
                       for name in sc.components}
@@ -214,9 +202,6 @@ class _Loop:
     def t(self) -> float:
         """The current communication point t_k = start + k h."""
         return self.start + self.k * self.h
-
-    def _kick_due(self, t: float, kick_time: float) -> bool:
-        return not self.kicked and t >= kick_time - self.h / 2
 
     def step(self) -> None:  # pragma: no cover - defined by the subclasses
         raise NotImplementedError
@@ -265,7 +250,7 @@ class _Loop:
         self.out = dict(state["out"])
         self._restore(state["blocks"])
         last = self.t_out if self.kick_timing == "sample" else self.t - self.h
-        if not self.kicked and self.k and self._kick_due(last, self.P["kick_time"]):
+        if self.k and self.kick.due(last, self.h):
             raise ValueError(f"the saved state (t = {self.t_out:.6g}) is past this loop's kick "
                              f"at kick_time = {self.P['kick_time']:.6g}")
 
@@ -300,8 +285,7 @@ class ChainLoop(_Loop):
         unmatched = Disturbance(**{name: P[f"du_{name}"] for name in UNMATCHED_TERMS})
         self.plant = ChainPlant(n, P["b"], [P[f"x{i}_0"] for i in range(1, n + 1)], self.dist,
                                 P["substeps"], P["du_eq"], unmatched)
-        self.kick = [P[f"kick_x{i}"] for i in range(1, n + 1)]
-        self.kicked = not any(self.kick)
+        self.kick = Kick(P["kick_time"], [P[f"kick_x{i}"] for i in range(1, n + 1)])
         self.observer, self.controller = _Observer(Ob), _Controller(C)
         self.out = {("observer", k): Ob[k] for k in ("d_hat", "e_tilde")}
         self.out.update({("controller", k): C[k] for k in ("u", "u_cmd", "delta1", "rho", "e1")})
@@ -326,24 +310,21 @@ class ChainLoop(_Loop):
         d_hat = d_hat_before if self.jacobi else out[("observer", "d_hat")]
         out.update({("controller", key): v for key, v in
                     self.controller(t, self.plant.x, d_hat, h).items()})
-        kick_time = self.P["kick_time"]
-        if self.kick_timing == "step" and self._kick_due(t, kick_time):
-            self.plant.kick(self.kick)  # at the start of the step from the first t_k >= kick_time
-            self.kicked = True
+        if self.kick_timing == "step" and self.kick.due(t, h):  # just after the sample at t_k
+            self.plant.x = self.kick.apply(self.plant.x)
         self.plant.step(t, h, u_cmd_before if self.jacobi else out[("controller", "u_cmd")])
-        if self.kick_timing == "sample" and self._kick_due(t + h, kick_time):
-            self.plant.kick(self.kick)  # just before the sample at t_(k+1)
-            self.kicked = True
+        if self.kick_timing == "sample" and self.kick.due(t + h, h):  # just before t_(k+1)'s
+            self.plant.x = self.kick.apply(self.plant.x)
         self.k, self.t_out = self.k + 1, t + h
         self._plant_outputs(self.t_out)
 
     def _state(self):
-        return {"x": list(self.plant.x), "kick_done": self.kicked and any(self.kick),
+        return {"x": list(self.plant.x), "kick_done": self.kick.done and any(self.kick.dx),
                 "observer": self.observer.state(), "controller": self.controller.state()}
 
     def _restore(self, blocks):
         self.plant.x = list(blocks["x"])
-        self.kicked = blocks["kick_done"] or not any(self.kick)
+        self.kick.done = blocks["kick_done"] or not any(self.kick.dx)
         self.observer.restore(blocks["observer"])
         self.controller.restore(blocks["controller"])
 
@@ -386,9 +367,6 @@ class AircraftLoop(_Loop):
         C = {ch: _values(sc, f"ctl_{ch}") for ch in CHANNELS}
         if not P["substeps"] >= 1:
             raise ValueError(f"parameter substeps must be >= 1, got {P['substeps']}")
-        for name in ("delta_max", "delta_rate_max"):
-            if not P[name] >= 0.0:
-                raise ValueError(f"parameter {name} must be >= 0 (0 = off), got {P[name]!r}")
         vehicle = [f.name for f in fields(AircraftParameters)]
         self.P = P
         self.aircraft = Aircraft(AircraftParameters(**{k: P[k] for k in vehicle}),
@@ -399,10 +377,10 @@ class AircraftLoop(_Loop):
         self.observers = {ch: _Observer(Ob[ch]) for ch in CHANNELS}
         self.controllers = {ch: _Controller(C[ch]) for ch in CHANNELS}
         self.x = [P[f"{s}_0"] for s in _STATE]
-        self.kick = [P[f"kick_{s}"] for s in AIRCRAFT_KICKS] + [0.0] * 3
-        self.kicked = not any(self.kick)
+        self.kick = Kick(P["kick_time"], [P[f"kick_{s}"] for s in AIRCRAFT_KICKS] + [0.0] * 3)
+        self.limits = ServoLimits(P["delta_max"], P["delta_rate_max"], self.aircraft.p.tau,
+                                  SERVOS)
         self.applied = [0.0, 0.0, 0.0]
-        self.limited: set = set()
         self.warnings: List[str] = []
         # the third derivatives are the costliest outputs and feed nothing back: only if recorded
         self.degree = 3 if any(c == "plant" and v.endswith("_d3") for c, v in sc.record) else 2
@@ -430,21 +408,6 @@ class AircraftLoop(_Loop):
         for a, m in zip("xyz", self.aircraft.md):
             out[("plant", f"Md{a}")] = m(t)
 
-    def _limit(self, i: int, cmd: float, t: float) -> float:
-        """The command applied on axis i (the plant FMU's AircraftPlant._limit): rate limit on
-        the initial servo rate of the step, then deflection limit; warns the first time."""
-        delta, limited = self.x[6 + i], cmd
-        r = self.P["delta_rate_max"] * self.aircraft.p.tau
-        if r > 0.0:
-            limited = delta + max(-r, min(r, limited - delta))
-        if self.P["delta_max"] > 0.0:
-            limited = max(-self.P["delta_max"], min(self.P["delta_max"], limited))
-        if limited != cmd and SERVOS[i] not in self.limited:
-            self.limited.add(SERVOS[i])
-            self.warnings.append(f"{SERVOS[i]}: servo limit active from t = {t:.6g} s "
-                                 f"(command {cmd:.6g} rad, applied {limited:.6g} rad)")
-        return limited
-
     def step(self) -> None:
         """One macro-step from t_k to t_(k+1)."""
         out, h, t = self.out, self.h, self.t
@@ -464,29 +427,27 @@ class AircraftLoop(_Loop):
             out[("fl", f"{s}_c")] = v
         for ch, v in zip(CHANNELS, F):
             out[("fl", f"F_{ch}")] = v
-        kick_time = self.P["kick_time"]
-        if self.kick_timing == "step" and self._kick_due(t, kick_time):
-            self.x = [a + b for a, b in zip(self.x, self.kick)]  # from the first t_k >= kick_time
-            self.kicked = True
-        self.applied = [self._limit(i, command[i], t) for i in range(3)]
+        if self.kick_timing == "step" and self.kick.due(t, h):  # just after the sample at t_k
+            self.x = self.kick.apply(self.x)
+        self.applied, warnings = self.limits.apply(command, self.x[6:], t)
+        self.warnings += warnings
         self.x = self.aircraft.step(t, h, self.x, self.applied, self.P["substeps"])
-        if self.kick_timing == "sample" and self._kick_due(t + h, kick_time):
-            self.x = [a + b for a, b in zip(self.x, self.kick)]  # just before the sample
-            self.kicked = True
+        if self.kick_timing == "sample" and self.kick.due(t + h, h):  # just before t_(k+1)'s
+            self.x = self.kick.apply(self.x)
         self.k, self.t_out = self.k + 1, t + h
         self._plant_outputs(self.t_out)
 
     def _state(self):
         return {"x": list(self.x), "applied": list(self.applied),
-                "kick_done": self.kicked and any(self.kick),
-                "limited": sorted(self.limited), "warnings": list(self.warnings),
+                "kick_done": self.kick.done and any(self.kick.dx),
+                "limited": sorted(self.limits.limited), "warnings": list(self.warnings),
                 "observers": {ch: o.state() for ch, o in self.observers.items()},
                 "controllers": {ch: c.state() for ch, c in self.controllers.items()}}
 
     def _restore(self, blocks):
         self.x, self.applied = list(blocks["x"]), list(blocks["applied"])
-        self.kicked = blocks["kick_done"] or not any(self.kick)
-        self.limited, self.warnings = set(blocks["limited"]), list(blocks["warnings"])
+        self.kick.done = blocks["kick_done"] or not any(self.kick.dx)
+        self.limits.limited, self.warnings = set(blocks["limited"]), list(blocks["warnings"])
         for ch in CHANNELS:
             self.observers[ch].restore(blocks["observers"][ch])
             self.controllers[ch].restore(blocks["controllers"][ch])

@@ -27,7 +27,7 @@ import numpy as np  # noqa: E402
 
 from gptc.performance import PerformanceFunction  # noqa: E402
 
-from .cosim import Result  # noqa: E402
+from .results import Result  # noqa: E402
 
 CHANNELS = ("alpha", "beta", "bank")
 DEG = 180.0 / np.pi

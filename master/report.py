@@ -453,6 +453,26 @@ def sensitivity() -> str:
     return sens.table(sens.sweep())
 
 
+@section("global_domain", cheap=False,
+         summary="docs/global_domain.json as tables (the study itself: master/global_study.py "
+                 "--domain, ~1.5 h)")
+def global_domain() -> str:
+    """The domain of the global claim, from the boundaries the study wrote (master/domain)."""
+    from master.domain import report as domain_report
+
+    return domain_report.readme_markdown(ROOT / "docs" / "global_domain.json")
+
+
+@section("guarantee", cheap=False,
+         summary="master/guarantee.py on Sec. 4.1 (a), (b), 4.2 and four runs outside the "
+                 "conditions, ~20 s")
+def guarantee() -> str:
+    """The guarantee report's README section (master/guarantee/readme.py)."""
+    from master.guarantee.readme import readme_section
+
+    return readme_section(ROOT / "docs" / "global_domain.json")
+
+
 # ---- figures ------------------------------------------------------------------------------
 
 def figures(docs: Path = ROOT / "docs") -> List[Path]:

@@ -5,12 +5,26 @@ readable with ``fmpy.util.read_csv``.  Files are written atomically, with the us
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
+from typing import List
 
 import numpy as np
 
-from .cosim import Result
 from .outputs import atomic_write
+
+
+@dataclass
+class Result:
+    """Recorded trajectories: the master's (master.cosim), the monolithic reference's, a host's
+    (no FMI here, so that the reference can use it without importing the master)."""
+
+    names: List[str]        # "time", then "component.variable"
+    data: np.ndarray        # one row per communication point
+
+    def column(self, name: str) -> np.ndarray:
+        """The column of ``name`` ("time" or "component.variable")."""
+        return self.data[:, self.names.index(name)]
 
 
 def _writer(result: Result):

@@ -259,6 +259,10 @@ class _Run:
         if args.plot is not None:
             files["--plot"] = args.plot
             suffixes["--plot"] = args.plot.suffix
+        if args.guarantee:  # the report's files, next to the result
+            for ext in ("md", "json", "png"):
+                files[f"--guarantee ({ext})"] = \
+                    self.output.with_name(f"{self.output.stem}.guarantee.{ext}")
         inputs = [("the scenario", args.scenario)] + [
             (f"the FMU of component {c.name!r}", c.fmu) for c in sc.components.values()]
         found = outputs.problems(files, inputs, suffixes)

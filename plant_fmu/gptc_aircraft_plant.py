@@ -7,7 +7,8 @@ servo commands delta_c, held over each step and integrated with RK4.  Outputs at
 communication point: sigma = (alpha, beta, bank) with their exact first, second and third time
 derivatives (the chain states x1, x2, x3 of each channel and, for diagnosis, x3' with the held
 delta_c), the body rates and the deflections.  Optional deflection and rate limits (beyond the
-paper; 0 = off) saturate the command and log a warning when they first act on an axis.
+paper; 0 = off) saturate the command and log a warning when they first act on an axis, and a
+state jump (kick) tests the global claim (both :mod:`gptc.events`).
 """
 
 from pythonfmu import DefaultExperiment
@@ -15,6 +16,7 @@ from pythonfmu.enums import Fmi2Status
 
 from gptc.aircraft import Aircraft
 from gptc.disturbance import Disturbance
+from gptc.events import Kick, ServoLimits
 from gptc_fmi.slave import GptcSlave
 from gptc_fmi.vehicle import declare_vehicle, vehicle_of
 
@@ -69,7 +71,6 @@ class AircraftPlant(GptcSlave):
         self.model = None
         self.t0 = 0.0
         self.applied = [0.0, 0.0, 0.0]
-        self.limited = set()
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self.t0 = start_time
@@ -77,49 +78,33 @@ class AircraftPlant(GptcSlave):
     def initialize(self):
         if not self.substeps >= 1:
             raise ValueError(f"parameter substeps must be >= 1, got {self.substeps}")
-        for name in ("delta_max", "delta_rate_max"):
-            if not getattr(self, name) >= 0.0:
-                raise ValueError(f"parameter {name} must be >= 0 (0 = off), got {getattr(self, name)!r}")
         moments = [Disturbance(**{term: getattr(self, f"Md{axis}_{term}") for term, _ in _MOMENT_TERMS})
                    for axis in "xyz"]
         self.model = Aircraft(vehicle_of(self), moments)
+        self.limits = ServoLimits(self.delta_max, self.delta_rate_max, self.model.p.tau, SERVOS)
         self.x = [getattr(self, f"{n}_0") for n in ANGLES + RATES + SERVOS]
-        self.kick = [getattr(self, f"kick_{n}") for n in ANGLES + RATES] + [0.0] * 3
-        self.kicked = not any(self.kick)
+        self.kick = Kick(self.kick_time, [getattr(self, f"kick_{n}") for n in ANGLES + RATES]
+                         + [0.0] * 3)
         self._publish(self.t0)
 
     def step(self, current_time, step_size):
         self.finite_inputs(*(f"{n}_c" for n in SERVOS))
-        if not self.kicked and current_time >= self.kick_time - step_size / 2:
-            self.x = [a + b for a, b in zip(self.x, self.kick)]  # from the first t_k >= kick_time
-            self.kicked = True
-        self.applied = [self._limit(i, current_time) for i in range(3)]
+        if self.kick.due(current_time, step_size):
+            self.x = self.kick.apply(self.x)
+        self.applied, warnings = self.limits.apply(
+            [getattr(self, f"{s}_c") for s in SERVOS], self.x[6:], current_time)
+        for line in warnings:
+            self.log(line, Fmi2Status.warning)
         self.x = self.model.step(current_time, step_size, self.x, self.applied, self.substeps)
         self._publish(current_time + step_size)
 
-    def _limit(self, i, t):
-        """The command actually applied on axis i: rate limit (on the initial servo rate of the
-        step, conservative), then deflection limit."""
-        cmd, delta = getattr(self, f"{SERVOS[i]}_c"), self.x[6 + i]
-        limited = cmd
-        r = self.delta_rate_max * self.model.p.tau
-        if r > 0.0:
-            limited = delta + max(-r, min(r, limited - delta))
-        if self.delta_max > 0.0:
-            limited = max(-self.delta_max, min(self.delta_max, limited))
-        if limited != cmd and SERVOS[i] not in self.limited:
-            self.limited.add(SERVOS[i])
-            self.log(f"{SERVOS[i]}: servo limit active from t = {t:.6g} s "
-                     f"(command {cmd:.6g} rad, applied {limited:.6g} rad)", Fmi2Status.warning)
-        return limited
-
     def internal_state(self):
-        return {"x": list(self.x), "applied": list(self.applied), "kicked": self.kicked,
-                "limited": sorted(self.limited)}
+        return {"x": list(self.x), "applied": list(self.applied), "kicked": self.kick.done,
+                "limited": sorted(self.limits.limited)}
 
     def restore_internal(self, state):
         self.x, self.applied = list(state["x"]), list(state["applied"])
-        self.kicked, self.limited = state["kicked"], set(state["limited"])
+        self.kick.done, self.limits.limited = state["kicked"], set(state["limited"])
 
     def _publish(self, t):
         jets = self.model.taylor(t, self.x, self.applied, 3)

@@ -9,6 +9,7 @@ from pythonfmu import DefaultExperiment
 
 from gptc.chain import ChainPlant as ChainModel
 from gptc.disturbance import Disturbance
+from gptc.events import Kick
 from gptc_fmi.slave import GptcSlave, chain_unit
 
 N_MAX = 5
@@ -72,8 +73,8 @@ class ChainPlant(GptcSlave):
         x0 = [getattr(self, f"x{i}_0") for i in range(1, self.n + 1)]
         unmatched = Disturbance(**{name: getattr(self, f"du_{name}") for name, *_ in _UNMATCHED})
         self.model = ChainModel(self.n, self.b, x0, dist, self.substeps, self.du_eq, unmatched)
-        self.kick = [getattr(self, f"kick_x{i}") for i in range(1, self.n + 1)]
-        self.kicked = not any(self.kick)
+        self.kick = Kick(self.kick_time,
+                         [getattr(self, f"kick_x{i}") for i in range(1, self.n + 1)])
         self._publish(self.t0)
 
     def setup_experiment(self, start_time, stop_time, tolerance):
@@ -81,18 +82,17 @@ class ChainPlant(GptcSlave):
 
     def step(self, current_time, step_size):
         self.finite_inputs("u")
-        if not self.kicked and current_time >= self.kick_time - step_size / 2:
-            self.model.kick(self.kick)  # at the start of the step from the first t_k >= kick_time
-            self.kicked = True
+        if self.kick.due(current_time, step_size):  # (gptc.events: just after the sample)
+            self.model.x = self.kick.apply(self.model.x)
         self.model.step(current_time, step_size, self.u)
         self._publish(current_time + step_size)
 
     def internal_state(self):
-        return {"x": list(self.model.x), "kicked": self.kicked}
+        return {"x": list(self.model.x), "kicked": self.kick.done}
 
     def restore_internal(self, state):
         self.model.x = list(state["x"])
-        self.kicked = state["kicked"]
+        self.kick.done = state["kicked"]
 
     def _publish(self, t):
         for i, value in enumerate(self.model.x, start=1):

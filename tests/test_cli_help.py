@@ -12,13 +12,20 @@ from master import cli
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPTS = ["master/build.py", "master/compare.py", "master/sensitivity.py", "master/ssp.py",
-           "master/report.py"] + [f"benchmarks/{b}.py" for b in (
+           "master/report.py", "master/run.py", "master/global_study.py", "master/sweep.py",
+           "master/guarantee.py", "master/tune.py", "interop/hosts.py"] + [
+               f"benchmarks/{b}.py" for b in (
                "bench_cosim_vs_monolithic", "bench_hosts", "bench_laws", "bench_long_run",
-               "bench_scaling", "bench_sweep", "bench_codegen")]
+               "bench_scaling", "bench_sweep", "bench_codegen", "bench_isolation")]
+#: scripts that only launch the command line of a package of the same name
+LAUNCHERS = {"master/sweep.py": "master.sweep.cli", "master/guarantee.py": "master.guarantee.cli",
+             "master/tune.py": "master.tune.cli"}
 
 
 def _module(script):
     path = ROOT / script
+    if script in LAUNCHERS:
+        return importlib.import_module(LAUNCHERS[script])
     if script.startswith("master/"):
         return importlib.import_module(f"master.{path.stem}")
     sys.path.insert(0, str(path.parent))  # bench_scaling imports bench_long_run

@@ -161,14 +161,6 @@ def test_continuous_rows_have_no_timing_and_h_zero():
     assert e["h"] == 0.0 and e["continuous"] and e["timing"] == "none"
 
 
-def test_replace_between_markers():
-    begin, end = report.MARKERS
-    text = f"a\n{begin}\nold\n{end}\nb\n"
-    assert report.replace_between_markers(text, "new\n") == f"a\n{begin}\n\nnew\n\n{end}\nb\n"
-    with pytest.raises(ValueError, match="not found"):
-        report.replace_between_markers("no markers", "x")
-
-
 def test_a_task_reports_its_failure_as_a_row():
     row = study.task({"case": 1, "task": "run", "plant": "chain", "h": H, "eps": 1e-6,
                       "kind": "no such kind", "size": 1.0, "timing": "step", "saved": {}})

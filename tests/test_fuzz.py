@@ -378,6 +378,7 @@ def test_malformed_ssp_packages_fail_cleanly(ssp_base, workdir, capsys, built_fm
 # -- sweep files ------------------------------------------------------------------------------
 
 from master import sweep as sweep_mod  # noqa: E402
+from master.sweep import cli as sweep_cli  # noqa: E402
 
 SWEEP_BASE = {"description": "fuzz", "scenario": str(ROOT / "scenarios" / "sec41_case_a.json"),
               "experiment": {"stop": 0.01},
@@ -427,7 +428,7 @@ def test_malformed_sweep_files_fail_cleanly(workdir, capsys, built_fmus, monkeyp
         ran.append(len(sw.cases()))
         (out / "summary.md").write_text("stub\n")
         return []
-    monkeypatch.setattr(sweep_mod, "run_sweep", stub)
+    monkeypatch.setattr(sweep_cli, "run_sweep", stub)  # the name main() calls
 
     @settings(max_examples=400, deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])

@@ -251,3 +251,20 @@ def test_run_py_guarantee_writes_the_report_next_to_the_result(built_fmus, tmp_p
     assert [c["verdict"] for c in report["channels"]] == [APPLIES_MET] * 2
     assert (tmp_path / "a.guarantee.png").stat().st_size > 0
     assert "applies and is met" in (tmp_path / "a.guarantee.md").read_text()
+
+
+def test_run_py_guarantee_checks_the_report_files_before_the_run(built_fmus, tmp_path, capsys):
+    """The report's files are outputs like the others: a folder where <stem>.guarantee.md would
+    go, or the scenario itself under that name, stops the run before it starts (exit 2,
+    nothing written)."""
+    data = json.loads((SCENARIOS / "sec41_case_a.json").read_text())
+    for comp in data["components"].values():
+        comp["fmu"] = str((SCENARIOS / comp["fmu"]).resolve())
+    (tmp_path / "a.guarantee.md").mkdir()
+    path = tmp_path / "a.guarantee.json"  # the scenario has the report's JSON name
+    path.write_text(json.dumps(data))
+    before = path.read_bytes()
+    assert run_mod.main([str(path), "--output", str(tmp_path / "a.csv"), "--guarantee"]) == 2
+    err = capsys.readouterr().err
+    assert "--guarantee (md)" in err and "--guarantee (json)" in err, err
+    assert path.read_bytes() == before and not (tmp_path / "a.csv").exists()

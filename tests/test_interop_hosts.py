@@ -27,7 +27,6 @@ outside rho0 = 5 deg, and the run stops at t = 0).
 
 import importlib.util
 import json
-import math
 import os
 import shutil
 import stat
@@ -95,7 +94,7 @@ def _max_abs(a, b):
 
 def _head(ref, r):
     """The first rows of ref, as many as r has."""
-    return cosim.Result(ref.names, ref.data[:r.data.shape[0]])
+    return results.Result(ref.names, ref.data[:r.data.shape[0]])
 
 
 @pytest.fixture(scope="module")

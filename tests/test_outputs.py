@@ -18,6 +18,7 @@ Properties checked:
 """
 
 import errno
+import importlib
 import hashlib
 import json
 import os
@@ -241,15 +242,13 @@ def test_the_summary_has_the_units_of_the_fmus(tmp_path, capsys, built_fmus):
     assert units == {"plant.alpha": "rad", "plant.wx": "rad/s", "ctl_alpha.delta1": "1"}
 
 
-@pytest.mark.parametrize("script", ["run.py", "sweep.py"])
-def test_help_shows_the_whole_docstring_and_every_default(script):
+@pytest.mark.parametrize("script, module", [("run.py", "master.run"), ("sweep.py", "master.sweep.cli")])
+def test_help_shows_the_whole_docstring_and_every_default(script, module):
     proc = subprocess.run([sys.executable, str(ROOT / "master" / script), "--help"],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0
     text = proc.stdout
-    import importlib
-
-    doc = importlib.import_module(f"master.{script[:-3]}").__doc__
+    doc = importlib.import_module(module).__doc__
     last = [ln.strip() for ln in doc.strip().splitlines() if ln.strip()][-1]
     assert last.replace("``", "") in " ".join(text.split()) or last in text
     options = text.split("options:")[1]

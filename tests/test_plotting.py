@@ -11,7 +11,7 @@ import pytest
 
 from gptc.performance import PerformanceFunction
 from master import plotting
-from master.cosim import Result
+from master.results import Result
 
 UNIT = re.compile(r"\[[^\]]+\]$")
 T_END = 10.0

@@ -87,7 +87,7 @@ def test_the_reference_imports_nothing_of_the_fmi_path():
 def test_the_closure_finds_what_the_master_imports():
     """The check can fail: the master's own closure contains fmpy."""
     assert "fmpy" in import_closure("master.cosim")
-    assert "master.cosim" in import_closure("master.results")
+    assert "master.cosim" in import_closure("master.run")  # (from master import ..., cosim)
 
 
 _CHILD = r'''

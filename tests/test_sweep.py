@@ -339,7 +339,7 @@ def test_more_invalid_command_lines_and_files(tmp_path, built_fmus, capsys):
 
 def _valid_table(tmp_path):
     """A table of SWEEP as write_table writes it (the cases ok, no metrics)."""
-    from master import sweep_table
+    from master.sweep import table as sweep_table
 
     sw = sweep_mod.sweep_from_dict(copy.deepcopy(SWEEP))
     rows = [{"case": i, "status": "ok", "success": True, "attempt": 1, **values}
@@ -432,3 +432,17 @@ def test_a_hanging_fmu_fails_its_case_after_the_step_timeout(tmp_path, cluster, 
                "2 s (--step-timeout), its worker process was killed" for r in rows), rows
     summary = json.loads((out / "summary.json").read_text())
     assert summary["failures"] == {"FMU call timed out": [0, 1, 2]}
+
+
+def test_an_unreachable_scheduler_is_named_and_exits_1(tmp_path, capsys):
+    """No scheduler listens on port 1: one line naming the sweep file, --scheduler and the
+    address, exit 1, and no table."""
+    path = write_sweep(tmp_path)
+    out = tmp_path / "out"
+    rc = sweep_mod.main([str(path), "--scheduler", "tcp://127.0.0.1:1", "--worker-timeout", "2",
+                         "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1
+    assert len(err) == 1 and err[0].startswith(
+        f"error: {path}: --scheduler: cannot connect to tcp://127.0.0.1:1"), err
+    assert not (out / "table.csv").exists()

@@ -5,8 +5,6 @@ Jacobi and under every Gauss-Seidel order."""
 
 import itertools
 import json
-import math
-import shutil
 import zipfile
 
 import numpy as np

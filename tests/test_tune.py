@@ -156,3 +156,16 @@ def test_impossible_limit_is_reported_with_the_constraint_and_by_how_much(
     assert "u peak" in printed and "> 1 (+" in printed
     assert not (out / "tuned.json").exists()
     assert json.loads((out / "summary.json").read_text())["chosen"] is None
+
+
+def test_an_unreachable_scheduler_is_named_and_exits_1(built_fmus, tmp_path, capsys):
+    """No scheduler listens on port 1: one line naming --scheduler and the address, exit 1,
+    no output folder (the check runs before any candidate)."""
+    out = tmp_path / "tune"
+    code = tcli.main([str(SCENARIOS / "sec41_case_a.json"), "--limits", "u=2000", "--no-progress",
+                      "--scheduler", "tcp://127.0.0.1:1", "--worker-timeout", "2",
+                      "--out-dir", str(out)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1
+    assert len(err) == 1 and "--scheduler: cannot connect to tcp://127.0.0.1:1" in err[0], err
+    assert not out.exists()

@@ -22,7 +22,6 @@ from . import grid
 
 #: README markers between which :func:`replace_between_markers` writes :func:`readme_markdown`
 #: (the convention of master/report.py, section "global_domain")
-MARKERS = ("<!-- report:global_domain -->", "<!-- /report:global_domain -->")
 #: the boundaries file the README's tables are rendered from
 DEFAULT_JSON = grid.ROOT / "docs" / "global_domain.json"
 SHORT = {"envelope": "env.", "late": "late", "failed": "fail"}
@@ -210,18 +209,6 @@ def readme_markdown(path: Path = DEFAULT_JSON) -> str:
                  "both timings counted)\n\n"
                  + tradeoff_table(tradeoff(entries, data.get("residuals", []))))
     return "\n".join(parts)
-
-
-def replace_between_markers(text: str, markdown: str, markers: Tuple[str, str] = MARKERS) -> str:
-    """``text`` with what lies between the two marker lines replaced by ``markdown``, set off
-    by blank lines (ValueError if the markers are missing).
-
-    text: e.g. the README; markdown: the new content; markers: (begin, end) lines."""
-    begin, end = markers
-    i, j = text.find(begin), text.find(end)
-    if i < 0 or j < i:
-        raise ValueError(f"markers {begin!r} ... {end!r} not found")
-    return text[:i + len(begin)] + "\n\n" + markdown.strip("\n") + "\n\n" + text[j:]
 
 
 # -- the heat map ------------------------------------------------------------------------------

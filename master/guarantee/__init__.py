@@ -9,9 +9,9 @@ scenario's channels and actuators are), :mod:`.limits` (actuator limits: scenari
 :mod:`.cli` (``python master/guarantee.py``, ``run.py --guarantee``).
 """
 
-from .analysis import (APPLIES_MET, APPLIES_VIOLATED, DOES_NOT_APPLY, ChannelReport, Condition,
-                       GuaranteeReport, analyse)
+from .analysis import (APPLIES_MET, APPLIES_VIOLATED, DOES_NOT_APPLY, NOT_ASSESSED, ChannelReport,
+                       Condition, GuaranteeReport, analyse)
 from .render import figure, markdown, to_json
 
 __all__ = ["analyse", "markdown", "to_json", "figure", "GuaranteeReport", "ChannelReport",
-           "Condition", "APPLIES_MET", "APPLIES_VIOLATED", "DOES_NOT_APPLY"]
+           "Condition", "APPLIES_MET", "APPLIES_VIOLATED", "DOES_NOT_APPLY", "NOT_ASSESSED"]

@@ -61,6 +61,7 @@ MET, VIOLATED, UNKNOWN, NA = "met", "violated", "unknown", "n/a"
 APPLIES_MET = "applies and is met"
 APPLIES_VIOLATED = "applies and is violated (a bug)"
 DOES_NOT_APPLY = "does not apply"
+NOT_ASSESSED = "not assessed (the run gave no samples)"
 DEFAULT_TOL = 1e-6
 PERTURBATION_WINDOW = 0.2  # s after t0 in which the largest V_n is taken
 
@@ -91,6 +92,7 @@ class ChannelReport:
     outcome: str
     verdict: str = ""
     because: str = ""
+    sampled: bool = True                        # False: the run gave no sample of the channel
 
 
 @dataclass
@@ -563,8 +565,9 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
                 outcome.append(f"no reconvergence below {tol:g} within T = {T:g} s of t0 = "
                                f"{pert.t0:g} s" + (f" (took {rec:.3g} s)" if rec else ""))
     else:
-        met = False
-        outcome.append("no sample recorded: " + (rep.failure or "empty result"))
+        return ChannelReport(ch.name, "controller", theory, achieved, conds, False,
+                             "no sample recorded: " + (rep.failure or "empty result"),
+                             sampled=False)
     if met:
         outcome.append(f"below {tol:g} from {achieved['t_tol']:.4g} s <= T = {T:g} s"
                        + (f", reconverged {achieved['reconvergence']:.3g} s after t0"
@@ -588,7 +591,8 @@ def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelRe
     if et is None or et.size < 2:
         conds.append(Condition("sampling (observer)", UNKNOWN, "-", "< c_1 = 2", "no sample"))
         return ChannelReport(o.name, "observer", theory, achieved, conds, False,
-                             "no sample recorded: " + (rep.failure or "empty result"))
+                             "no sample recorded: " + (rep.failure or "empty result"),
+                             sampled=False)
     t = result.column("time")[1:] - h
     et = et[1:]
     e0 = float(et[0])
@@ -625,7 +629,9 @@ def _verdict(c: ChannelReport) -> None:
     bad = sorted((x for x in c.conditions if x.status == VIOLATED),
                  key=lambda x: math.inf if x.onset is None else x.onset)
     unknown = [x.name for x in c.conditions if x.status == UNKNOWN]
-    if bad:
+    if not c.sampled:  # nothing to judge: the run failed before its first sample
+        c.verdict, c.because = NOT_ASSESSED, c.outcome
+    elif bad:
         c.verdict = DOES_NOT_APPLY
         c.because = "; ".join(f"{x.name} violated ({x.short or x.value}" + (
             f", from t = {x.onset:.4g} s" if x.onset is not None and "from t" not in

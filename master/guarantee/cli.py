@@ -1,30 +1,45 @@
-"""Command line of the guarantee report (``python master/guarantee.py``) and the call behind
-``python master/run.py SCENARIO --guarantee``."""
+"""The predefined-time guarantee report of a run (beyond the paper):
+
+    python master/guarantee.py SCENARIO [--limits NAME=VALUE,...] [--tol 1e-6]
+                               [--domain docs/global_domain.json] [--out-dir DIR]
+    python master/guarantee.py --readme        # the README section (Sec. 4.1 (a), (b), 4.2)
+
+For every controller and observer channel: the Lemma 1 time t_s(V0), 2T/pi and T (T1) against
+the achieved settling, the envelope margin, the peaks of u and of every actuator against the
+limits, the conditions of the guarantee checked on the run (initial error, sampling near zero
+and near the envelope, regularisation width, saturation, observer speed, late perturbations
+against the domain study) and a verdict.  Writes DIR/guarantee.md, .json, .png (default
+out/guarantee/<scenario stem>).  The library is the package master/guarantee/.
+
+Exit status: 0 the report written; 1 some channel "applies and is violated" (a bug) or "not
+assessed" (the run gave no samples); 2 invalid input (scenario, --limits, --tol; one line per
+problem).  Also the call behind ``python master/run.py SCENARIO --guarantee``.
+"""
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
 
-from master import scenario
+from master import cli, outputs, scenario
 
 from . import domain
-from .analysis import APPLIES_VIOLATED, DEFAULT_TOL, GuaranteeReport, analyse, needed_columns
+from .analysis import (APPLIES_VIOLATED, DEFAULT_TOL, NOT_ASSESSED, GuaranteeReport, analyse,
+                       needed_columns)
 from .limits import LimitsError
 from .render import figure, markdown, to_json
 
 
 def write_outputs(rep: GuaranteeReport, out: Path, stem: str = "guarantee") -> list:
-    """Write OUT/<stem>.md, .json and .png; returns the paths.
+    """Write OUT/<stem>.md, .json and .png, each atomically (master/outputs.py); returns the
+    paths.
 
     Parameters: rep, the report; out, the folder; stem, the file names' stem."""
-    out.mkdir(parents=True, exist_ok=True)
     md, js, png = out / f"{stem}.md", out / f"{stem}.json", out / f"{stem}.png"
-    md.write_text(markdown(rep))
-    js.write_text(to_json(rep) + "\n")
-    figure(rep, png)
+    outputs.atomic_write(md, lambda f: f.write(markdown(rep)))
+    outputs.atomic_write(js, lambda f: f.write(to_json(rep) + "\n"))
+    outputs.atomic_write(png, lambda tmp: figure(rep, tmp), binary=None, suffix=".png")
     return [md, js, png]
 
 
@@ -50,22 +65,23 @@ def main(argv=None) -> int:
     """``python master/guarantee.py SCENARIO [--limits L] [--tol TOL] [--domain FILE]
     [--out-dir DIR] [--readme]``.  Exit 0 report written, 1 some channel "applies and is
     violated" (a bug), 2 invalid input (scenario, --limits, --tol; one line per problem)."""
-    parser = argparse.ArgumentParser(
-        description="The predefined-time guarantee of a run: theory against the run, the "
-                    "conditions, a verdict per channel.")
-    parser.add_argument("scenario", type=Path, nargs="?", help="scenario JSON, .ssp or .ssd")
+    parser = cli.parser(__doc__)
+    parser.add_argument("scenario", type=Path, nargs="?",
+                        help="scenario JSON, .ssp or .ssd (default: none; required unless "
+                             "--readme)")
     parser.add_argument("--limits", help="actuator limits NAME=VALUE[,...] (e.g. delta=20deg,"
                         "delta_rate=300deg/s,wx=60deg/s,u:ctl_bank=5000), added to the "
-                        "scenario's delta_max / delta_rate_max")
+                        "scenario's delta_max / delta_rate_max (default: those alone)")
     parser.add_argument("--tol", type=float, default=DEFAULT_TOL,
                         help="settling tolerance on |Delta1| (chain units) and on beta "
                         "|e_tilde| (default %(default)g)")
     parser.add_argument("--domain", type=Path, default=domain.DEFAULT_PATH,
                         help="global-claim domain study (default docs/global_domain.json)")
-    parser.add_argument("--out-dir", type=Path, help="default out/guarantee/<scenario stem>")
+    parser.add_argument("--out-dir", type=Path,
+                        help="output folder (default out/guarantee/<scenario stem>)")
     parser.add_argument("--readme", action="store_true",
                         help="print the README section (Sec. 4.1 (a), (b), Sec. 4.2 and the "
-                        "verdict cases) instead of one report")
+                        "verdict cases) instead of one report (default: off)")
     args = parser.parse_args(argv)
     if args.readme:
         from .readme import readme_section
@@ -91,4 +107,4 @@ def main(argv=None) -> int:
     print(markdown(rep, heading=f"guarantee report: {args.scenario}"), end="")
     paths = write_outputs(rep, out)
     print("wrote " + ", ".join(str(p) for p in paths))
-    return 1 if any(c.verdict == APPLIES_VIOLATED for c in rep.channels) else 0
+    return 1 if any(c.verdict in (APPLIES_VIOLATED, NOT_ASSESSED) for c in rep.channels) else 0

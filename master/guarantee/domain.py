@@ -61,7 +61,7 @@ def perturbation_of(plant_params: dict, plant_kind: str) -> Optional[Perturbatio
                             float(p.get("d_pulse_start", 0.0)))
     for axis in "xyz":
         if float(p.get(f"Md{axis}_pulse_amp", 0.0) or 0.0):
-            return Perturbation(f"matched pulse Md{axis}", abs(float(p[f"Md{axis}_pulse_amp"])),
+            return Perturbation(f"moment pulse Md{axis}", abs(float(p[f"Md{axis}_pulse_amp"])),
                                 float(p.get(f"Md{axis}_pulse_start", 0.0)))
     return None
 

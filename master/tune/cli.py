@@ -1,15 +1,33 @@
-"""Command line of the tuning aid (``python master/tune.py``)."""
+"""The tuning aid (beyond the paper): controller parameters for actuator limits.
+
+    python master/tune.py SCENARIO --limits delta=20deg [--initial-errors CH=LO:HI,...]
+                          [--sample diagonal|corners] [--mismatch 0,1] [--space NAME=LO:HI,...]
+                          [--objective settling|effort] [--budget 40] [--batch 4] [--seed 0]
+                          [--workers N | --scheduler ADDRESS] [--out-dir DIR]
+                          [--write-scenario PATH]
+
+Finds T, alpha, p, q, mu, rho0 (rhoT) and the observer's T1, alpha1 that minimise the settling
+time (or the effort) subject to: the envelope never reached, the limits respected (the commands
+within them: saturation never acts), settling before T and the guarantee's sampling criterion,
+worst case over a sample of the initial-error range and the stated mismatch.  optuna's
+constrained multi-objective TPE proposes candidates, their runs go to the Dask cluster of
+master/sweep.py.  Writes DIR/trials.csv, trials.md, pareto.png, summary.json and the scenario
+with the chosen parameters (DIR/tuned.json or --write-scenario), which master/run.py runs.
+The library is the package master/tune/.
+
+Exit status: 0 gains found (the scenario written), 1 no feasible candidate (the diagnosis says
+which constraint makes it impossible and by how much), 2 invalid input (one line per problem
+naming the option and the value).
+"""
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import sys
 from pathlib import Path
-from types import SimpleNamespace
 
-from master import scenario
+from master import cli, scenario
 from master.guarantee.analysis import load_data
 from master.guarantee.channels import actuators, controllers, observers, plant_of
 from master.guarantee.limits import LimitsError, merge, parse_limits, scenario_limits
@@ -81,14 +99,11 @@ def main(argv=None) -> int:
     """``python master/tune.py SCENARIO --limits ...``; exit 0 gains found (scenario written),
     1 no feasible candidate (the diagnosis says which constraint and by how much), 2 invalid
     input (one line per problem naming the option and the value)."""
-    p = argparse.ArgumentParser(
-        description="Tune T, alpha, p, q, mu, rho0 (rhoT) and T1, alpha1 for actuator limits: "
-                    "envelope never reached, limits respected, settling before T, worst case "
-                    "over a sample of initial errors and the stated mismatch.")
+    p = cli.parser(__doc__)
     p.add_argument("scenario", type=Path, help="scenario JSON, .ssp or .ssd")
     p.add_argument("--limits", help="NAME=VALUE[,...]: delta=15deg, dz=15deg, delta_rate=300deg/s,"
                    " wx=60deg/s, rate=.., u=.., u:CONTROLLER=.. (added to the scenario's "
-                   "delta_max / delta_rate_max)")
+                   "delta_max / delta_rate_max; default: those alone)")
     p.add_argument("--initial-errors", metavar="CH=LO:HI,...", help="Delta1(0) range per "
                    "controller, chain units (default +-|Delta1(0)| of the scenario)")
     p.add_argument("--sample", default="diagonal", help="diagonal (2 runs) or corners (2^k) of "
@@ -96,16 +111,20 @@ def main(argv=None) -> int:
     p.add_argument("--mismatch", help="scales s of the true-vs-nominal plant deviation, e.g. "
                    "0,1 (default 1: the scenario's plant)")
     p.add_argument("--space", help="NAME=LO:HI or NAME=VALUE (fix), comma-separated; names: "
-                   + ", ".join(space_mod.NAMES))
+                   + ", ".join(space_mod.NAMES) + " (default: the ranges of master/tune/"
+                   "space.py, rhoT fixed)")
     p.add_argument("--objective", choices=("settling", "effort"), default="settling",
                    help="which objective picks the candidate (default %(default)s)")
     p.add_argument("--budget", type=int, default=40, help="candidates (default %(default)s)")
     p.add_argument("--batch", type=int, default=4, help="candidates per round (default "
                    "%(default)s; fixed, so the candidates do not depend on the worker count)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the optimiser's sampler (default %(default)s)")
     p.add_argument("--workers", type=int, help="local cluster processes (default: one per core)")
-    p.add_argument("--scheduler", help="address of a running Dask scheduler")
-    p.add_argument("--worker-timeout", type=float, default=WORKER_TIMEOUT, metavar="S")
+    p.add_argument("--scheduler", help="address of a running Dask scheduler (default: a local "
+                   "cluster)")
+    p.add_argument("--worker-timeout", type=float, default=WORKER_TIMEOUT, metavar="S",
+                   help="seconds to wait for the cluster (default %(default)g)")
     p.add_argument("--tol", type=float, default=1e-6, help="settling tolerance on |Delta1| "
                    "(chain units, default %(default)g)")
     p.add_argument("--after", type=float, default=0.5, help="s simulated after T (default "
@@ -113,10 +132,12 @@ def main(argv=None) -> int:
     p.add_argument("--margin", type=float, default=0.1, help="fraction of the envelope a "
                    "candidate must keep free: max |Delta1|/rho <= 1 - margin (default "
                    "%(default)g)")
-    p.add_argument("--out-dir", type=Path, help="default out/tune/<scenario stem>")
+    p.add_argument("--out-dir", type=Path, help="output folder (default out/tune/<scenario "
+                   "stem>)")
     p.add_argument("--write-scenario", type=Path, help="where to write the tuned scenario "
                    "(default OUT/tuned.json)")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar even on a terminal (default: a bar on a terminal)")
     args = p.parse_args(argv)
 
     def fail(lines, code=2):
@@ -135,19 +156,11 @@ def main(argv=None) -> int:
         return fail(exc.problems)
     client = None
     if args.scheduler:
-        from master.sweep import _close, preflight
+        from master.sweep.driver import connect
 
-        try:
-            from distributed import Client
-
-            client = Client(args.scheduler, timeout=f"{args.worker_timeout}s")
-        except Exception as exc:
-            return fail([f"--scheduler: cannot connect to {args.scheduler}: "
-                         f"{type(exc).__name__}: {exc}"], code=1)
-        problems = preflight(client, SimpleNamespace(base=setup.data), args.worker_timeout)
+        client, problems = connect(args.scheduler, setup.data, args.worker_timeout)
         if problems:
-            _close(client, None, args.worker_timeout)
-            return fail(problems[:10], code=1)
+            return fail(problems, code=1)
     out = args.out_dir or Path("out") / "tune" / args.scenario.stem
     out.mkdir(parents=True, exist_ok=True)
     print(f"tuning {args.scenario}: {len(setup.cases)} run(s) per candidate "
@@ -165,9 +178,9 @@ def main(argv=None) -> int:
         return fail([str(exc)[:600]], code=1)
     finally:
         if client is not None:
-            from master.sweep import _close
+            from master.sweep.driver import close_cluster
 
-            _close(client, None, args.worker_timeout)
+            close_cluster(client, None, args.worker_timeout)
     return report(args, setup, data, base, res, out)
 
 

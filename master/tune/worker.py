@@ -1,6 +1,6 @@
 """One run of a candidate in a Dask worker (the task :func:`evaluate`): the co-simulation and
-the numbers the tuning aid needs from it.  Like ``master.sweep_worker.run_case`` it lives in an
-importable module, sets the worker process up once (``master.sweep_worker._worker_setup``),
+the numbers the tuning aid needs from it.  Like ``master.sweep.worker.run_case`` it lives in an
+importable module, sets the worker process up once (``master.sweep.worker.worker_setup``),
 restores sys.path after the run and never raises (a failure is a row with status "failed").
 The FMUs run in the worker process (no isolation: every run uses the same FMU builds)."""
 
@@ -26,9 +26,9 @@ def evaluate(payload: dict) -> dict:
     T, peaks of every limit (``limit:<name>``, SI) and their steady part after T
     (``steady:<name>``), effort (peak deflection command, or peak |u| without servos),
     peak_deflection, sampling_zero / sampling_envelope (h w / c_n), run_time_s."""
-    from master.sweep_worker import _worker_setup
+    from master.sweep.worker import worker_setup
 
-    _worker_setup()
+    worker_setup()
     import logging
 
     logging.getLogger("gptc.master").setLevel(logging.CRITICAL)  # failures are rows
@@ -90,7 +90,7 @@ def _run(payload: dict, row: dict) -> None:
                sampling_zero=s_zero, sampling_envelope=s_env)
     limits = payload["limits"]
     if failure:  # the commands blow up as the error nears the envelope: peaks before that
-        from master.cosim import Result
+        from master.results import Result
 
         ok = np.ones(result.data.shape[0], dtype=bool)
         for ch in chans:

@@ -47,7 +47,7 @@ def _in_dask_worker() -> bool:
         return False
 
 
-def _worker_setup() -> None:
+def worker_setup() -> None:
     """Once per worker process: quiet the master's warnings (they reach the error messages),
     move extraction into the sweep's scratch folder, and end the process with os._exit after
     the atexit handlers registered later (the removal of the extracted FMUs), skipping the C++
@@ -83,7 +83,7 @@ def run_case(payload: dict) -> dict:
     "channels": [...], "settling": metric name, "isolate": run every FMU in a process of its
     own (default true), "step_timeout": seconds per FMI call of an isolated FMU (default
     none)}."""
-    _worker_setup()
+    worker_setup()
     from master import compare, cosim
     from master.metrics import tracking_metrics
 

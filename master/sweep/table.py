@@ -12,7 +12,7 @@ from typing import Dict, Iterable, List, Optional, Tuple
 from master import archive
 from master.metrics import TrackingMetrics
 from master.outputs import atomic_write
-from master.sweep_spec import Sweep, SweepError
+from .spec import Sweep, SweepError
 
 METRICS = tuple(TrackingMetrics.__dataclass_fields__)
 BASE_COLUMNS = ("case", "status", "success", "attempt", "error", "run_time_s", "worker", "pid")
