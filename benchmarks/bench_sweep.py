@@ -2,13 +2,16 @@
 (short runs) with 1 and with 2 worker processes, side by side:
 
     python benchmarks/bench_sweep.py [--runs 200] [--stop 1.0] [--workers 1 2] [--repeat 1]
+                                     [--in-process]
 
-Each configuration gets a fresh cluster (started and connected before the clock starts); the
-clock covers submitting every case, the co-simulations (the first case on each worker includes
-the extraction of the FMUs) and gathering the rows.  Prints the wall time of each, the sum of
-the run times measured in the workers, and the speed-up of each configuration over the first.
-The sweep's own progress (master/sweep.py) counts the cases.  About 1 min with the defaults here
-(both cores idle: the 2-worker figure needs them).
+Each case's FMUs run isolated, each in a process of its own, as master/sweep.py does by
+default (``--in-process``: in the Dask worker itself).  Each configuration gets a fresh
+cluster (started and connected before the clock starts); the clock covers submitting every
+case, the co-simulations (the first case on each worker includes the extraction of the FMUs)
+and gathering the rows.  Prints the wall time of each, the sum of the run times measured in
+the workers, and the speed-up of each configuration over the first.  The sweep's own progress
+(master/sweep.py) counts the cases.  About 2 min isolated, 1 min in process with the defaults
+here (both cores idle: the 2-worker figure needs them).
 """
 
 import sys
@@ -32,8 +35,8 @@ def bench_sweep(runs: int, stop: float) -> sweep.Sweep:
         "samples": runs, "seed": 1})
 
 
-def run(sw: sweep.Sweep, n_workers: int):
-    payloads = [sweep.payload_of(sw, i, v) for i, v in enumerate(sw.cases())]
+def run(sw: sweep.Sweep, n_workers: int, isolate: bool = True):
+    payloads = [sweep.payload_of(sw, i, v, isolate=isolate) for i, v in enumerate(sw.cases())]
     t0 = time.perf_counter()
     with sweep.local_cluster(n_workers) as client:
         client.wait_for_workers(n_workers, timeout=120)
@@ -57,20 +60,24 @@ def main() -> None:
                         help="worker processes of each configuration (default: 1 2)")
     parser.add_argument("--repeat", type=int, default=1, metavar="N",
                         help="runs of each configuration; the fastest counts (default: 1)")
+    parser.add_argument("--in-process", action="store_true",
+                        help="run each case's FMUs in the Dask worker itself, as master/sweep.py "
+                        "--in-process does (default: isolated, each FMU in a process of its own, "
+                        "as the sweep's default)")
     args = parser.parse_args()
     sw = bench_sweep(args.runs, args.stop)
     best = {}
     for _ in range(args.repeat):
         for n in args.workers:
-            r = run(sw, n)
+            r = run(sw, n, isolate=not args.in_process)
             print(f"  {n} worker(s): {r['wall']:.2f} s wall ({r['busy']:.2f} s of runs in the "
                   f"workers, {r['failed']} failed, {r['pids']} processes; cluster start "
                   f"{r['start']:.1f} s)", flush=True)
             if n not in best or r["wall"] < best[n]["wall"]:
                 best[n] = r
     first = best[args.workers[0]]
-    print(f"{args.runs} runs of {args.stop:g} s (Sec. 4.1 case (a), h = 1 ms), best of "
-          f"{args.repeat}:")
+    print(f"{args.runs} runs of {args.stop:g} s (Sec. 4.1 case (a), h = 1 ms, FMUs "
+          f"{'in the worker' if args.in_process else 'isolated'}), best of {args.repeat}:")
     for n in args.workers:
         r = best[n]
         print(f"  {n} worker(s)  {r['wall']:7.2f} s  {args.runs / r['wall']:6.2f} runs/s  "

@@ -36,7 +36,11 @@ from .disturbance import Disturbance
 
 @dataclass(frozen=True)
 class AircraftParameters:
-    """Table 2 vehicle; qbar and tau are not in the paper (modelling choices)."""
+    """Table 2 vehicle; qbar and tau are not in the paper (modelling choices).
+
+    Jxx, Jxy, Jyy, Jzz: the inertia J of eq. 3, kg m^2; Cmx_alpha, Cmy_beta, Cmz_alpha (1/rad),
+    Cmx0, Cmy0, Cmz0 (1) and Cmx_delta, Cmy_delta, Cmz_delta (1/rad): the moment coefficients
+    of eq. 4."""
 
     S: float = 2.0          # reference area, m^2
     L: float = 6.0          # reference length, m
@@ -76,7 +80,9 @@ class AircraftParameters:
         return self.qbar * self.S * self.L
 
     def scaled(self, inertia: float = 1.0, aero: float = 1.0, control: float = 1.0):
-        """A perturbed vehicle: inertia, aerodynamic-moment and control-effectiveness factors."""
+        """A perturbed vehicle: J times ``inertia``, the aerodynamic-moment coefficients
+        (Cm*_alpha, Cmy_beta, Cm*0) times ``aero`` and the control effectiveness (Cm*_delta)
+        times ``control``."""
         return replace(self, Jxx=self.Jxx * inertia, Jxy=self.Jxy * inertia,
                        Jyy=self.Jyy * inertia, Jzz=self.Jzz * inertia,
                        Cmx_alpha=self.Cmx_alpha * aero, Cmy_beta=self.Cmy_beta * aero,
@@ -87,7 +93,9 @@ class AircraftParameters:
 
 
 class Aircraft:
-    """True-vehicle dynamics: state (sigma, omega, delta), input delta_c, moment Md(t)."""
+    """True-vehicle dynamics: state (sigma, omega, delta), input delta_c, moment Md(t).
+
+    params: the vehicle; moments: the disturbance moments (Mdx, Mdy, Mdz) of eq. 3, N m."""
 
     def __init__(self, params: AircraftParameters, moments: Sequence[Disturbance]):
         if len(moments) != 3:
@@ -102,7 +110,10 @@ class Aircraft:
                      (0.0, 0.0, 1.0 / params.Jzz))
 
     def rhs(self, t: float, x: List[jets.Jet], delta_c: Sequence[float]) -> List[jets.Jet]:
-        """d/dt of the nine state jets (alpha, beta, bank, wx, wy, wz, dx, dy, dz)."""
+        """d/dt of the nine state jets (alpha, beta, bank, wx, wy, wz, dx, dy, dz), eqs. 3-5.
+
+        t: the time, s; x: the state jets (alpha, beta, bank, wx, wy, wz, dx, dy, dz), rad and
+        rad/s; delta_c: the servo commands (dx, dy, dz), rad, constant."""
         p = self.p
         m = len(x[0]) - 1
         al, be, _, wx, wy, wz, dx, dy, dz = x
@@ -145,7 +156,10 @@ class Aircraft:
 
     def taylor(self, t: float, x: Sequence[float], delta_c: Sequence[float],
                degree: int) -> List[jets.Jet]:
-        """Jets of degree `degree` of the nine states at t (Taylor-series method)."""
+        """Jets of degree `degree` of the nine states at t (Taylor-series method).
+
+        x: the state at t (alpha, beta, bank, wx, wy, wz, dx, dy, dz), rad and rad/s; delta_c:
+        the servo commands (dx, dy, dz), rad, held."""
         X = [[v] for v in x]
         for m in range(degree):
             F = self.rhs(t, X, delta_c)
@@ -156,7 +170,11 @@ class Aircraft:
     def step(self, t: float, h: float, x: Sequence[float], delta_c: Sequence[float],
              substeps: int) -> List[float]:
         """RK4 over [t, t + h] with delta_c held, on the vector field generated from
-        :meth:`rhs` (:mod:`gptc.aircraft_symbolic`; the same equations, ~8x faster)."""
+        :meth:`rhs` (:mod:`gptc.aircraft_symbolic`; the same equations, ~8x faster): the state
+        at t + h.
+
+        t, h: s; x: the state at t (alpha, beta, bank, wx, wy, wz, dx, dy, dz), rad and rad/s;
+        delta_c: the servo commands (dx, dy, dz), rad; substeps: RK4 steps in h."""
         field = self._field()
         p, md = self.p, self.md
         dt = h / substeps

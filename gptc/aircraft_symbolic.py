@@ -97,6 +97,9 @@ def _function(name, args, doc, exprs, shape):
 
 
 def generate(target: Path = TARGET) -> Path:
+    """Write the generated module to ``target`` (default gptc/_aircraft_generated.py):
+    ``vector_field`` (f, eqs. 3-5) and ``f_and_b`` (F and B of eq. 7), with the sources'
+    digest; returns ``target``."""
     import sympy as sp
 
     x, dc, md, P, f, F, B = derive()

@@ -39,7 +39,7 @@ from .performance import PerformanceFunction, check_envelope, tan_transform_jet
 class ControlResult:
     """u1 of eq. 34 and the intermediate quantities (all at the current time)."""
 
-    u: float
+    u: float             # u1 (eq. 34)
     delta1: float        # x1 - x1d
     rho: float           # envelope rho(t)
     errors: List[float]  # e1 (transformed, eq. 19), e2, ..., en (eq. 20)
@@ -51,7 +51,8 @@ class GPTController:
 
     def __init__(self, n: int, law: PTLaw, envelope: PerformanceFunction):
         """``law`` is u_pt (a :class:`PTLaw` with N = n); any object with ``__call__`` and
-        ``jet`` works (the FAPTC baseline passes :class:`gptc.laws.LinearLaw`)."""
+        ``jet`` works (the FAPTC baseline passes :class:`gptc.laws.LinearLaw`).  ``envelope``:
+        the performance function rho(t) of eqs. 16-17."""
         if not (isinstance(n, int) and n >= 1):
             raise ValueError(f"parameter n (chain order) must be an integer >= 1, got {n!r}")
         if isinstance(law, PTLaw) and law.N != n:
@@ -68,7 +69,7 @@ class GPTController:
     def control(self, t: float, x: Sequence[float], ref: Sequence[float], F: float = 0.0,
                 d_hat: float = 0.0) -> ControlResult:
         """u1 at time t from the chain states x = (x1..xn), the reference derivatives
-        ref = (x1d, x1d', ..., x1d^(n)), the known dynamics F1 and the estimate d_hat."""
+        ref = (x1d, x1d', ..., x1d^(n)), the known dynamics F = F1 and the estimate d_hat."""
         n = self.n
         if len(x) != n or len(ref) != n + 1:
             raise ValueError(f"need {n} states and {n + 1} reference derivatives, "
@@ -88,7 +89,10 @@ class GPTController:
 def control_jets(n: int, x: Sequence, ref: Sequence, rho: Sequence, F, d_hat, U):
     """Eqs. 18-34 on jets: (u1, [e1..en], [x2d..xnd]) from the states, the reference
     derivatives, the envelope's jet rho (degree n) and the law's jet function U.  Pure
-    arithmetic (it also runs on sympy symbols: :mod:`gptc.backstepping_codegen` traces it)."""
+    arithmetic (it also runs on sympy symbols: :mod:`gptc.backstepping_codegen` traces it).
+
+    n: the chain order; x: the states (x1..xn); ref: the reference derivatives
+    (x1d, ..., x1d^(n)); F: the known dynamics F1; d_hat: the disturbance estimate."""
     x1 = jets.from_derivatives(x)                   # degree n-1
     r = jets.from_derivatives(ref)                  # degree n
     rho_n, rho_dot = list(rho[:n]), jets.deriv(rho)  # degree n-1

@@ -63,6 +63,9 @@ def _function(n: int) -> str:
 
 
 def generate(target: Path = TARGET, n_max: int = N_MAX) -> Path:
+    """Write the generated module to ``target`` (default gptc/_backstepping_generated.py): one
+    function ``control_n<n>`` per order n = 1 .. ``n_max`` and their table ``FUNCTIONS``, with
+    the sources' digest; returns ``target``."""
     import sympy as sp
 
     body = "\n\n\n".join(_function(n) for n in range(1, n_max + 1))

@@ -34,12 +34,17 @@ from .performance import PerformanceFunction
 
 
 def faptc(n: int, k: float, envelope: PerformanceFunction) -> GPTController:
-    """FAPTC: the backstepping of Sec. 3.3 with the linear law -k e in place of u_pt."""
+    """FAPTC: the backstepping of Sec. 3.3 with the linear law -k e in place of u_pt.
+
+    n: the chain order; k: the gain, 1/s; envelope: the performance function rho(t) (eq. 16)."""
     return GPTController(n, LinearLaw(k), envelope)
 
 
 class NATCCController:
-    """NATCC reconstruction (see the module docstring)."""
+    """NATCC reconstruction (see the module docstring).
+
+    n: the chain order; lam: the pole scale, 1/s; T: the time the gain's growth aims at, s;
+    g_max: the cap of g(t), >= 1; envelope: rho(t), only reported (NATCC does not use it)."""
 
     def __init__(self, n: int, lam: float, T: float, g_max: float,
                  envelope: PerformanceFunction):
@@ -55,12 +60,17 @@ class NATCCController:
         self.coeffs = [math.comb(n, i) for i in range(n)]  # C(n, i-1), i = 1..n
 
     def gain(self, t: float) -> float:
+        """g(t) at the time t (s): min(T / (T - t), g_max) before T, g_max from T on."""
         if t >= self.T:
             return self.g_max
         return min(self.T / (self.T - t), self.g_max)
 
     def control(self, t: float, x: Sequence[float], ref: Sequence[float], F: float = 0.0,
                 d_hat: float = 0.0) -> ControlResult:
+        """u1 of the module docstring's law at time t from the chain states x = (x1..xn), the
+        reference derivatives ref = (x1d, ..., x1d^(n)), the known dynamics F = F1 and the
+        estimate d_hat (the interface of GPTController.control); errors are z1 / rho, z2..zn,
+        no virtual laws."""
         n = self.n
         if len(x) != n or len(ref) != n + 1:
             raise ValueError(f"need {n} states and {n + 1} reference derivatives, "

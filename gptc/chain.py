@@ -19,7 +19,11 @@ from .disturbance import Disturbance
 
 
 class ChainPlant:
-    """State and RK4 stepping of the order-n chain."""
+    """State and RK4 stepping of the order-n chain.
+
+    n: the order; b: the input gain; x0: the initial state (x1, ..., xn); disturbance: d(t), the
+    matched disturbance; substeps: RK4 sub-steps per communication step; unmatched_eq: the
+    equation i (1 <= i < n) the unmatched disturbance enters, 0 for none; unmatched: d_u(t)."""
 
     def __init__(self, n: int, b: float, x0: Sequence[float], disturbance: Disturbance,
                  substeps: int = 10, unmatched_eq: int = 0,

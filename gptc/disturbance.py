@@ -15,6 +15,13 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class Disturbance:
+    """d(t) of the module docstring; called with t (s) it returns d(t).
+
+    const: the constant term; sin_amp, sin_freq (rad/s), sin_phase (rad): A_s, w_s, phi_s;
+    cos_amp, cos_freq (rad/s), cos_phase (rad): A_c, w_c, phi_c; pulse_amp, pulse_start (s),
+    pulse_width (s): A_p, t_p, w_p.  Amplitudes in the unit of d (a moment of the aircraft:
+    N m)."""
+
     const: float = 0.0
     sin_amp: float = 0.0
     sin_freq: float = 1.0
@@ -36,7 +43,8 @@ class Disturbance:
                              f"got {self.pulse_width!r}")
 
     def jet(self, t: float, degree: int) -> list:
-        """Normalised Taylor coefficients of d at t (the pulse contributes to the value only)."""
+        """Normalised Taylor coefficients of d at t (the pulse contributes to the value only),
+        up to the given ``degree``."""
         out = [self(t)] + [0.0] * degree
         for k in range(1, degree + 1):
             fk = math.factorial(k)

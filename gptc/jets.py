@@ -47,12 +47,12 @@ _sin, _cos, _tan, _exp = (_elementary(n) for n in ("sin", "cos", "tan", "exp"))
 
 
 def const(value: float, degree: int) -> Jet:
-    """Jet of a constant signal."""
+    """Jet of degree ``degree`` of the constant signal ``value``."""
     return [float(value)] + [0.0] * degree
 
 
 def from_derivatives(derivs: Sequence[float]) -> Jet:
-    """Jet from plain derivatives [f, f', f'', ...] (divides the k-th by k!)."""
+    """Jet from plain derivatives ``derivs`` = [f, f', f'', ...] (divides the k-th by k!)."""
     return [d / math.factorial(k) for k, d in enumerate(derivs)]
 
 
@@ -62,19 +62,22 @@ def to_derivatives(jet: Sequence[float]) -> List[float]:
 
 
 def deriv(a: Sequence[float]) -> Jet:
-    """Jet of the time derivative f' (one degree less)."""
+    """Jet of the time derivative f' of the jet ``a`` of f (one degree less)."""
     return [k * a[k] for k in range(1, len(a))]
 
 
 def add(a: Sequence[float], b: Sequence[float]) -> Jet:
+    """Sum a + b of two jets."""
     return [x + y for x, y in zip(a, b)]
 
 
 def sub(a: Sequence[float], b: Sequence[float]) -> Jet:
+    """Difference a - b of two jets."""
     return [x - y for x, y in zip(a, b)]
 
 
 def scale(a: Sequence[float], k: float) -> Jet:
+    """k a for a constant k."""
     return [k * x for x in a]
 
 
@@ -86,7 +89,7 @@ def shift(a: Sequence[float], k: float) -> Jet:
 
 
 def mul(a: Sequence[float], b: Sequence[float]) -> Jet:
-    """Cauchy product: c_k = sum_j a_j b_(k-j)."""
+    """Product a b (Cauchy product): c_k = sum_j a_j b_(k-j)."""
     return [sum(a[j] * b[k - j] for j in range(k + 1)) for k in range(len(a))]
 
 

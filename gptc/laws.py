@@ -124,7 +124,8 @@ class PTLaw:
 
 def pt_jet(e: jets.Jet, a, b, c, alpha, eps) -> jets.Jet:
     """-a e - b sig_eps(e)^(1-alpha) - c sig_eps(e)^(1+alpha) on a jet (coefficients may be
-    symbols: the code generator traces it)."""
+    symbols: the code generator traces it); eps: the regularisation width (0: the paper's law,
+    which needs e_0 != 0)."""
     lo = sig_jet(e, 1 - alpha, eps)
     hi = sig_jet(e, 1 + alpha, eps)
     return [-a * x - b * y - c * z for x, y, z in zip(e, lo, hi)]
@@ -153,7 +154,8 @@ def coefficient_limit(N: int) -> float:
 
 def check_law_parameters(**params: float) -> None:
     """Raise ValueError naming the first parameter outside its range: alpha in (0, 1); T, p, q,
-    mu (and their observer counterparts) > 0 and finite."""
+    mu (and their observer counterparts) > 0 and finite.  params: the values by the names the
+    messages use (a name starting with "alpha" is an exponent)."""
     for name, value in params.items():
         if not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ValueError(f"parameter {name} must be a finite number, got {value!r}")
@@ -165,7 +167,8 @@ def check_law_parameters(**params: float) -> None:
 
 
 def settling_time(law: PTLaw, e0: float, e_end: float = 0.0) -> float:
-    """Closed-form time for e' = u_pt(e) (N = 1, eps = 0) to go from |e0| to |e_end| <= |e0|.
+    """Closed-form time for e' = u_pt(e) (N = 1, eps = 0) to go from |e0| to |e_end| <= |e0|;
+    law: the u_pt.
 
     With z = V^(alpha/2), V = e^2/2, Lemma 1 with equality becomes z' = -(alpha/2) K (sqrt(p) +
     mu sqrt(q) z)^2, K = pi / (alpha T mu sqrt(pq)); so w = sqrt(p) + mu sqrt(q) z obeys
@@ -195,4 +198,5 @@ class LinearLaw:
         return -self.k * e
 
     def jet(self, e: jets.Jet) -> jets.Jet:
+        """-k e applied to a jet of e (its exact time derivatives)."""
         return jets.scale(e, -self.k)

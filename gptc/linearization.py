@@ -27,6 +27,9 @@ class SingularLinearization(ArithmeticError):
 
 
 class FeedbackLinearization:
+    """The linearisation of the module docstring (eqs. 7-8) for the ``nominal`` vehicle;
+    ``max_abs_beta``: the |beta| (rad) at which it raises :class:`SingularLinearization`."""
+
     def __init__(self, nominal: AircraftParameters, max_abs_beta: float = math.radians(85.0)):
         if not 0.0 < max_abs_beta < math.pi / 2:
             raise ValueError(f"parameter max_abs_beta must lie in (0, pi/2), got {max_abs_beta!r}")
@@ -43,7 +46,10 @@ class FeedbackLinearization:
         return self._fb(x, self.p)
 
     def delta_c(self, x: Sequence[float], w: Sequence[float]) -> Tuple[List[float], List[float]]:
-        """(delta_c, F): the servo command that makes sigma''' = w (nominal, Md = 0)."""
+        """(delta_c, F): the servo command that makes sigma''' = w (nominal, Md = 0).
+
+        x: the state (alpha, beta, bank, wx, wy, wz, dx, dy, dz), rad and rad/s; w: the
+        sigma''' each channel demands, rad/s^3."""
         F, B = self.f_and_b(x)
         return solve3(B, [wi - fi for wi, fi in zip(w, F)]), F
 

@@ -37,7 +37,10 @@ OBSERVER_LAW_NAMES = ("alpha1", "T1", "p1", "q1", "mu1")
 
 
 class PTObserver:
-    """Sampled-data observer state; call :meth:`update` once per sample."""
+    """Sampled-data observer state; call :meth:`update` once per sample.
+
+    law: u_pt1 (N = 1, used without regularisation); beta: the gain of eq. 9, 1/s; e_hat0:
+    e_hat at the first sample; xhat0: xhat_n at the first sample (None: the sample itself)."""
 
     def __init__(self, law: PTLaw, beta: float, e_hat0: float = 0.0,
                  xhat0: Optional[float] = None):

@@ -40,7 +40,8 @@ class PerformanceFunction:
                              f"rhoT={self.rhoT!r}")
 
     def jet(self, t: float, degree: int) -> jets.Jet:
-        """Normalised Taylor coefficients [rho, rho', rho''/2!, ...] of rho at time t."""
+        """Normalised Taylor coefficients [rho, rho', rho''/2!, ...] of rho at time t, up to
+        the given ``degree``."""
         if t >= self.T or t < 0.0:
             # t < 0: the envelope is only defined from the start of the run; hold rho0.
             value = self.rhoT if t >= self.T else self.rho0
@@ -67,14 +68,16 @@ class EnvelopeViolation(ArithmeticError):
 
 
 def check_envelope(delta1: float, rho: float) -> None:
-    """Raise EnvelopeViolation when |Delta1| >= rho (the tan of eq. 19 is singular there)."""
+    """Raise EnvelopeViolation when |Delta1| >= rho (the tan of eq. 19 is singular there);
+    delta1: Delta1 = x1 - x1d; rho: the envelope's value."""
     if not abs(delta1) < rho:
         raise EnvelopeViolation(f"tracking error |Delta1| = {abs(delta1):.6g} reached the "
                                 f"envelope rho = {rho:.6g}")
 
 
 def tan_transform_jet(delta1: jets.Jet, rho: jets.Jet) -> tuple[jets.Jet, jets.Jet]:
-    """e1 = tan(pi Delta1 / (2 rho)) (eq. 19) on jets, with sec^2 of the same angle.
+    """e1 = tan(pi Delta1 / (2 rho)) (eq. 19) on jets, with sec^2 of the same angle; delta1
+    and rho: the jets of Delta1 = x1 - x1d and of the envelope.
 
     Returns (e1, s) where s = sec^2(pi Delta1 / (2 rho)) = 1 + e1^2, the factor of k1 and k2 in
     eq. 21.  Defined for |Delta1| < rho (e1 -> +-infinity at the envelope, Remark 4): callers
@@ -84,6 +87,7 @@ def tan_transform_jet(delta1: jets.Jet, rho: jets.Jet) -> tuple[jets.Jet, jets.J
 
 
 def tan_transform(delta1: float, rho: float) -> float:
-    """e1 = tan(pi Delta1 / (2 rho)) (eq. 19), defined for |Delta1| < rho."""
+    """e1 = tan(pi Delta1 / (2 rho)) (eq. 19), defined for |Delta1| < rho; delta1: Delta1 =
+    x1 - x1d."""
     check_envelope(delta1, rho)
     return tan_transform_jet([delta1], [rho])[0][0]

@@ -40,7 +40,8 @@ from typing import List, Sequence, Tuple
 
 
 def check_delay(name: str, m: object, limit: int = 100) -> int:
-    """The delay m as an int, or ValueError naming the parameter (an integer in 0..limit)."""
+    """The delay m as an int, or ValueError naming the parameter ``name`` (an integer in
+    0..limit)."""
     if isinstance(m, bool) or not isinstance(m, int) or not 0 <= m <= limit:
         raise ValueError(f"parameter {name} must be an integer in 0..{limit} (communication "
                          f"steps), got {m!r}")
@@ -48,7 +49,8 @@ def check_delay(name: str, m: object, limit: int = 100) -> int:
 
 
 def chain_step(x: Sequence[float], w: float, h: float) -> List[float]:
-    """The chain state after h with x_n' = w held (the exact Taylor polynomial above)."""
+    """The chain state after h with x_n' = w held (the exact Taylor polynomial above); x: the
+    state (x1, ..., xn) at the start."""
     n = len(x)
     out = []
     for i in range(n):
@@ -61,8 +63,8 @@ def chain_step(x: Sequence[float], w: float, h: float) -> List[float]:
 
 
 def shift_reference(ref: Sequence[float], tau: float) -> List[float]:
-    """(r, r', ..., r^(n)) at t + tau from its value at t: r^(j)(t + tau) = sum_l r^(j+l)
-    tau^l / l!, truncated at the highest derivative given."""
+    """(r, r', ..., r^(n)) at t + tau from its value ``ref`` at t: r^(j)(t + tau) = sum_l
+    r^(j+l) tau^l / l!, truncated at the highest derivative given."""
     n = len(ref)
     return [sum(ref[j + l] * tau ** l / math.factorial(l) for l in range(n - j))
             for j in range(n)]
@@ -90,7 +92,7 @@ class DelayCompensator:
         return x, shift_reference(ref, self.m * h)
 
     def push(self, u: float) -> None:
-        """The control just computed (it acts after those in flight)."""
+        """The control u just computed (it acts after those in flight)."""
         if self.m:
             self.in_flight = self.in_flight[1:] + [float(u)]
 
@@ -113,8 +115,11 @@ class InputDelay:
         return self.line[0]
 
     def state(self) -> list:
+        """The values in the delay line, oldest first (for the FMU state)."""
         return list(self.line)
 
     def restore(self, values: Sequence) -> None:
+        """Refill the delay line with ``values`` (what :meth:`state` returned; lists, which
+        tuples become in JSON, become tuples again)."""
         self.line = deque((tuple(v) if isinstance(v, list) else v for v in values),
                           maxlen=self.m + 1)

@@ -56,9 +56,12 @@ class ChainControllerSlave(GptcSlave):
         self.model = None
 
     def declare_gains(self) -> None:
+        """Register the controller's own gain parameters (subclasses; called after n and T)."""
         raise NotImplementedError
 
     def build(self, envelope: PerformanceFunction):
+        """The controller model (subclasses) for the performance function ``envelope`` (rho(t)
+        of eq. 16, from T, rho0 and rhoT), built at fmi2ExitInitializationMode."""
         raise NotImplementedError
 
     def initialize(self):
@@ -79,6 +82,9 @@ class ChainControllerSlave(GptcSlave):
         self.compensator.in_flight = list(state["in_flight"])
 
     def step(self, current_time, step_size):
+        """The law at ``current_time`` (s): the inputs in chain units (times unit_scale), the
+        state predicted over delay_steps steps of ``step_size`` (s), then u, u_cmd, delta1,
+        rho and e1 (delta1 and rho of the sample)."""
         n = self.n
         xs = [f"x{i}" for i in range(1, n + 1)]
         refs = ["x1d"] + [f"x1d_d{k}" for k in range(1, n + 1)]

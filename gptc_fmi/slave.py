@@ -67,8 +67,9 @@ _DIGESTS: Dict[str, Dict[str, str]] = {}  # folder -> {module: digest} computed 
 
 
 def module_digest(path: Path) -> str:
-    """SHA-256 of a module's source, as master/build.py records it: a package folder's *.py
-    files (relative name, NUL, content, NUL, in sorted order), or a single file's bytes."""
+    """SHA-256 of a module's source at ``path``, as master/build.py records it: a package
+    folder's *.py files (relative name, NUL, content, NUL, in sorted order), or a single file's
+    bytes."""
     if path.is_dir():
         return hashlib.sha256(b"".join(
             f.relative_to(path).as_posix().encode() + b"\0" + f.read_bytes() + b"\0"
@@ -140,7 +141,8 @@ def chain_unit(i: int) -> str:
 
 
 class UnitReal(Real):
-    """A pythonfmu Real that writes its unit into the XML."""
+    """A pythonfmu Real that writes its unit into the XML: ``name`` and the other keywords are
+    pythonfmu's Real's, ``unit`` one of the units in the table above (those the FMUs use)."""
 
     def __init__(self, name: str, unit: str, **kwargs):
         if unit not in _UNITS:
@@ -149,6 +151,7 @@ class UnitReal(Real):
         self.unit = unit
 
     def to_xml(self) -> Element:
+        """pythonfmu's ScalarVariable element, with the unit on its Real."""
         node = super().to_xml()
         node.find("Real").set("unit", self.unit)
         return node
@@ -189,15 +192,21 @@ class GptcSlave(Fmi2Slave):
         """Build the core model from the parameters (at fmi2ExitInitializationMode)."""
 
     def step(self, current_time: float, step_size: float) -> None:
+        """One communication step from ``current_time`` over ``step_size`` (s), the inputs set
+        (subclasses; called by :meth:`do_step`, which logs an exception as Error)."""
         raise NotImplementedError
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        """fmi2SetupExperiment (pythonfmu's Fmi2Slave.setup_experiment): the start time."""
         self._time = float(start_time)
 
     def enter_initialization_mode(self):
+        """fmi2EnterInitializationMode (pythonfmu's Fmi2Slave.enter_initialization_mode)."""
         self._in_init = True
 
     def exit_initialization_mode(self):
+        """fmi2ExitInitializationMode (pythonfmu's Fmi2Slave.exit_initialization_mode):
+        :meth:`initialize`, or the module clash or exception logged as Error."""
         self._in_init = False
         if self._clash:
             self._failure = self._clash
@@ -220,6 +229,7 @@ class GptcSlave(Fmi2Slave):
             pass
 
     def do_step(self, current_time, step_size):
+        """fmi2DoStep (pythonfmu's Fmi2Slave.do_step): :meth:`step`; False after a failure."""
         if self._failure is not None:
             self.log(self._failure, Fmi2Status.error)
             return False
@@ -241,6 +251,7 @@ class GptcSlave(Fmi2Slave):
         return self._real_get, self._real_set
 
     def get_real(self, vrs):
+        """fmi2GetReal (pythonfmu's Fmi2Slave.get_real) through the value-reference table."""
         getters = self._accessors()[0]
         if self._in_init:
             self._initial_outputs()
@@ -255,6 +266,7 @@ class GptcSlave(Fmi2Slave):
         return values
 
     def set_real(self, vrs, values):
+        """fmi2SetReal (pythonfmu's Fmi2Slave.set_real) through the value-reference table."""
         setters = self._accessors()[1]
         try:
             for vr, value in zip(vrs, values):
@@ -292,6 +304,7 @@ class GptcSlave(Fmi2Slave):
     # pythonfmu raises TypeError (-> fmi2Fatal) for a value reference of another type or none:
     # logged as an Error instead (fmi2Error), with default values for the getters.
     def get_integer(self, vrs):
+        """fmi2GetInteger (pythonfmu's Fmi2Slave.get_integer)."""
         try:
             return super().get_integer(vrs)
         except (KeyError, TypeError) as exc:
@@ -299,12 +312,14 @@ class GptcSlave(Fmi2Slave):
             return [0] * len(vrs)
 
     def set_integer(self, vrs, values):
+        """fmi2SetInteger (pythonfmu's Fmi2Slave.set_integer)."""
         try:
             super().set_integer(vrs, values)
         except (KeyError, TypeError) as exc:
             self._bad_reference("fmi2SetInteger", _reference_problem(exc))
 
     def get_boolean(self, vrs):
+        """fmi2GetBoolean (pythonfmu's Fmi2Slave.get_boolean)."""
         try:
             return super().get_boolean(vrs)
         except (KeyError, TypeError) as exc:
@@ -312,12 +327,14 @@ class GptcSlave(Fmi2Slave):
             return [False] * len(vrs)
 
     def set_boolean(self, vrs, values):
+        """fmi2SetBoolean (pythonfmu's Fmi2Slave.set_boolean)."""
         try:
             super().set_boolean(vrs, values)
         except (KeyError, TypeError) as exc:
             self._bad_reference("fmi2SetBoolean", _reference_problem(exc))
 
     def get_string(self, vrs):
+        """fmi2GetString (pythonfmu's Fmi2Slave.get_string)."""
         try:
             return super().get_string(vrs)
         except (KeyError, TypeError) as exc:
@@ -325,6 +342,7 @@ class GptcSlave(Fmi2Slave):
             return [""] * len(vrs)
 
     def set_string(self, vrs, values):
+        """fmi2SetString (pythonfmu's Fmi2Slave.set_string)."""
         try:
             super().set_string(vrs, values)
         except (KeyError, TypeError) as exc:
@@ -337,7 +355,7 @@ class GptcSlave(Fmi2Slave):
         return {}
 
     def restore_internal(self, state: dict) -> None:
-        """Inverse of :meth:`internal_state` (subclasses)."""
+        """Inverse of :meth:`internal_state`: ``state`` is the dict it returned (subclasses)."""
 
     def _get_fmu_state(self):
         state = super()._get_fmu_state()
@@ -357,6 +375,8 @@ class GptcSlave(Fmi2Slave):
 
     # -- declaration helpers ------------------------------------------------------------
     def parameter(self, name: str, start: float, unit: str, description: str) -> None:
+        """Register the fixed Real parameter ``name`` (an attribute) with its ``start`` value,
+        ``unit`` and ``description``."""
         setattr(self, name, float(start))
         self.register_variable(UnitReal(
             name, unit, start=float(start), description=description,
@@ -364,6 +384,8 @@ class GptcSlave(Fmi2Slave):
             initial=Fmi2Initial.exact))
 
     def int_parameter(self, name: str, start: int, description: str) -> None:
+        """Register the fixed Integer parameter ``name`` (an attribute) with its ``start`` value
+        and ``description``."""
         setattr(self, name, int(start))
         self.register_variable(Integer(
             name, start=int(start), description=description,
@@ -371,6 +393,8 @@ class GptcSlave(Fmi2Slave):
             initial=Fmi2Initial.exact))
 
     def input(self, name: str, start: float, unit: str, description: str) -> None:
+        """Register the continuous Real input ``name`` (an attribute) with its ``start`` value,
+        ``unit`` and ``description``."""
         setattr(self, name, float(start))
         self.register_variable(UnitReal(
             name, unit, start=float(start), description=description,
@@ -378,6 +402,8 @@ class GptcSlave(Fmi2Slave):
 
     def output(self, name: str, start: float, unit: str, description: str,
                getter: Optional[Callable[[], float]] = None) -> None:
+        """Register the continuous Real output ``name`` with its exact ``start`` value, ``unit``
+        and ``description``; ``getter``: the function that reads it (None: the attribute)."""
         if getter is None:
             setattr(self, name, float(start))
         self.register_variable(UnitReal(
@@ -387,7 +413,8 @@ class GptcSlave(Fmi2Slave):
 
     # -- checks shared by the blocks --------------------------------------------------------
     def finite_inputs(self, *names: str) -> None:
-        """Raise ValueError naming the first input that is NaN or infinite."""
+        """Raise ValueError naming the first input of ``names`` (attributes) that is NaN or
+        infinite."""
         for name in names:
             value = getattr(self, name)
             if not math.isfinite(value):
@@ -395,6 +422,8 @@ class GptcSlave(Fmi2Slave):
 
     # -- modelDescription.xml -------------------------------------------------------------
     def to_xml(self, model_options: Dict[str, str] = dict()) -> Element:
+        """pythonfmu's modelDescription.xml (``model_options`` passed on) with the additions of
+        the module docstring: units, output dependencies and the timing annotations."""
         root = super().to_xml(model_options)
         used = sorted({v.unit for v in self.vars.values() if isinstance(v, UnitReal)})
         units = Element("UnitDefinitions")

@@ -11,7 +11,8 @@ _TEXT = {"S": "reference area", "L": "reference length", "qbar": "dynamic pressu
 
 
 def declare_vehicle(slave, which: str) -> None:
-    """Register one parameter per field of AircraftParameters, with Table 2 defaults."""
+    """Register one parameter per field of AircraftParameters, with Table 2 defaults, on the
+    ``slave`` (a GptcSlave); ``which``: the vehicle the descriptions name ("true", "nominal")."""
     for f in fields(AircraftParameters):
         unit = _UNIT.get(f.name, "kg.m2" if f.name.startswith("J") else "1")
         text = _TEXT.get(f.name, f"{'inertia' if f.name.startswith('J') else 'moment coefficient'}"
@@ -20,4 +21,6 @@ def declare_vehicle(slave, which: str) -> None:
 
 
 def vehicle_of(slave) -> AircraftParameters:
+    """The AircraftParameters of the ``slave``'s values of the parameters
+    :func:`declare_vehicle` registered."""
     return AircraftParameters(**{f.name: getattr(slave, f.name) for f in fields(AircraftParameters)})

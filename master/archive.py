@@ -36,7 +36,8 @@ GiB, MiB = 2**30, 2**20
 
 @dataclass
 class Limits:
-    """What an archive may hold: total unpacked bytes, bytes of one XML member, members."""
+    """What an archive may hold: total ``unpacked`` bytes, bytes of one ``xml`` member, the
+    number of ``members``."""
 
     unpacked: int = 1 * GiB
     xml: int = 64 * MiB
@@ -57,7 +58,7 @@ class ArchiveError(Exception):
 
 
 def size_text(n: float) -> str:
-    """A byte count for messages: 2.0 GiB, 64 MiB, 512 bytes."""
+    """The byte count ``n`` for messages: 2.0 GiB, 64 MiB, 512 bytes."""
     for unit, size in (("GiB", GiB), ("MiB", MiB), ("KiB", 1024)):
         if n >= size:
             return f"{n / size:.3g} {unit}"

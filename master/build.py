@@ -52,6 +52,8 @@ PACKAGES = ("gptc", "gptc_fmi")
 
 @dataclass(frozen=True)
 class Block:
+    """One of the project's FMUs."""
+
     name: str      # FMU model name and file stem
     script: str    # path of the pythonfmu script, relative to the project root
 
@@ -68,7 +70,7 @@ BLOCKS = (
 
 
 def source_files(block: Block) -> List[Path]:
-    """Every file whose content goes into the FMU (and this build script)."""
+    """Every file whose content goes into the FMU of ``block`` (and this build script)."""
     files = [ROOT / block.script, Path(__file__).resolve()]
     for package in PACKAGES:
         files += sorted((ROOT / package).glob("*.py"))
@@ -76,6 +78,8 @@ def source_files(block: Block) -> List[Path]:
 
 
 def source_digest(block: Block) -> str:
+    """SHA-256 of the pythonfmu version and the :func:`source_files` of ``block`` (each: its
+    relative name, NUL, its content, NUL): the ``sources_sha256`` of the FMU's build info."""
     import pythonfmu
 
     h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n".encode())
@@ -85,8 +89,8 @@ def source_digest(block: Block) -> str:
 
 
 def build(block: Block, dest: Path, front: Optional[Path] = None) -> Path:
-    """Build one FMU into dest and return its path.  front: the compiled front library (from
-    build_front.compile_library; compiled here when not given)."""
+    """Build the FMU of ``block`` into dest and return its path.  front: the compiled front
+    library (from build_front.compile_library; compiled here when not given)."""
     from pythonfmu import FmuBuilder
 
     with tempfile.TemporaryDirectory(prefix="gptc_build_") as tmp:

@@ -36,12 +36,14 @@ METRIC_VARS = ("delta1", "rho", "u", "u_cmd")
 
 
 def controllers_of(data: dict) -> List[str]:
+    """The components of the scenario dict ``data`` that run GPTController.fmu."""
     return [name for name, c in data["components"].items()
             if Path(c["fmu"]).name == VARIANTS["GPT (proposed)"]]
 
 
 def perturbation_time(data: dict) -> Optional[float]:
-    """t0 of a late perturbation in the plant's parameters, if any."""
+    """t0 of a late perturbation in the plant's parameters of the scenario dict ``data`` (a
+    kick at kick_time, an unmatched pulse at du_pulse_start), if any."""
     p = data["components"].get("plant", {}).get("parameters", {})
     if any(v for k, v in p.items() if k.startswith("kick_") and k != "kick_time"):
         return float(p.get("kick_time", 0.0))
@@ -51,7 +53,9 @@ def perturbation_time(data: dict) -> Optional[float]:
 
 
 def variant(data: dict, fmu_name: str, base: Path) -> tuple[dict, Dict[str, List[str]]]:
-    """The scenario with the controllers swapped, and the parameters dropped per component."""
+    """The scenario dict ``data`` with the controllers' FMU swapped for ``fmu_name`` in the same
+    folder (``base``: the folder relative paths start from), the parameters it lacks dropped
+    and its metric variables recorded; and the parameters dropped per component."""
     new = copy.deepcopy(data)
     dropped = {}
     record = list(new.get("record", []))
@@ -75,6 +79,9 @@ def variant(data: dict, fmu_name: str, base: Path) -> tuple[dict, Dict[str, List
 
 
 def compare(path: Path, out_dir: Path) -> List[dict]:
+    """Run the scenario at ``path`` once per controller of VARIANTS and write metrics.csv,
+    metrics.md and overlay.png into ``out_dir``; returns the rows (one per controller and
+    channel).  ScenarioError when the scenario is invalid or has no GPTController.fmu."""
     data = scenario.read_json(path)  # ScenarioError for a missing or malformed file
     base = path.parent
     scenario.from_dict(data, base=base, path=path)  # every problem of the scenario, one per line
@@ -149,6 +156,8 @@ def _fmt(v) -> str:
 
 
 def write_tables(rows: List[dict], out_dir: Path) -> None:
+    """metrics.csv and metrics.md (the failures as notes below the table) of the ``rows``
+    :func:`compare` made, in ``out_dir``."""
     with open(out_dir / "metrics.csv", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=FIELDS)
         w.writeheader()

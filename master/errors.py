@@ -16,8 +16,8 @@ class SimulationError(Exception):
 
 class Interrupted(KeyboardInterrupt):
     """The run was stopped by a signal (SIGINT, SIGTERM, SIGHUP) at a communication point, or
-    while an isolated component was in a call.  ``signum``: the signal; ``partial``: as for
-    SimulationError."""
+    while an isolated component was in a call.  ``message``: what stopped (the exception's
+    text); ``signum``: the signal; ``partial``: as for SimulationError."""
 
     partial = None
 
@@ -28,7 +28,8 @@ class Interrupted(KeyboardInterrupt):
 
 class StopRequested(Exception):
     """Raised inside a wait for an isolated component when a signal asked the run to stop;
-    the step loop turns it into :class:`Interrupted` with the rows so far."""
+    the step loop turns it into :class:`Interrupted` with the rows so far.  ``signum``: the
+    signal; ``doing``: what the component was doing (its call in flight), or None."""
 
     def __init__(self, signum: int, doing: Optional[str] = None):
         super().__init__(signal_name(signum))

@@ -115,7 +115,8 @@ def markdown(rows: list) -> str:
 
 
 def domain(args) -> int:
-    """The --domain study (or its report from --report-only rows); prints the tables."""
+    """The --domain study (or its report from --report-only rows); prints the tables.  args:
+    the parsed command line; returns the exit status (1 when a run failed)."""
     from master.domain import report, study as domain_study
 
     out = args.out or Path("out") / "domain"
@@ -148,6 +149,8 @@ def domain(args) -> int:
 
 
 def main(argv=None) -> int:
+    """Command line: see the module docstring.  argv: the arguments (default: sys.argv[1:]).
+    Returns the exit status."""
     parser = cli.parser(__doc__)
     parser.add_argument("scenario", type=Path, nargs="?",
                         default=ROOT / "scenarios" / "sec41_case_a.json",

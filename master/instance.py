@@ -201,10 +201,12 @@ class LocalInstance(Instance):
             getattr(self.fmu, f"set{kind}")(vrs, values)
 
     def enter_initialization_mode(self) -> None:
+        """fmi2EnterInitializationMode (fmpy's FMU2Slave.enterInitializationMode)."""
         self.begin_call()
         self.fmu.enterInitializationMode()
 
     def exit_initialization_mode(self) -> None:
+        """fmi2ExitInitializationMode (fmpy's FMU2Slave.exitInitializationMode)."""
         self.begin_call()
         self.fmu.exitInitializationMode()
 
@@ -262,7 +264,8 @@ class LocalInstance(Instance):
         return self.out_val[:]
 
     def begin_step(self, t: float, h: float, values: List[float]) -> None:
-        """The first half of :meth:`step`: set the inputs (``values``) and step."""
+        """The first half of :meth:`step`: set the inputs (``values``) and fmi2DoStep(t, h)
+        (communication point and step, s)."""
         self.time = t
         self.set_inputs(values)
         self.mark = self.seq
@@ -297,8 +300,8 @@ class LocalInstance(Instance):
 
 
 def start_values_by_type(comp) -> Dict[str, tuple]:
-    """{"Real": (value references, values), "Integer": ..., ...} of the component's start
-    values (Enumerations are set as Integers)."""
+    """{"Real": (value references, values), "Integer": ..., ...} of the start values of the
+    scenario's Component ``comp`` (Enumerations are set as Integers)."""
     by_type: Dict[str, List] = {"Real": [], "Integer": [], "Boolean": [], "String": []}
     for name, value in comp.start_values().items():
         v = comp.variables[name]

@@ -17,6 +17,9 @@ from .results import Result
 
 @dataclass
 class TrackingMetrics:
+    """The metrics of one controller component (module docstring): times in s, Delta1 in chain
+    units; max_abs_u, max_abs_u_cmd: the peaks of |u| and |u_cmd|."""
+
     t_in_rhoT: Optional[float]       # enters and stays inside rhoT from this time on
     t_below_1e3: Optional[float]     # |Delta1| < 1e-3 from this time on
     t_below_1e6: Optional[float]     # |Delta1| < 1e-6 from this time on
@@ -29,11 +32,13 @@ class TrackingMetrics:
     reconvergence: Optional[float] = None  # after a late perturbation at t0: time to stay < 1e-6
 
     def as_dict(self):
+        """{metric: value}, in the order of the fields."""
         return asdict(self)
 
 
 def stays_below(t: np.ndarray, value: np.ndarray, bound: float) -> Optional[float]:
-    """The first time from which |value| < bound until the end (None if not at the end)."""
+    """The first of the times ``t`` from which |value| < bound until the end (None if not at
+    the end)."""
     bad = np.nonzero(~(np.abs(value) < bound))[0]
     if bad.size == 0:
         return float(t[0])
@@ -44,7 +49,8 @@ def stays_below(t: np.ndarray, value: np.ndarray, bound: float) -> Optional[floa
 
 def tracking_metrics(result: Result, controller: str, T: float, rhoT: float,
                      t0: Optional[float] = None) -> TrackingMetrics:
-    """Metrics of one controller component; t0: time of a late perturbation (global scenarios)."""
+    """Metrics of one controller component of the ``result``; T: its predefined time (s); rhoT:
+    its envelope from T on; t0: time of a late perturbation (global scenarios)."""
     rows = slice(1, None)  # row 0 holds start values, not a sample
     t = result.column("time")[rows]
     h = t[1] - t[0] if len(t) > 1 else 0.0

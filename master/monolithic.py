@@ -124,8 +124,9 @@ def _check(sc: "Scenario", expected, order) -> bool:
 
 
 def is_event_parameter(name: str) -> bool:
-    """Whether a plant parameter only configures an event (kick, unmatched disturbance, matched
-    pulse): the parameters in which a loop may differ from the one whose state it restores."""
+    """Whether the plant parameter ``name`` only configures an event (kick, unmatched
+    disturbance, matched pulse): the parameters in which a loop may differ from the one whose
+    state it restores."""
     return name.startswith(("kick_", "du_", "d_pulse_")) or \
         (name.startswith("Md") and "_pulse_" in name)
 
@@ -330,8 +331,8 @@ class ChainLoop(_Loop):
 
 
 def run_chain_loop(sc: "Scenario", kick_timing: str = "step") -> Result:
-    """Run the plant/observer/controller loop of the scenario without FMI (see
-    :class:`ChainLoop` for the parameters)."""
+    """Run the plant/observer/controller loop of the scenario ``sc`` without FMI; kick_timing:
+    "step" or "sample" (see :class:`ChainLoop`)."""
     return ChainLoop(sc, kick_timing).run()
 
 
@@ -455,9 +456,9 @@ class AircraftLoop(_Loop):
 
 def run_aircraft_loop(sc: "Scenario", kick_timing: str = "step",
                       warnings: Optional[list] = None) -> Result:
-    """Run the three-channel aircraft loop of the scenario without FMI (see
-    :class:`AircraftLoop` for the parameters); ``warnings``: a list that receives the plant's
-    servo-limit warnings (also when the run fails)."""
+    """Run the three-channel aircraft loop of the scenario ``sc`` without FMI; kick_timing:
+    "step" or "sample" (see :class:`AircraftLoop`); ``warnings``: a list that receives the
+    plant's servo-limit warnings (also when the run fails)."""
     loop = AircraftLoop(sc, kick_timing)
     try:
         return loop.run()

@@ -312,7 +312,10 @@ def lumped_disturbance(result: Result, channel: str, unit_scale: float = 180.0 /
     d = sigma''' - w, with sigma''' the plant's third derivative under the held command and w the
     demanded sigma''' (the controller's u_cmd) that acted over the same step (eqs. 7-8): the
     u_cmd of the same row, or of ``lag`` rows earlier when it reached the plant later (the
-    controller's ``delay_steps`` under Jacobi; the first rows then use the first u_cmd)."""
+    controller's ``delay_steps`` under Jacobi; the first rows then use the first u_cmd).
+
+    result: the aircraft run; channel: alpha, beta or bank; unit_scale: chain units per plant
+    unit (the controllers' unit_scale, 180/pi: degrees)."""
     w = result.column(f"ctl_{channel}.u_cmd")
     if lag:
         w = np.concatenate([np.full(lag, w[0]), w[:-lag]])

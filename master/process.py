@@ -12,6 +12,8 @@ import sys
 
 
 def hard_exit(code: int) -> None:
+    """Run the atexit handlers, flush stdout and stderr and end the process with the exit
+    status ``code`` (os._exit: no interpreter finalisation)."""
     atexit._run_exitfuncs()
     sys.stdout.flush()
     sys.stderr.flush()

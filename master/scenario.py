@@ -82,6 +82,10 @@ class ScenarioError(Exception):
 
 @dataclass
 class Component:
+    """One component of a scenario: its ``name``, its ``fmu`` file, the ``parameters``, fmpy's
+    ``model_description`` of the FMU with its ``variables`` by name, and the FMU's
+    ``timing_rules`` (master.timing)."""
+
     name: str
     fmu: Path
     parameters: Dict[str, object]                 # start values the scenario sets
@@ -96,12 +100,17 @@ class Component:
         return {**self.derived, **self.parameters}
 
     def start(self, name: str) -> object:
-        """The start value the master sets for the variable, else the FMU's."""
+        """The start value the master sets for the variable ``name``, else the FMU's."""
         return self.start_values().get(name, self.variables[name].start)
 
 
 @dataclass
 class Scenario:
+    """A validated scenario (module docstring): its file ``path`` (None when built from a dict
+    alone), the components and connections, the experiment (``start``, ``stop`` and ``step``
+    in s, ``n_steps`` steps), the ``algorithm`` ("gauss-seidel" or "jacobi"), the
+    (component, variable) pairs to ``record`` and the ``description``."""
+
     path: Optional[Path]
     components: Dict[str, Component]           # in Gauss-Seidel order
     connections: List[Tuple[str, str, str, str]]  # (src comp, src var, dst comp, dst var)

@@ -87,8 +87,9 @@ def identifier(text: str) -> str:
 
 def to_ssd(data: dict, sources: dict, name: str = "system",
            derived: Dict[str, Dict[str, object]] = {}) -> ET.Element:
-    """The SystemStructureDescription of a scenario dict; sources: component -> (FMU path in
-    the package, FMU file); derived: component -> derived timing parameters to write too."""
+    """The SystemStructureDescription of the scenario dict ``data``, named ``name`` (as an
+    identifier); sources: component -> (FMU path in the package, FMU file); derived: component
+    -> derived timing parameters to write too."""
     from fmpy import read_model_description
 
     attrs = {"version": "1.0", "name": identifier(name)}
@@ -287,10 +288,10 @@ def from_ssd(root: ET.Element, allow_external: bool = False) -> dict:
 
 
 def load(path: Path, allow_external: bool = False) -> Tuple[dict, Path]:
-    """(scenario dict, base folder of its FMU paths) from an .ssp (extracted to a temporary
-    folder that lives as long as the process) or an .ssd next to its resources.  Raises
-    ScenarioError (naming the file and the problem) for an unreadable, oversized or unsafe
-    package or SSD.  allow_external: accept component sources outside the package."""
+    """(scenario dict, base folder of its FMU paths) from the file ``path``: an .ssp (extracted
+    to a temporary folder that lives as long as the process) or an .ssd next to its resources.
+    Raises ScenarioError (naming the file and the problem) for an unreadable, oversized or
+    unsafe package or SSD.  allow_external: accept component sources outside the package."""
     path = Path(path)
     problem = archive.regular_file_problem(path)
     if problem:

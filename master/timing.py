@@ -45,7 +45,9 @@ Connection = Tuple[str, str, str, str]  # source component, variable, destinatio
 
 @dataclass(frozen=True)
 class Rule:
-    """One declared timing parameter of a block (see the module docstring)."""
+    """One declared timing parameter of a block (see the module docstring): its ``kind``
+    ("computation" or "input"), the ``parameter``, and the block's variables the rule names:
+    ``sample``, and ``output`` (computation) or ``input`` (input)."""
 
     kind: str
     parameter: str
@@ -55,8 +57,8 @@ class Rule:
 
 
 def read_rules(md_file) -> List[Rule]:
-    """The timing rules of a modelDescription.xml (a binary file object), read up to
-    ModelVariables only; raises ValueError for a malformed rule."""
+    """The timing rules of a modelDescription.xml (``md_file``, a binary file object), read up
+    to ModelVariables only; raises ValueError for a malformed rule."""
     rules: List[Rule] = []
     inside = False
     for event, el in ElementTree.iterparse(md_file, events=("start", "end")):
@@ -73,7 +75,8 @@ def read_rules(md_file) -> List[Rule]:
 
 
 def lag(src: str, dst: str, algorithm: str, position: Dict[str, int]) -> int:
-    """Steps by which dst, in its step k, reads src's output (0: of step k, 1: of step k-1)."""
+    """Steps by which dst, in its step k, reads src's output (0: of step k, 1: of step k-1);
+    algorithm: "gauss-seidel" or "jacobi"; position: each component's place in the order."""
     if algorithm == "jacobi" or src == dst:
         return 1
     return 0 if position[src] < position[dst] else 1
@@ -102,7 +105,8 @@ def derive(rules: Dict[str, Iterable[Rule]], order: Sequence[str],
            connections: Sequence[Connection], algorithm: str
            ) -> Tuple[Dict[Tuple[str, str], int], List[str]]:
     """The value of every timing parameter that the connections determine:
-    ({(component, parameter): steps}, [problems]).  ``order`` is the Gauss-Seidel order."""
+    ({(component, parameter): steps}, [problems]).  ``rules``: each component's rules;
+    ``order`` is the Gauss-Seidel order; ``algorithm``: "gauss-seidel" or "jacobi"."""
     position = {name: i for i, name in enumerate(order)}
     source = {(c2, v2): (c1, v1) for c1, v1, c2, v2 in connections}
     values: Dict[Tuple[str, str], int] = {}

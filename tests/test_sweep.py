@@ -446,3 +446,40 @@ def test_an_unreachable_scheduler_is_named_and_exits_1(tmp_path, capsys):
     assert len(err) == 1 and err[0].startswith(
         f"error: {path}: --scheduler: cannot connect to tcp://127.0.0.1:1"), err
     assert not (out / "table.csv").exists()
+
+
+def _task_placement():
+    """In a Dask task: the task thread's CPUs after worker_setup, and a child process's."""
+    import subprocess as sp
+
+    from master.sweep.worker import worker_setup
+
+    worker_setup()
+    status = sp.run(["cat", "/proc/self/status"], capture_output=True, text=True).stdout
+    child = next(ln.split(":", 1)[1].strip() for ln in status.splitlines()
+                 if ln.startswith("Cpus_allowed_list"))
+    return sorted(os.sched_getaffinity(0)), child
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
+                    reason="needs at least 2 CPUs this process may run on")
+def test_each_local_worker_runs_its_tasks_on_a_cpu_of_its_own(cluster):
+    """master.isolate.placement: a local cluster of 2 workers on >= 2 CPUs pins each worker's
+    task thread, and so the FMU processes it starts, to a CPU of its own (distinct CPUs)."""
+    placed = {}
+    for address in sorted(cluster.scheduler_info()["workers"]):
+        cpus, child = cluster.submit(_task_placement, workers=[address], pure=False,
+                                     allow_other_workers=False).result(timeout=WORKER_TIMEOUT)
+        assert len(cpus) == 1 and child == str(cpus[0]), (cpus, child)
+        placed[address] = cpus[0]
+    assert len(placed) == 2 and len(set(placed.values())) == 2, placed
+
+
+def test_local_worker_cpus_gives_one_cpu_per_worker_or_none():
+    from master.isolate.placement import local_worker_cpus
+
+    assert [local_worker_cpus(i, 2, {3, 5}) for i in (0, 1)] == [{3}, {5}]
+    assert local_worker_cpus(0, 3, {0, 1}) is None       # more workers than CPUs
+    assert local_worker_cpus(2, 2, {0, 1}) is None       # not a worker index
+    assert local_worker_cpus("w-1", 2, {0, 1}) is None   # a name of another cluster
+    assert local_worker_cpus(True, 2, {0, 1}) is None

@@ -96,7 +96,8 @@ class Model:
         return [d[0] for d in ac.rhs(t, [[v] for v in x], dc)]
 
     def kick(self, x, params: dict):
-        """The state after the kick of the perturbation parameters (unchanged without one)."""
+        """The state ``x`` after the kick of the perturbation parameters ``params`` (kick_x<i>
+        of the chain, kick_<alpha..wz> of the aircraft; unchanged without one)."""
         x = list(x)
         if self.plant == "chain":
             for i in range(len(x)):

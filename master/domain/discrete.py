@@ -51,7 +51,7 @@ def loop(plant: str, h: float, eps: float, params: Optional[dict] = None,
 
 
 def save_step(h: float, t0: float = grid.T0) -> int:
-    """The step index at which the prefix is saved: two steps before t0."""
+    """The index of the step (of h seconds) at which the prefix is saved: two steps before t0."""
     return int(round(t0 / h)) - 2
 
 

@@ -56,7 +56,8 @@ DEG = math.pi / 180.0
 
 @dataclass(frozen=True)
 class Plant:
-    """A plant of the study: its scenario file, controller components, RK4 sub-step (s)."""
+    """A plant of the study: its ``name``, ``scenario`` file, ``controllers`` (components), RK4
+    ``substep`` (s) and envelope ``rhoT``."""
 
     name: str
     scenario: str
@@ -76,7 +77,8 @@ PLANTS = {
 class Kind:
     """A kind of late perturbation: plant, name (as docs/global_domain.json names it), the plant
     parameter its size sets, the sizes (in that parameter's unit), the unit, how the table shows
-    a size (factor, unit), whether the kick timing applies, and the fixed parameters."""
+    a size (``shown``: factor, unit), whether the kick timing applies (``timed``), and the fixed
+    parameters."""
 
     plant: str
     name: str
@@ -135,12 +137,14 @@ def kind(plant: str, name: str) -> Kind:
 
 
 def timings(k: Kind) -> Tuple[str, ...]:
-    """The kick timings a kind is run with ("step" only for the pulses: they start on t0)."""
+    """The kick timings the kind ``k`` is run with ("step" only for the pulses: they start on
+    t0)."""
     return TIMINGS if k.timed else ("step",)
 
 
 def substeps(plant: Plant, h: float) -> int:
-    """RK4 sub-steps per communication step h: the sub-step at most the scenario's."""
+    """RK4 sub-steps of the ``plant`` per communication step h (s): the sub-step at most the
+    scenario's."""
     return max(1, int(round(h / plant.substep)))
 
 

@@ -28,7 +28,7 @@ SHORT = {"envelope": "env.", "late": "late", "failed": "fail"}
 
 
 def h_label(h) -> str:
-    """A step as the table shows it ("1e-3", or "cont." for the continuous reference)."""
+    """The step h (s) as the table shows it ("1e-3", or "cont." for the continuous reference)."""
     if h == grid.CONTINUOUS or h == 0.0:
         return "cont."
     return f"{h:.0e}".replace("e-0", "e-")
@@ -289,7 +289,8 @@ def heatmap(rows: List[dict], path: Path) -> Path:
 
 
 def write_json(entries: List[dict], prefixes: List[dict], path: Path) -> Path:
-    """Write :func:`domain_json` to path (indented, keys in order)."""
+    """Write :func:`domain_json` of the ``entries`` and ``prefixes`` to path (indented, keys in
+    order)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(domain_json(entries, prefixes), indent=1) + "\n")

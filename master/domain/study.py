@@ -204,7 +204,7 @@ def run_study(out: Path, workers: int = 2, plants: Sequence[str] = tuple(grid.PL
 
 
 def load_rows(path: Path) -> tuple[List[dict], dict]:
-    """(rows, meta) of a rows.json written by :func:`run_study`."""
+    """(rows, meta) of the rows.json at ``path`` written by :func:`run_study`."""
     data = json.loads(Path(path).read_text())
     return data["rows"], data.get("meta", {})
 

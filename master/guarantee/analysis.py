@@ -70,11 +70,11 @@ PERTURBATION_WINDOW = 0.2  # s after t0 in which the largest V_n is taken
 class Condition:
     """One condition of the guarantee, checked on the run."""
 
-    name: str
+    name: str                       # e.g. "sampling near zero"
     status: str                     # met / violated / unknown / n/a
     value: str                      # the run's number
     bound: str                      # what it must stay below (or the rule)
-    detail: str = ""
+    detail: str = ""                # how the number came about
     onset: Optional[float] = None   # when it was first violated (s), if it was
     short: str = ""                 # the number against its bound, for tables
 
@@ -83,20 +83,25 @@ class Condition:
 class ChannelReport:
     """Theory against the run for one controller or observer channel."""
 
-    name: str
+    name: str                                   # the component
     kind: str                                   # "controller" or "observer"
-    theory: Dict[str, Optional[float]]
-    achieved: Dict[str, Optional[float]]
-    conditions: List[Condition]
-    outcome_met: bool
-    outcome: str
-    verdict: str = ""
-    because: str = ""
+    theory: Dict[str, Optional[float]]          # what the theory promises, by name (s, ...)
+    achieved: Dict[str, Optional[float]]        # what the run achieved, by name
+    conditions: List[Condition]                 # the conditions of the promise
+    outcome_met: bool                           # the promise kept on the run
+    outcome: str                                # the outcome in words
+    verdict: str = ""                           # APPLIES_MET, ..., set by _verdict
+    because: str = ""                           # the verdict's reasons
     sampled: bool = True                        # False: the run gave no sample of the channel
 
 
 @dataclass
 class ActuatorRow:
+    """One row of the actuator table: the variable ``name`` (a command, a deflection or its
+    rate), its ``peak`` |value| (rad for the servos) and when (``at``, s), the ``limit`` on it
+    (text and source) if any and whether the peak stays ``within`` it, and the peak as the table
+    shows it (``display``)."""
+
     name: str
     peak: float
     at: Optional[float]
@@ -107,6 +112,12 @@ class ActuatorRow:
 
 @dataclass
 class GuaranteeReport:
+    """The report of one run (module docstring): the ``scenario`` file, its ``description``,
+    step ``h``, ``stop`` time and tolerance ``tol``; the run's ``failure`` message and
+    ``failure_time`` (None: it ended well); the late ``perturbation`` (as a dict) and the
+    ``domain_note`` (which domain study was read, or why none); the reports of the
+    ``channels``, the ``actuators`` table and the FMUs' ``warnings``."""
+
     scenario: str
     description: str
     h: float
@@ -123,11 +134,13 @@ class GuaranteeReport:
     result: object = field(default=None, repr=False)   # the master.cosim.Result analysed
 
     def as_dict(self) -> dict:
+        """The report as plain data (dataclasses.asdict), without the result."""
         d = asdict(self)
         d.pop("result", None)
         return d
 
     def channel(self, name: str) -> ChannelReport:
+        """The report of the channel (component) ``name``; StopIteration if none."""
         return next(c for c in self.channels if c.name == name)
 
 

@@ -24,8 +24,8 @@ _RATE = re.compile(r"^w[a-z]$")
 class Channel:
     """One controller component and what feeds it."""
 
-    name: str
-    n: int
+    name: str                                # the component
+    n: int                                   # the chain order
     params: Dict[str, float]                 # T, alpha, p, q, mu, eps, rho0, rhoT, unit_scale
     states: List[Tuple[str, str]]            # (component, variable) feeding x1..xn
     reference: List[object]                  # x1d, x1d_d1, ...: (component, variable) or a value
@@ -34,9 +34,11 @@ class Channel:
 
 @dataclass
 class ObserverChannel:
-    name: str
+    """One observer component."""
+
+    name: str                                # the component
     params: Dict[str, float]                 # alpha1, T1, p1, q1, mu1, beta, e_hat0
-    controller: Optional[str] = None
+    controller: Optional[str] = None         # the controller that reads its d_hat
 
 
 @dataclass

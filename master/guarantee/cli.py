@@ -64,7 +64,8 @@ def report_after_run(path: Path, result, output: Path) -> GuaranteeReport:
 def main(argv=None) -> int:
     """``python master/guarantee.py SCENARIO [--limits L] [--tol TOL] [--domain FILE]
     [--out-dir DIR] [--readme]``.  Exit 0 report written, 1 some channel "applies and is
-    violated" (a bug), 2 invalid input (scenario, --limits, --tol; one line per problem)."""
+    violated" (a bug), 2 invalid input (scenario, --limits, --tol; one line per problem).
+    argv: the arguments (default: sys.argv[1:])."""
     parser = cli.parser(__doc__)
     parser.add_argument("scenario", type=Path, nargs="?",
                         help="scenario JSON, .ssp or .ssd (default: none; required unless "

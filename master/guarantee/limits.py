@@ -41,9 +41,10 @@ class LimitsError(ValueError):
 
 @dataclass(frozen=True)
 class Limit:
-    """One limit: ``kind`` deflection / deflection_rate / body_rate / control; ``variables``
-    the recorded columns it bounds (component.variable); ``value`` in rad, rad/s or chain
-    units; ``source`` "scenario" or "--limits"."""
+    """One limit: its ``name`` (as in ``--limits``: delta, dz_rate, u:ctl_bank, ...); ``kind``
+    deflection / deflection_rate / body_rate / control; ``variables`` the recorded columns it
+    bounds (component.variable); ``value`` in rad, rad/s or chain units; ``source`` "scenario"
+    or "--limits"."""
 
     name: str
     kind: str

@@ -9,9 +9,12 @@ isolated FMU and macro-step across CPUs, 32-35 us on one; under Jacobi (the work
 at the same time) 68-76 us across CPUs, 27 us on one: these blocks' steps take 8-65 us, too
 little for parallel stepping to pay for the hand-overs.  So for the run of a scenario with
 isolated components, :func:`one_cpu` pins the master (only for the run; its affinity is
-restored after) and its workers to the CPU the master is on.  Runs outside the main thread are
-left to the scheduler: a sweep's cases in Dask workers run side by side and must not share one
-CPU.
+restored after) and its workers to the CPU the master is on.  Runs outside the main thread
+are not pinned by the run itself: a sweep's cases in Dask workers run side by side and must not
+share one CPU.  A local cluster of at most as many workers as CPUs gives each worker a CPU of
+its own instead (:func:`local_worker_cpus`, applied to the thread that runs the tasks by
+master.sweep.worker.worker_setup), so that a case's hand-overs stay on one CPU there too
+(benchmarks/bench_sweep.py: 200 isolated runs on 1 worker 103 s unpinned, 2 workers 35 s).
 """
 
 from __future__ import annotations
@@ -56,6 +59,17 @@ def one_cpu(enabled: bool) -> Iterator[Optional[Set[int]]]:
             os.sched_setaffinity(0, before)
         except OSError:  # pragma: no cover
             pass
+
+
+def local_worker_cpus(index: object, n_workers: int, allowed: Set[int]) -> Optional[Set[int]]:
+    """The CPU of worker ``index`` (its name, 0 .. n_workers - 1 in a LocalCluster) among the
+    ``allowed`` CPUs, as a set; None (no pinning) when there are more workers than CPUs or the
+    index is not such a number."""
+    cpus = sorted(allowed)
+    if not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < n_workers \
+            or n_workers > len(cpus):
+        return None
+    return {cpus[index]}
 
 
 def pin(pid: int, cpus: Optional[Set[int]]) -> None:

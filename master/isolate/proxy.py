@@ -278,6 +278,7 @@ class ProxyInstance(Instance):
                                   f"{self.comp.fmu.name}: {answer['error']}")
 
     def instantiate(self) -> None:
+        """fmi2Instantiate in the worker (logging on); SimulationError when it returns NULL."""
         self._send_call("fmi2Instantiate", ["instantiate", True, self.name])
         if self._answer().get("status") is None:
             raise self.null_failure()
@@ -288,13 +289,16 @@ class ProxyInstance(Instance):
         self._call("fmi2SetupExperiment", "setupExperiment", start, stop)
 
     def set_start_values(self) -> None:
+        """The component's start values, one set call per type."""
         for kind, (vrs, values) in start_values_by_type(self.comp).items():
             self._call(f"fmi2Set{kind}", "set", kind, vrs, values)
 
     def enter_initialization_mode(self) -> None:
+        """fmi2EnterInitializationMode in the worker."""
         self._call("fmi2EnterInitializationMode", "enterInitializationMode")
 
     def exit_initialization_mode(self) -> None:
+        """fmi2ExitInitializationMode in the worker."""
         self._call("fmi2ExitInitializationMode", "exitInitializationMode")
 
     def bind(self, inputs: List[str], fetch: List[str]) -> None:
@@ -318,6 +322,7 @@ class ProxyInstance(Instance):
             self._call("fmi2SetReal", "setInputs", list(values))
 
     def get_outputs(self) -> List[float]:
+        """fmi2GetReal of the bound variables."""
         if not self.n_out:
             return []
         return self._call("fmi2GetReal", "getOutputs")["value"]

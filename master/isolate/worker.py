@@ -55,7 +55,10 @@ def _die_with(parent: int) -> None:
 
 
 class Worker:
-    """The loop answering the master's frames (see the module docstring)."""
+    """The loop answering the master's frames (see the module docstring).
+
+    request_fd, reply_fd: the pipes' ends the frames are read from and written to; page_fd: the
+    memfd of the shared call page (master.isolate.protocol)."""
 
     def __init__(self, request_fd: int, reply_fd: int, page_fd: int):
         self.rfd, self.wfd = request_fd, reply_fd
@@ -70,10 +73,12 @@ class Worker:
 
     # -- frames ---------------------------------------------------------------------------
     def send(self, data: bytes) -> None:
+        """Write the frame ``data`` to the master (whole, one writer at a time)."""
         with self.lock:
             write_all(self.wfd, data)
 
     def answer(self, **value) -> None:
+        """The ANSWER frame to a CALL: the keywords ``value`` as a JSON object."""
         self.send(frame(ANSWER, json.dumps(value, allow_nan=True).encode()))
 
     def read_frame(self):
@@ -100,6 +105,8 @@ class Worker:
             self.buf = self.buf + chunk if self.buf else chunk
 
     def serve(self) -> None:
+        """Answer the frames (STEP: :meth:`step`; CALL: the do_<method> it names, an exception
+        answered as ``{"error": text}``) until QUIT or the end of the request pipe."""
         while True:
             got = self.read_frame()
             if got is None or got[0] == QUIT:
@@ -165,6 +172,8 @@ class Worker:
         self.answer(status=0)
 
     def do_instantiate(self, logging_on, instance_name=None) -> None:
+        """fmi2Instantiate (fmpy's FMU2Slave.instantiate, loggingOn = ``logging_on``), renamed
+        ``instance_name`` first when given (a worker reused for another component)."""
         if instance_name is not None:  # a worker reused for another component
             self.fmu.instanceName = instance_name
         self._enter("fmi2Instantiate")
@@ -177,21 +186,28 @@ class Worker:
         self.answer(status=status)
 
     def do_setupExperiment(self, start, stop) -> None:
+        """fmi2SetupExperiment (fmpy's FMU2Slave.setupExperiment) from ``start`` to ``stop``."""
         self._status("fmi2SetupExperiment",
                      lambda: self.fmu.setupExperiment(startTime=start, stopTime=stop))
 
     def do_set(self, kind, vrs, values) -> None:
+        """fmi2Set<kind> (fmpy's FMU2Slave.setReal, ...) of the value references ``vrs`` to
+        ``values``; ``kind``: Real, Integer, Boolean or String."""
         if kind == "String":
             values = [str(v) for v in values]
         self._status(f"fmi2Set{kind}", lambda: getattr(self.fmu, f"set{kind}")(vrs, values))
 
     def do_enterInitializationMode(self) -> None:
+        """fmi2EnterInitializationMode (fmpy's FMU2Slave.enterInitializationMode)."""
         self._status("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
 
     def do_exitInitializationMode(self) -> None:
+        """fmi2ExitInitializationMode (fmpy's FMU2Slave.exitInitializationMode)."""
         self._status("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
 
     def do_bind(self, in_vrs, out_vrs) -> None:
+        """The value references of the inputs written (``in_vrs``) and the variables read
+        (``out_vrs``) every step: ctypes arrays and the STEP frame's layout prepared."""
         self.n_in, self.n_out = len(in_vrs), len(out_vrs)
         self.in_vr = (fmi2ValueReference * self.n_in)(*in_vrs)
         self.in_val = (fmi2Real * self.n_in)()
@@ -203,6 +219,7 @@ class Worker:
         self.answer(status=0)
 
     def do_setInputs(self, values) -> None:
+        """fmi2SetReal of the bound inputs (``values`` in their order)."""
         status = 0
         if self.n_in:
             self.in_val[:] = values
@@ -210,15 +227,18 @@ class Worker:
         self.answer(status=status)
 
     def do_getOutputs(self) -> None:
+        """fmi2GetReal of the bound variables (answered as ``"value"``)."""
         status = 0
         if self.n_out:
             status = self._call_raw(1, "fmi2GetReal", self.out_vr, self.n_out, self.out_val)
         self.answer(status=status, value=self.out_val[:] if status <= 1 else [])
 
     def do_terminate(self) -> None:
+        """fmi2Terminate (fmpy's FMU2Slave.terminate)."""
         self._status("fmi2Terminate", self.fmu.terminate)
 
     def do_free(self) -> None:
+        """fmi2FreeInstance (the library stays loaded, for the next instance)."""
         self._enter("fmi2FreeInstance")
         self.fmu.fmi2FreeInstance(self.fmu.component)  # the library stays loaded
         self.page[0] = 0

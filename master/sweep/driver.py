@@ -77,10 +77,12 @@ def payload_of(sweep: Sweep, case: int, values: Dict[str, object], isolate: bool
 
 @contextmanager
 def local_cluster(n_workers: int, timeout: float = WORKER_TIMEOUT):
-    """A LocalCluster of n single-threaded worker processes that allows no retry of a task
-    whose worker died; its scratch folder (dask's and the extracted FMUs) goes at the end.
-    `timeout` (s) bounds the client's connection and the closing (the workers' start is not
-    bounded: LocalCluster returns once every worker process has joined)."""
+    """A LocalCluster of ``n_workers`` single-threaded worker processes that allows no retry of
+    a task whose worker died; its scratch folder (dask's and the extracted FMUs) goes at the
+    end.  `timeout` (s) bounds the client's connection and the closing (the workers' start is not
+    bounded: LocalCluster returns once every worker process has joined).  With at most one
+    worker per CPU, each worker runs its tasks on a CPU of its own
+    (master.sweep.worker.worker_setup)."""
     import dask
     from distributed import Client, LocalCluster
 
@@ -91,7 +93,9 @@ def local_cluster(n_workers: int, timeout: float = WORKER_TIMEOUT):
                               "distributed.worker.daemon": True}):
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                    dashboard_address=":0", silence_logs=logging.ERROR,
-                                   local_directory=scratch, env={"GPTC_SWEEP_TMP": scratch})
+                                   local_directory=scratch,
+                                   env={"GPTC_SWEEP_TMP": scratch,
+                                        "GPTC_SWEEP_WORKERS": str(n_workers)})
         client = Client(cluster, timeout=f"{timeout}s")
         yield client
     finally:
@@ -124,10 +128,12 @@ class Progress:
         self.bar = progress.bar(total, "sweep", unit="case") if enabled else None
 
     def start(self) -> None:
+        """Restart the bar's clock at 0 of the total (when the first case is submitted)."""
         if self.bar is not None:
             self.bar.reset(total=self.total)
 
     def update(self, status: str) -> None:
+        """One case done, with the row's ``status`` ("ok" or a failure)."""
         self.ok += status == "ok"
         self.failed += status != "ok"
         if self.bar is not None:
@@ -135,6 +141,7 @@ class Progress:
             self.bar.update(1)
 
     def close(self) -> None:
+        """Close the bar."""
         if self.bar is not None:
             self.bar.close()
 
@@ -144,7 +151,11 @@ def execute(client, payloads: List[dict], task: Optional[Callable[[dict], dict]]
             progress: Optional[Progress] = None) -> List[dict]:
     """Run the payloads on the cluster, at most one per worker thread in flight (so that a
     worker that dies is running exactly one case, the one blamed).  Returns one row per payload;
-    a task that did not come back (worker died, cancelled, lost) is a failed row."""
+    a task that did not come back (worker died, cancelled, lost) is a failed row.
+
+    client: a connected Dask client; payloads: from :func:`payload_of`; task: the function run
+    per payload (default: master.sweep.worker.run_case); on_row: called with each row as it
+    comes back; progress: the :class:`Progress` to advance, or None."""
     from distributed import as_completed
 
     task = task or run_case

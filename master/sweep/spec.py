@@ -23,7 +23,8 @@ MAX_CASES = 100_000
 
 
 class SweepError(Exception):
-    """The sweep file, the table or the options are invalid; one line per problem."""
+    """The sweep file, the table or the options are invalid; ``problems``: one line per
+    problem."""
 
     def __init__(self, problems: List[str]):
         super().__init__("\n".join(problems))
@@ -32,6 +33,11 @@ class SweepError(Exception):
 
 @dataclass
 class Sweep:
+    """A validated sweep (docs/sweep.md): its file ``path`` (None when built from a dict alone),
+    the base scenario's file ``scenario_path``, the ``samples`` random draws per grid point
+    from ``seed``, the ``settling`` metric the summary and the plot use (a TrackingMetrics
+    field) and the ``description``."""
+
     path: Optional[Path]
     scenario_path: Path
     base: dict                      # base scenario, FMU paths absolute, experiment merged
@@ -101,7 +107,7 @@ def _expand(sw: Sweep) -> List[Dict[str, object]]:
 
 
 def load_sweep(path: str | Path) -> Sweep:
-    """Read and validate a sweep file; raises SweepError (one line per problem)."""
+    """Read and validate the sweep file at ``path``; raises SweepError (one line per problem)."""
     path = Path(path)
     try:
         data = scenario_mod.read_json(path, "sweep")
@@ -121,6 +127,9 @@ def _is_number(x) -> bool:
 
 
 def sweep_from_dict(data: object, base: Path = Path("."), path: Optional[Path] = None) -> Sweep:
+    """Validate a sweep (``data``: the JSON value of a sweep file) and resolve it; ``base``: the
+    folder its scenario file is relative to; ``path``: the sweep file, if any.  Raises
+    SweepError (one line per problem)."""
     if not isinstance(data, dict):
         raise SweepError([f"sweep: expected a JSON object, got {type(data).__name__}"])
     problems: List[str] = []

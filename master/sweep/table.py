@@ -21,6 +21,8 @@ PARAM_COLUMN = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\.")  # metric columns are "c
 
 
 def columns(sweep: Sweep) -> List[str]:
+    """The table's columns for the ``sweep``: the base columns, the parameter keys, then
+    "channel:column" per controller channel."""
     return list(BASE_COLUMNS) + sweep.keys + [f"{ch}:{c}" for ch in sweep.channels
                                               for c in CHANNEL_COLUMNS]
 
@@ -52,7 +54,8 @@ def _parse(column: str, text: str, keys):
 
 
 def write_table(sweep: Sweep, rows: List[dict], path: Path) -> None:
-    """The table (one row per case, sorted by case), written atomically (master.outputs)."""
+    """The table of the ``sweep``'s ``rows`` (one per case, sorted by case) at ``path``,
+    written atomically (master.outputs)."""
     cols, keys = columns(sweep), set(sweep.keys)
 
     def write(f):
@@ -64,8 +67,9 @@ def write_table(sweep: Sweep, rows: List[dict], path: Path) -> None:
 
 
 def read_table(path: str | Path, keys: Optional[Iterable[str]] = None) -> List[dict]:
-    """Rows of a sweep table; parameter columns (keys, default: every "component.parameter"
-    column) are JSON values, metrics ("channel:metric") floats, bools or None."""
+    """Rows of the sweep table at ``path``; parameter columns (keys, default: every
+    "component.parameter" column) are JSON values, metrics ("channel:metric") floats, bools or
+    None."""
     path = Path(path)
     with open(path, newline="") as f:
         reader = csv.reader(f)
@@ -189,6 +193,10 @@ def _error_kind(message: str) -> str:
 
 
 def summarize(sweep: Sweep, rows: List[dict]) -> dict:
+    """The summary (summary.json) of the ``rows`` of the ``sweep``: the counts of cases (in
+    the table, missing, ok, failed, successful) and the success rate, per channel the
+    statistics of the settling time over the runs that ran to the end, the failures by kind
+    (their cases) and the run time."""
     import numpy as np
 
     n = len(sweep.cases())
@@ -232,6 +240,7 @@ SETTLING_TEXT = {"t_below_1e6": "|Delta1| < 1e-6 for good",
 
 
 def summary_markdown(s: dict) -> str:
+    """summary.md: the summary ``s`` (of :func:`summarize`) as Markdown."""
     def pct(k):
         return f"{100 * k / s['cases']:.1f} %" if s["cases"] else "-"
 
@@ -271,6 +280,9 @@ def summary_markdown(s: dict) -> str:
 
 
 def plot_settling(sweep: Sweep, rows: List[dict], s: dict, path: Path) -> Path:
+    """settling.png at ``path`` (returned): histograms of the settling times (the ``sweep``'s
+    settling metric) of the ``rows`` that ran to the end, per channel and T, T dashed; the
+    title's counts from the summary ``s``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -315,7 +327,8 @@ def plot_settling(sweep: Sweep, rows: List[dict], s: dict, path: Path) -> Path:
 
 
 def write_parquet(sweep: Sweep, rows: List[dict], path: Path) -> Optional[Path]:
-    """table.parquet when pyarrow is installed (None otherwise)."""
+    """table.parquet of the ``sweep``'s ``rows`` at ``path`` when pyarrow is installed (None
+    otherwise)."""
     try:
         import pyarrow as pa
         import pyarrow.parquet as pq
@@ -343,6 +356,9 @@ def write_parquet(sweep: Sweep, rows: List[dict], path: Path) -> Optional[Path]:
 
 
 def write_outputs(sweep: Sweep, rows: List[dict], out: Path) -> dict:
+    """table.csv, table.parquet (with pyarrow; else a stale one removed), summary.json,
+    summary.md and settling.png of the ``sweep``'s ``rows`` in the folder ``out``; returns the
+    summary, with the files written under "files"."""
     write_table(sweep, rows, out / "table.csv")
     parquet = write_parquet(sweep, rows, out / "table.parquet")
     if parquet is None:

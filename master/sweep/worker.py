@@ -48,16 +48,23 @@ def _in_dask_worker() -> bool:
 
 
 def worker_setup() -> None:
-    """Once per worker process: quiet the master's warnings (they reach the error messages),
-    move extraction into the sweep's scratch folder, and end the process with os._exit after
-    the atexit handlers registered later (the removal of the extracted FMUs), skipping the C++
-    static destructors of the FMU libraries that can abort a process at exit."""
+    """Before every task in a worker process.  In a worker of :func:`master.sweep.local_cluster`
+    with at most one worker per CPU: pin the thread that runs the task (and so the FMU
+    processes it starts) to the worker's own CPU (master.isolate.placement).  Once per
+    process: quiet the master's warnings (they reach the error messages), move extraction into
+    the sweep's scratch folder, and end the process with os._exit after the atexit handlers
+    registered later (the removal of the extracted FMUs), skipping the C++ static destructors
+    of the FMU libraries that can abort a process at exit."""
     if _WORKER_STATE["guard"]:
+        _pin_task_thread()
         return
     _WORKER_STATE["guard"] = True
     logging.getLogger("gptc.master").setLevel(logging.ERROR)
     if not _in_dask_worker():
         return  # called in-process (tests, debugging): leave the process alone
+    if hasattr(os, "sched_getaffinity"):
+        _WORKER_STATE["allowed"] = os.sched_getaffinity(0)
+    _pin_task_thread()
     scratch = os.environ.get("GPTC_SWEEP_TMP")
     if scratch and os.path.isdir(scratch):
         tempfile.tempdir = scratch  # the driver removes it, even after a worker was killed
@@ -70,6 +77,24 @@ def worker_setup() -> None:
             os._exit(0)
 
     atexit.register(_end)  # atexit is LIFO: runs after master.cosim's cleanup
+
+
+def _pin_task_thread() -> None:
+    """Pin the calling thread to this local-cluster worker's CPU (see :func:`worker_setup`);
+    nothing on a cluster of another kind, with more workers than CPUs, or where not allowed."""
+    allowed, n = _WORKER_STATE.get("allowed"), os.environ.get("GPTC_SWEEP_WORKERS", "")
+    if not allowed or not n.isdigit():
+        return
+    from distributed import get_worker
+
+    from master.isolate.placement import local_worker_cpus
+
+    cpus = local_worker_cpus(get_worker().name, int(n), allowed)
+    if cpus is not None:
+        try:
+            os.sched_setaffinity(0, cpus)  # Linux: the calling thread
+        except OSError:  # a cpuset that forbids it: leave the placement to the scheduler
+            pass
 
 
 def _one_line(text: str) -> str:

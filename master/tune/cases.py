@@ -44,6 +44,7 @@ class Case:
     mismatch: float
 
     def label(self) -> str:
+        """The case in words (the initial errors, the mismatch scale), for the report."""
         errs = ", ".join(f"{c} {e:+.3g}" for c, e in self.errors)
         return f"Delta1(0): {errs or 'as the scenario'}; mismatch x{self.mismatch:g}"
 

@@ -98,7 +98,8 @@ def _check_numbers(args) -> list:
 def main(argv=None) -> int:
     """``python master/tune.py SCENARIO --limits ...``; exit 0 gains found (scenario written),
     1 no feasible candidate (the diagnosis says which constraint and by how much), 2 invalid
-    input (one line per problem naming the option and the value)."""
+    input (one line per problem naming the option and the value).  argv: the arguments
+    (default: sys.argv[1:])."""
     p = cli.parser(__doc__)
     p.add_argument("scenario", type=Path, help="scenario JSON, .ssp or .ssd")
     p.add_argument("--limits", help="NAME=VALUE[,...]: delta=15deg, dz=15deg, delta_rate=300deg/s,"

@@ -33,18 +33,18 @@ class Setup:
     """Everything fixed during a tuning run."""
 
     data: dict                      # the scenario dict, FMU paths absolute
-    base: Path
-    path: Path
-    controllers: List[str]
-    observers: List[str]
+    base: Path                      # the folder of the scenario's FMU paths
+    path: Path                      # the scenario file
+    controllers: List[str]          # the controller components
+    observers: List[str]            # the observer components
     chans: list                     # master.guarantee.channels.Channel of each controller
-    plant: Optional[str]
-    limits: List[Limit]
-    cases: List[Case]
-    nominal: Dict[str, tuple]
-    space: Dict[str, space_mod.Dim]
-    tol: float = 1e-6
-    objective: str = "settling"
+    plant: Optional[str]            # the plant component with the actuators, if any
+    limits: List[Limit]             # the actuator limits (scenario and --limits)
+    cases: List[Case]               # the runs of every candidate
+    nominal: Dict[str, tuple]       # plant parameter -> (nominal, true), for the mismatch
+    space: Dict[str, space_mod.Dim]  # the search space
+    tol: float = 1e-6               # settling tolerance on |Delta1|, chain units
+    objective: str = "settling"     # the objective the choice minimises, or "effort"
     after: float = 0.5              # s simulated after T
     margin: float = 0.1             # keep max |Delta1|/rho <= 1 - margin
 
@@ -86,6 +86,10 @@ class RunsFailed(RuntimeError):
 
 @dataclass
 class Outcome:
+    """What a tuning run gives: the ``evaluations`` of the candidates, the number of ``runs``,
+    the wall time ``wall_s`` (s), the number of ``workers``, the ``rounds`` (batches of
+    candidates) and ``notes`` (remarks on the run)."""
+
     evaluations: List[Evaluation]
     runs: int
     wall_s: float

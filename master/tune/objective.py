@@ -30,16 +30,16 @@ from master.guarantee.limits import Limit
 class Evaluation:
     """One candidate: its parameters, worst-case numbers, objectives and constraints."""
 
-    number: int
-    params: Dict[str, float]
-    settle: float
-    effort: float
-    peak_deflection: Optional[float]
+    number: int                          # the optuna trial number
+    params: Dict[str, float]             # the candidate's parameter values
+    settle: float                        # objective: the worst settling time, s
+    effort: float                        # objective: the worst peak command (module docstring)
+    peak_deflection: Optional[float]     # the worst peak |deflection|, rad (None: no servos)
     constraints: Dict[str, float]
     worst: Dict[str, Optional[float]] = field(default_factory=dict)
-    failures: List[str] = field(default_factory=list)
-    runs: int = 0
-    run_time_s: float = 0.0
+    failures: List[str] = field(default_factory=list)  # the failed runs' errors
+    runs: int = 0                        # the runs aggregated
+    run_time_s: float = 0.0              # their run time in the workers, s
 
     @property
     def feasible(self) -> bool:

@@ -27,7 +27,7 @@ class SpaceError(ValueError):
 
 @dataclass(frozen=True)
 class Dim:
-    """One parameter: fixed (lo == hi) or a range, on a log scale or with a step."""
+    """One parameter (``name``): fixed (lo == hi) or a range, on a log scale or with a step."""
 
     name: str
     lo: float
@@ -40,6 +40,7 @@ class Dim:
         return self.lo == self.hi
 
     def describe(self) -> str:
+        """The dimension in words: "T = 3" or "T in [1, 5] (log)"."""
         if self.fixed:
             return f"{self.name} = {self.lo:g}"
         return f"{self.name} in [{self.lo:g}, {self.hi:g}]" + (" (log)" if self.log else "")
