@@ -21,17 +21,11 @@ from master import cli, progress  # noqa: E402
 
 
 def controller_exprs(n: int) -> list:
-    """u1, e_1..e_n and x_2d..x_nd of order n on symbols (as gptc.backstepping_codegen)."""
-    import sympy as sp
+    """u1, e_1..e_n and x_2d..x_nd of order n on symbols: the build's own expressions
+    (gptc.backstepping_codegen.expressions)."""
+    from gptc.backstepping_codegen import expressions
 
-    from gptc.backstepping import control_jets
-    from gptc.laws import pt_jet
-
-    x, r, rho = sp.symbols(f"x0:{n}"), sp.symbols(f"r0:{n + 1}"), sp.symbols(f"rho0:{n + 1}")
-    F, d_hat, a, b, c, alpha, eps = sp.symbols("F d_hat a b c alpha eps")
-    u, errors, virtual = control_jets(n, list(x), list(r), list(rho), F, d_hat,
-                                      lambda e: pt_jet(e, a, b, c, alpha, eps))
-    return [u] + list(errors) + list(virtual)
+    return expressions(n)[1]
 
 
 def main() -> None:

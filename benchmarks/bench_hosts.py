@@ -34,10 +34,12 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "interop"))
 
 
-#: how each host steps (the timing parameters are derived for it)
+from hosts import HOST_ALGORITHM  # noqa: E402
+
+#: how each host steps (the timing parameters are derived for it): the third-party hosts as
+#: interop/hosts.py has them (None: the scenario's Gauss-Seidel order), and our own runs
 ALGORITHM = {"bare": "gauss-seidel", "master": "gauss-seidel", "master-jacobi": "jacobi",
-             "libcosim": "jacobi", "container": "gauss-seidel", "fmpy-container": "jacobi",
-             "fmpy-ssp": "jacobi"}
+             **{host: a or "gauss-seidel" for host, a in HOST_ALGORITHM.items()}}
 
 
 def scenario_data(stop: float, algorithm: str) -> dict:

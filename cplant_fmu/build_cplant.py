@@ -14,11 +14,7 @@ the environment overrides the compiler (default ``gcc``, else ``cc``).
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import re
-import shutil
-import subprocess
 import sys
 import tempfile
 import zipfile
@@ -26,33 +22,19 @@ from pathlib import Path
 from typing import List, Optional
 
 HERE = Path(__file__).resolve().parent
+if str(HERE.parent / "fmu_front") not in sys.path:
+    sys.path.insert(0, str(HERE.parent / "fmu_front"))
+
+# the project's C build helpers (compiler and fmi2_headers are used by tests/faulty_fmus.py too)
+from build_front import (BuildError, compile_shared, compiler,  # noqa: E402,F401
+                         fmi2_headers, replace_atomically)
+
 ROOT = HERE.parent
 SOURCE = HERE / "cchainplant.c"
 MODEL_DESCRIPTION = HERE / "modelDescription.xml"
 MODEL_IDENTIFIER = "CChainPlant"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-ffp-contract=off", "-fvisibility=hidden",
           "-std=c99", "-Wall", "-Wextra"]
-
-
-class BuildError(RuntimeError):
-    """The FMU could not be built (no compiler, a compiler error, inconsistent sources)."""
-
-
-def fmi2_headers() -> Path:
-    """The folder holding fmi2Functions.h, fmi2FunctionTypes.h and fmi2TypesPlatform.h."""
-    import fmpy
-
-    folder = Path(fmpy.__file__).resolve().parent / "c-code"
-    if not (folder / "fmi2Functions.h").is_file():
-        raise BuildError(f"FMI 2.0 headers not found in {folder} (fmpy installation)")
-    return folder
-
-
-def compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-    if not cc:
-        raise BuildError("no C compiler found (install gcc or set CC)")
-    return cc
 
 
 def _check_guid() -> str:
@@ -70,16 +52,7 @@ def _check_guid() -> str:
 
 def compile_library(out: Path) -> Path:
     """Compile the shared library to ``out``; raises BuildError with the compiler's output."""
-    if platform.system() != "Linux" or sys.maxsize <= 2**32:
-        raise BuildError(f"only linux64 is supported, this is {platform.system()} "
-                         f"{platform.machine()}")
-    cmd = [compiler(), *CFLAGS, f"-I{fmi2_headers()}", str(SOURCE), "-o", str(out), "-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise BuildError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr}")
-    if proc.stderr.strip():  # warnings: the source is meant to compile cleanly
-        print(proc.stderr, file=sys.stderr)
-    return out
+    return compile_shared("the C chain plant", [*CFLAGS, str(SOURCE), "-lm"], out)
 
 
 def build(dest: Path) -> Path:
@@ -100,10 +73,7 @@ def build(dest: Path) -> Path:
                 info.compress_type = zipfile.ZIP_DEFLATED
                 info.external_attr = 0o755 << 16 if arcname.endswith(".so") else 0o644 << 16
                 z.writestr(info, path.read_bytes())
-        # atomic replacement: a process that has the old FMU extracted is not disturbed
-        tmp_dest = fmu.with_suffix(".fmu.part")
-        shutil.copyfile(partial, tmp_dest)
-        os.replace(tmp_dest, fmu)
+        replace_atomically(partial, fmu)
     return fmu
 
 

@@ -44,8 +44,8 @@ CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-Bsymbolic", "-
 
 
 class BuildError(RuntimeError):
-    """The front library could not be built or attached (no compiler, a compiler error, an FMU
-    whose pythonfmu library exports other functions)."""
+    """A C library or FMU could not be built or attached (no compiler, a compiler error, an FMU
+    whose pythonfmu library exports other functions); also cplant_fmu/build_cplant.py's."""
 
 
 def sources() -> List[Path]:
@@ -54,6 +54,7 @@ def sources() -> List[Path]:
 
 
 def compiler() -> str:
+    """The system C compiler: ``CC`` from the environment, else gcc, else cc."""
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     if not cc:
         raise BuildError("no C compiler found (install gcc or set CC)")
@@ -61,6 +62,8 @@ def compiler() -> str:
 
 
 def fmi2_headers() -> Path:
+    """The folder holding fmi2Functions.h, fmi2FunctionTypes.h and fmi2TypesPlatform.h (the
+    FMI 2.0 headers fmpy ships)."""
     import fmpy
 
     folder = Path(fmpy.__file__).resolve().parent / "c-code"
@@ -69,19 +72,35 @@ def fmi2_headers() -> Path:
     return folder
 
 
-def compile_library(out: Path) -> Path:
-    """Compile fmu_front.c into the shared library ``out``."""
+def compile_shared(what: str, args: List[str], out: Path) -> Path:
+    """Compile the shared library ``out`` (linux64 only) with the compiler, the FMI 2.0 headers
+    and the flags and sources ``args``; BuildError with the compiler's output if it fails (its
+    warnings go to stderr: the sources are meant to compile cleanly).  what: the library's name
+    in the messages."""
     if platform.system() != "Linux" or sys.maxsize <= 2**32:
-        raise BuildError(f"the front library is built for linux64 only, this is "
-                         f"{platform.system()} {platform.machine()}")
-    cmd = [compiler(), *CFLAGS, f"-DFRONT_INNER_LIBRARY=\"{INNER}\"", f"-I{fmi2_headers()}",
-           str(SOURCE), "-o", str(out), "-ldl"]
+        raise BuildError(f"{what} is built for linux64 only, this is {platform.system()} "
+                         f"{platform.machine()}")
+    cmd = [compiler(), f"-I{fmi2_headers()}", *args, "-o", str(out)]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise BuildError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr}")
-    if proc.stderr.strip():  # warnings: the source is meant to compile cleanly
+    if proc.stderr.strip():
         print(proc.stderr, file=sys.stderr)
     return out
+
+
+def replace_atomically(partial: Path, dest: Path) -> None:
+    """Put the file ``partial`` at ``dest`` by a rename of a sibling copy: a process reading
+    the old ``dest`` (e.g. an extracted FMU's archive) is not disturbed."""
+    part = dest.with_suffix(dest.suffix + ".part")
+    shutil.copyfile(partial, part)
+    os.replace(part, dest)
+
+
+def compile_library(out: Path) -> Path:
+    """Compile fmu_front.c into the shared library ``out``."""
+    return compile_shared("the front library", [*CFLAGS, f"-DFRONT_INNER_LIBRARY=\"{INNER}\"",
+                                                str(SOURCE), "-ldl"], out)
 
 
 def exported_fmi2(library: Path) -> Set[str]:
@@ -150,8 +169,8 @@ def wrap(fmu: Path, front: Path, record: Optional[Dict[str, str]] = None) -> Pat
                 raise BuildError(f"{fmu} has no {binary}")
             original = Path(tmp) / INNER
             original.write_bytes(src.read(binary))
-            missing = exported_fmi2(original) - exported_fmi2(front)
-            extra = exported_fmi2(front) - exported_fmi2(original)
+            theirs, ours = exported_fmi2(original), exported_fmi2(front)
+            missing, extra = theirs - ours, ours - theirs
             if missing or extra:
                 raise BuildError(f"the front library and pythonfmu's {binary} differ in the fmi2 "
                                  f"functions they export: missing {sorted(missing)}, "
@@ -166,9 +185,7 @@ def wrap(fmu: Path, front: Path, record: Optional[Dict[str, str]] = None) -> Pat
                     else:
                         dst.writestr(item, data)
                 dst.writestr(_member(RECORD, None, 0o644), record_text(record))
-        part = fmu.with_suffix(".fmu.part")
-        shutil.copyfile(partial, part)
-        os.replace(part, fmu)
+        replace_atomically(partial, fmu)
     return fmu
 
 

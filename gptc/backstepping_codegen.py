@@ -34,12 +34,13 @@ def source_digest() -> str:
     return h.hexdigest()
 
 
-def _function(n: int) -> str:
+def expressions(n: int):
+    """The controller of order n traced on symbols: ((x, r, rho), [u1, e1..en, x2d..xnd]), the
+    states x0.., reference derivatives r0.. and envelope jet rho0.. besides the scalars F,
+    d_hat, a, b, c, alpha, eps (the generated function's arguments)."""
     import sympy as sp
-    from sympy.printing.pycode import PythonCodePrinter
 
     from .backstepping import control_jets
-    from .cse import cse
     from .laws import pt_jet
 
     x = sp.symbols(f"x0:{n}")
@@ -48,7 +49,15 @@ def _function(n: int) -> str:
     F, d_hat, a, b, c, alpha, eps = sp.symbols("F d_hat a b c alpha eps")
     u, errors, virtual = control_jets(n, list(x), list(r), list(rho), F, d_hat,
                                       lambda e: pt_jet(e, a, b, c, alpha, eps))
-    outputs = [u] + list(errors) + list(virtual)
+    return (x, r, rho), [u] + list(errors) + list(virtual)
+
+
+def _function(n: int) -> str:
+    from sympy.printing.pycode import PythonCodePrinter
+
+    from .cse import cse
+
+    (x, r, rho), outputs = expressions(n)
     subs, reduced = cse(outputs, "w")  # = sp.cse(..., optimizations="basic"), faster
     printer = PythonCodePrinter({"fully_qualified_modules": True})
     lines = [f"def control_n{n}(x, r, rho, F, d_hat, a, b, c, alpha, eps):",

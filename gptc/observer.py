@@ -36,6 +36,12 @@ from .laws import PTLaw
 OBSERVER_LAW_NAMES = ("alpha1", "T1", "p1", "q1", "mu1")
 
 
+def observer_law(alpha1: float, T1: float, p1: float, q1: float, mu1: float) -> PTLaw:
+    """u_pt1 of eq. 11 (one error, N = 1) for the observer's parameters alpha1, T1, p1, q1,
+    mu1, its errors naming them so."""
+    return PTLaw(alpha1, T1, p1, q1, mu1, N=1, names=OBSERVER_LAW_NAMES)
+
+
 class PTObserver:
     """Sampled-data observer state; call :meth:`update` once per sample.
 

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from dataclasses import replace
 from typing import List, Sequence, Tuple
 
 
@@ -95,6 +96,28 @@ class DelayCompensator:
         """The control u just computed (it acts after those in flight)."""
         if self.m:
             self.in_flight = self.in_flight[1:] + [float(u)]
+
+    def control(self, law, t: float, x: Sequence[float], ref: Sequence[float], F: float,
+                d_hat: float, h: float):
+        """The control of ``law`` (a chain controller: ``control(t, x, ref, F, d_hat)`` and
+        ``envelope``, e.g. :class:`gptc.backstepping.GPTController`) from the sample x, ref at
+        t, evaluated at t + m h on the prediction (:meth:`predict`; F, d_hat, h as there) and
+        pushed in flight.  Returns the law's result with delta1 and rho of the sample
+        (x1 - x1d and rho(t), what the block reports; for m = 0 the law's own)."""
+        x_acts, ref_acts = self.predict(x, ref, F, d_hat, h)
+        result = law.control(t + self.m * h, x_acts, ref_acts, F, d_hat)
+        self.push(result.u)
+        if self.m:
+            result = replace(result, delta1=x[0] - ref[0], rho=law.envelope(t))
+        return result
+
+    def state(self) -> List[float]:
+        """The controls in flight, oldest first (for the FMU state)."""
+        return list(self.in_flight)
+
+    def restore(self, values: Sequence[float]) -> None:
+        """Set the controls in flight to ``values`` (what :meth:`state` returned)."""
+        self.in_flight = list(values)
 
 
 class InputDelay:

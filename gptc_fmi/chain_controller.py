@@ -71,33 +71,27 @@ class ChainControllerSlave(GptcSlave):
             raise ValueError("parameter b must be non-zero")
         if not self.unit_scale > 0.0:
             raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
-        self.envelope = PerformanceFunction(self.rho0, self.rhoT, self.T)
-        self.model = self.build(self.envelope)
+        self.model = self.build(PerformanceFunction(self.rho0, self.rhoT, self.T))
         self.compensator = DelayCompensator(self.delay_steps, initial=self.u)
+        self.states = [f"x{i}" for i in range(1, self.n + 1)]
+        self.refs = ["x1d"] + [f"x1d_d{k}" for k in range(1, self.n + 1)]
 
     def internal_state(self):
-        return {"in_flight": list(self.compensator.in_flight)}
+        return {"in_flight": self.compensator.state()}
 
     def restore_internal(self, state):
-        self.compensator.in_flight = list(state["in_flight"])
+        self.compensator.restore(state["in_flight"])
 
     def step(self, current_time, step_size):
         """The law at ``current_time`` (s): the inputs in chain units (times unit_scale), the
         state predicted over delay_steps steps of ``step_size`` (s), then u, u_cmd, delta1,
         rho and e1 (delta1 and rho of the sample)."""
-        n = self.n
-        xs = [f"x{i}" for i in range(1, n + 1)]
-        refs = ["x1d"] + [f"x1d_d{k}" for k in range(1, n + 1)]
-        self.finite_inputs(*xs, *refs, "F", "d_hat")
+        self.finite_inputs(*self.states, *self.refs, "F", "d_hat")
         k = self.unit_scale
-        x, ref = [k * getattr(self, v) for v in xs], [k * getattr(self, v) for v in refs]
-        m = self.compensator.m
-        x_acts, ref_acts = self.compensator.predict(x, ref, self.F, self.d_hat, step_size)
-        result = self.model.control(current_time + m * step_size, x_acts, ref_acts, self.F,
-                                    self.d_hat)
-        self.compensator.push(result.u)
+        x = [k * getattr(self, v) for v in self.states]
+        ref = [k * getattr(self, v) for v in self.refs]
+        result = self.compensator.control(self.model, current_time, x, ref, self.F,
+                                          self.d_hat, step_size)
         self.u = result.u
         self.u_cmd = result.u / (self.b * k)
         self.delta1, self.rho, self.e1 = result.delta1, result.rho, result.errors[0]
-        if m:  # report the sample, not the prediction
-            self.delta1, self.rho = x[0] - ref[0], self.envelope(current_time)

@@ -63,7 +63,7 @@ _UNITS: Dict[str, Dict[str, int]] = {
 
 
 BUILD_INFO = "gptc_build_info.json"  # in the FMU's resources (written by master/build.py)
-_DIGESTS: Dict[str, Dict[str, str]] = {}  # folder -> {module: digest} computed from files
+_DIGESTS: Dict[str, str] = {}  # module file or folder -> its digest, computed from the files
 
 
 def module_digest(path: Path) -> str:
@@ -109,17 +109,17 @@ def module_clash(resources: Optional[str], instance_name: str = "") -> Optional[
         origin = _origin(loaded) if loaded is not None else None
         if origin is None or origin.parent == own:
             continue  # not loaded yet, or from this very FMU
-        other = _build_info(origin.parent).get("modules_sha256") or {}
-        theirs = other.get(name)
+        other = _build_info(origin.parent)
+        theirs = (other.get("modules_sha256") or {}).get(name)
         if theirs is None:  # loaded from a folder that is not an FMU's: digest the files
-            theirs = _DIGESTS.setdefault(str(origin), {}).get(name)
+            theirs = _DIGESTS.get(str(origin))
             if theirs is None:
                 try:
-                    theirs = _DIGESTS[str(origin)][name] = module_digest(origin)
+                    theirs = _DIGESTS[str(origin)] = module_digest(origin)
                 except OSError:
                     continue
         if theirs != digest:
-            first = _build_info(origin.parent).get("block") or "another FMU"
+            first = other.get("block") or "another FMU"
             return (f"module clash: instance {instance_name!r} of {info.get('block', 'this FMU')} "
                     f"({own}) brings Python module {name!r} in another version than the one "
                     f"this process imported first, from {first} ({origin.parent}): pythonfmu "
@@ -180,6 +180,7 @@ class GptcSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._failure: Optional[str] = None
         self._in_init = False  # between fmi2EnterInitializationMode and ...Exit...
+        self.t0 = 0.0     # the start time (fmi2SetupExperiment)
         self._time = 0.0  # the current communication point (for messages)
         try:
             self._clash = module_clash(self.resources, self.instance_name)
@@ -198,7 +199,7 @@ class GptcSlave(Fmi2Slave):
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         """fmi2SetupExperiment (pythonfmu's Fmi2Slave.setup_experiment): the start time."""
-        self._time = float(start_time)
+        self.t0 = self._time = float(start_time)
 
     def enter_initialization_mode(self):
         """fmi2EnterInitializationMode (pythonfmu's Fmi2Slave.enter_initialization_mode)."""

@@ -39,10 +39,9 @@ import os
 import shutil
 import subprocess
 import sys
-import sysconfig
 import tempfile
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import List, Optional
 
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
@@ -60,37 +59,6 @@ HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi", "fmp
 HOST_ALGORITHM = {"libcosim": "jacobi", "ecos": "jacobi", "ecos-proxy": "jacobi",
                   "container": None, "container-jacobi": "jacobi", "fmpy-container": "jacobi",
                   "fmpy-ssp": "jacobi"}
-
-
-# -- the environment a non-Python host process needs -------------------------------------------
-
-def libpython() -> Path:
-    """The shared libpython of this interpreter: the one the FMUs built by it record
-    (``resources/libpython.txt``) and load themselves in a host process that is not Python
-    (their front library, fmu_front/fmu_front.c; no LD_PRELOAD needed)."""
-    names = [sysconfig.get_config_var(v) for v in ("INSTSONAME", "LDLIBRARY")]
-    dirs = [sysconfig.get_config_var(v) for v in ("LIBDIR", "LIBPL")]
-    dirs += [str(Path(sys.base_prefix) / "lib")]
-    for d in filter(None, dirs):
-        for n in filter(None, names):
-            p = Path(d) / n
-            if p.is_file() and ".so" in p.name:
-                return p
-    raise FileNotFoundError(f"no shared libpython for {sys.version.split()[0]} found "
-                            f"(looked for {names} in {dirs}); install the libpython3.X package "
-                            f"or use a Python built with --enable-shared")
-
-
-def host_env(base: Optional[Dict[str, str]] = None, pythonpath: List[str] = ()) -> Dict[str, str]:
-    """Environment for a non-Python host process that loads pythonfmu FMUs: extra folders in
-    PYTHONPATH, only needed when an FMU script imports packages that it does not bundle in its
-    resources (this project's FMUs bundle all they import).  No libpython preload: the FMUs'
-    front library loads the libpython they were built with."""
-    env = dict(os.environ if base is None else base)
-    if pythonpath:
-        env["PYTHONPATH"] = os.pathsep.join([*map(str, pythonpath),
-                                             *filter(None, [env.get("PYTHONPATH")])])
-    return env
 
 
 # -- scenario helpers ---------------------------------------------------------------------------

@@ -93,21 +93,14 @@ def build(block: Block, dest: Path, front: Optional[Path] = None) -> Path:
     library (from build_front.compile_library; compiled here when not given)."""
     from pythonfmu import FmuBuilder
 
+    from gptc_fmi.slave import module_digest  # the digest the FMU checks at load time
+
+    modules = [(p, ROOT / p) for p in PACKAGES] + [(Path(block.script).stem, ROOT / block.script)]
     with tempfile.TemporaryDirectory(prefix="gptc_build_") as tmp:
         info = Path(tmp) / Path(BUILD_INFO).name
         info.write_text(json.dumps({"block": block.name, "sources_sha256": source_digest(block),
-                                    # per bundled module, as gptc_fmi.slave.module_digest
-                                    "modules_sha256": {
-                                        name: hashlib.sha256(b"".join(
-                                            f.relative_to(path).as_posix().encode() + b"\0"
-                                            + f.read_bytes() + b"\0"
-                                            for f in sorted(path.rglob("*.py"))
-                                            if "__pycache__" not in f.parts)).hexdigest()
-                                        if path.is_dir() else
-                                        hashlib.sha256(path.read_bytes()).hexdigest()
-                                        for name, path in [(p, ROOT / p) for p in PACKAGES]
-                                        + [(Path(block.script).stem, ROOT / block.script)]}},
-                                   indent=1))
+                                    "modules_sha256": {name: module_digest(path)
+                                                       for name, path in modules}}, indent=1))
         fmu = FmuBuilder.build_FMU(ROOT / block.script, dest=Path(tmp) / f"{block.name}.fmu",
                                    project_files=[ROOT / p for p in PACKAGES] + [info],
                                    canGetAndSetFMUstate=True, canSerializeFMUstate=True)

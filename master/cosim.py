@@ -118,32 +118,25 @@ def _simulate(sc: Scenario, isolated: set, shared, progress, fmi_logging, step_t
               stop: Stop) -> Result:
     from .isolate.placement import one_cpu
 
-    # isolated components: the master and its workers on one CPU (master.isolate.placement)
-    with one_cpu(bool(isolated)) as cpus:
-        return _simulate_placed(sc, isolated, shared, progress, fmi_logging, step_timeout,
-                                stop, cpus)
-
-
-def _simulate_placed(sc: Scenario, isolated: set, shared, progress, fmi_logging, step_timeout,
-                     stop: Stop, cpus) -> Result:
     instances: Dict[str, object] = {}
     ok = False
-    try:
-        for name, comp in sc.components.items():
-            instances[name] = _make_instance(comp, name in isolated, fmi_logging,
-                                             step_timeout, stop, cpus)
-        fmu_modules.remember(shared)
-        for name in isolated:
-            try:
-                instances[name].wait_loaded()
-            except StopRequested as exc:
-                stop.acknowledge() or stop.park()
-                raise _interrupted(exc, sc.start, None) from None
-        result = _run(sc, instances, progress, stop)
-        ok = True
-        return result
-    finally:
-        _close_all(instances.values(), ok)
+    # isolated components: the master and its workers on one CPU (master.isolate.placement)
+    with one_cpu(bool(isolated)) as cpus:
+        try:
+            for name, comp in sc.components.items():
+                instances[name] = _make_instance(comp, name in isolated, fmi_logging,
+                                                 step_timeout, stop, cpus)
+            fmu_modules.remember(shared)
+            for name in isolated:
+                try:
+                    instances[name].wait_loaded()
+                except StopRequested as exc:
+                    raise _interrupted(stop, exc.signum, sc.start, None, exc.doing) from None
+            result = _run(sc, instances, progress, stop)
+            ok = True
+            return result
+        finally:
+            _close_all(instances.values(), ok)
 
 
 def _make_instance(comp, isolated: bool, fmi_logging: bool, step_timeout, stop, cpus=None):
@@ -177,10 +170,14 @@ def _close_all(instances: Iterable, ok: bool) -> None:
             log.warning("component %r: cleanup failed: %s", inst.name, exc)
 
 
-def _interrupted(exc: StopRequested, t: float, partial) -> Interrupted:
-    doing = f" ({exc.doing}: its worker process was stopped)" if exc.doing else ""
-    error = Interrupted(f"interrupted by {signal_name(exc.signum)} at t = {t:.6g}{doing}",
-                        exc.signum)
+def _interrupted(stop: Stop, signum: int, t: float, partial, doing: Optional[str] = None
+                 ) -> Interrupted:
+    """The Interrupted of a stop by ``signum`` at ``t`` with the rows ``partial`` (doing: the
+    call an isolated component was stopped in); the stop request is acknowledged (or parked,
+    master.signals)."""
+    stop.acknowledge() or stop.park()
+    doing = f" ({doing}: its worker process was stopped)" if doing else ""
+    error = Interrupted(f"interrupted by {signal_name(signum)} at t = {t:.6g}{doing}", signum)
     error.partial = partial
     return error
 
@@ -200,6 +197,7 @@ def _run(sc: Scenario, instances: Dict[str, object], progress, stop: Stop) -> Re
         inputs[c2].append(v2)
         sources[c2].append(slot[(c1, v1)])
     out_slots = {n: [slot[(n, v)] for v in fetch[n]] for n in instances}
+    plan = [(inst, sources[inst.name], out_slots[inst.name]) for inst in order]  # the step loop's
     values = [0.0] * len(slot)
     rec = [slot[key] for key in sc.record]
 
@@ -230,11 +228,10 @@ def _run(sc: Scenario, instances: Dict[str, object], progress, stop: Stop) -> Re
             f"{exc.function} of the start values"
         raise inst.failure(function, exc.status) from None
     except StopRequested as exc:
-        stop.acknowledge() or stop.park()
-        raise _interrupted(exc, sc.start, None) from None
+        raise _interrupted(stop, exc.signum, sc.start, None, exc.doing) from None
 
     data = np.empty((sc.n_steps + 1, 1 + len(rec)))
-    data[:, 0] = np.nan  # a row is complete once its time is set (rows_so_far)
+    data[:, 0] = np.nan  # a row is complete once its time is set (_complete_rows)
     data[0, 1:] = [values[i] for i in rec]
     data[0, 0] = sc.start
     names = ["time"] + [f"{c}.{v}" for c, v in sc.record]
@@ -246,14 +243,13 @@ def _run(sc: Scenario, instances: Dict[str, object], progress, stop: Stop) -> Re
         t = sc.start + k * h
         try:
             if jacobi:
-                for inst in order:
-                    inst.begin_step(t, h, [values[i] for i in sources[inst.name]])
-                for inst in order:
-                    _publish(inst, values, out_slots[inst.name], t + h, inst.end_step())
+                for inst, src, dst in plan:
+                    inst.begin_step(t, h, [values[i] for i in src])
+                for inst, src, dst in plan:
+                    _publish(inst, values, dst, t + h, inst.end_step())
             else:
-                for inst in order:
-                    out = inst.step(t, h, [values[i] for i in sources[inst.name]])
-                    _publish(inst, values, out_slots[inst.name], t + h, out)
+                for inst, src, dst in plan:
+                    _publish(inst, values, dst, t + h, inst.step(t, h, [values[i] for i in src]))
         except FMICallException as exc:
             error = inst.failure(exc.function, exc.status,
                                  [w for i in order for w in i.warnings])
@@ -263,16 +259,12 @@ def _run(sc: Scenario, instances: Dict[str, object], progress, stop: Stop) -> Re
             error.partial = Result(names, data[:k + 1].copy())
             raise error from None
         except StopRequested as exc:
-            stop.acknowledge() or stop.park()
-            raise _interrupted(exc, t, Result(names, data[:k + 1].copy())) from None
+            raise _interrupted(stop, exc.signum, t, Result(names, data[:k + 1].copy()),
+                               exc.doing) from None
         data[k + 1, 1:] = [values[i] for i in rec]
         data[k + 1, 0] = t + h
         if stop.signum:  # a signal only sets the flag (master.signals)
-            stop.acknowledge() or stop.park()
-            error = Interrupted(f"interrupted by {signal_name(stop.signum)} at t = "
-                                f"{t + h:.6g}", stop.signum)
-            error.partial = Result(names, data[:k + 2].copy())
-            raise error
+            raise _interrupted(stop, stop.signum, t + h, Result(names, data[:k + 2].copy()))
         if progress is not None and _time.monotonic() - last_report > 1.0:
             last_report = _time.monotonic()
             progress((k + 1) / sc.n_steps)

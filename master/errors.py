@@ -1,9 +1,20 @@
-"""The exceptions a co-simulation run ends with (raised by master.cosim, caught by the CLIs)."""
+"""The exceptions a co-simulation run ends with (raised by master.cosim, caught by the CLIs),
+and the common base of the input errors that list their problems."""
 
 from __future__ import annotations
 
 import signal
-from typing import Optional
+from typing import List, Optional
+
+
+class ProblemsError(Exception):
+    """Invalid input; ``problems``: one line per problem naming the field and the value (the
+    message joins them).  The base of the input errors of the sweep, guarantee and tuning
+    options (SweepError, LimitsError, CasesError, SpaceError)."""
+
+    def __init__(self, problems: List[str]):
+        super().__init__("\n".join(problems))
+        self.problems = problems
 
 
 class SimulationError(Exception):

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import ctypes
 import logging
-import math
 from collections import deque
 from typing import Dict, List, Optional, Sequence
 
@@ -308,8 +307,3 @@ def start_values_by_type(comp) -> Dict[str, tuple]:
         by_type["Integer" if v.type == "Enumeration" else v.type].append(
             (v.valueReference, value))
     return {kind: tuple(map(list, zip(*pairs))) for kind, pairs in by_type.items() if pairs}
-
-
-def not_finite(values) -> bool:
-    """True if any of the ``values`` is NaN or infinite."""
-    return not all(map(math.isfinite, values))

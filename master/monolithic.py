@@ -73,7 +73,7 @@ from gptc.disturbance import Disturbance
 from gptc.events import Kick, ServoLimits
 from gptc.laws import PTLaw
 from gptc.linearization import FeedbackLinearization
-from gptc.observer import OBSERVER_LAW_NAMES, PTObserver
+from gptc.observer import OBSERVER_LAW_NAMES, PTObserver, observer_law
 from gptc.performance import PerformanceFunction
 from gptc.timing import DelayCompensator, InputDelay
 
@@ -99,8 +99,7 @@ def _values(sc: "Scenario", name: str) -> Dict[str, object]:
 
 
 def _observer(v) -> PTObserver:
-    return PTObserver(PTLaw(v["alpha1"], v["T1"], v["p1"], v["q1"], v["mu1"], N=1,
-                            names=OBSERVER_LAW_NAMES), v["beta"],
+    return PTObserver(observer_law(*(v[k] for k in OBSERVER_LAW_NAMES)), v["beta"],
                       e_hat0=v["e_hat0"])
 
 
@@ -136,25 +135,21 @@ class _Controller:
     (gptc_fmi.chain_controller) wires them."""
 
     def __init__(self, v):
-        self.law, self.ref, self.k, self.b, self.F = _controller(v), _reference(v), \
-            v["unit_scale"], v["b"], v["F"]
+        self.law, self.k, self.b, self.F = _controller(v), v["unit_scale"], v["b"], v["F"]
+        self.ref = [self.k * r for r in _reference(v)]  # chain units, as the FMU scales them
         self.n, self.delay = v["n"], DelayCompensator(v["delay_steps"], initial=v["u"])
 
     def __call__(self, t, states, d_hat, h):
-        x, ref = [self.k * s for s in states[:self.n]], [self.k * r for r in self.ref]
-        m = self.delay.m
-        x_acts, ref_acts = self.delay.predict(x, ref, self.F, d_hat, h)
-        r = self.law.control(t + m * h, x_acts, ref_acts, self.F, d_hat)
-        self.delay.push(r.u)
-        delta1, rho = (x[0] - ref[0], self.law.envelope(t)) if m else (r.delta1, r.rho)
-        return {"u": r.u, "u_cmd": r.u / (self.b * self.k), "delta1": delta1, "rho": rho,
+        x = [self.k * s for s in states[:self.n]]
+        r = self.delay.control(self.law, t, x, self.ref, self.F, d_hat, h)
+        return {"u": r.u, "u_cmd": r.u / (self.b * self.k), "delta1": r.delta1, "rho": r.rho,
                 "e1": r.errors[0]}
 
     def state(self):
-        return list(self.delay.in_flight)
+        return self.delay.state()
 
     def restore(self, state):
-        self.delay.in_flight = list(state)
+        self.delay.restore(state)
 
 
 _OBSERVER_STATE = ("started", "xhat", "e", "e_tilde", "d_hat")
@@ -412,15 +407,16 @@ class AircraftLoop(_Loop):
     def step(self) -> None:
         """One macro-step from t_k to t_(k+1)."""
         out, h, t = self.out, self.h, self.t
-        before = dict(out)  # the outputs at t_k (what every block reads under Jacobi)
+        # what the blocks read: under Jacobi the outputs at t_k, else the latest (out itself)
+        before = dict(out) if self.jacobi else out
         for ch in CHANNELS:
             out.update({(f"obs_{ch}", key): v for key, v in self.observers[ch](
                 out[("plant", f"{ch}_d2")], out[(f"ctl_{ch}", "u")], h).items()})
-            d_hat = (before if self.jacobi else out)[(f"obs_{ch}", "d_hat")]
+            d_hat = before[(f"obs_{ch}", "d_hat")]
             states = [out[("plant", s)] for s in (ch, f"{ch}_d1", f"{ch}_d2")]
             out.update({(f"ctl_{ch}", key): v
                         for key, v in self.controllers[ch](t, states, d_hat, h).items()})
-        w = [(before if self.jacobi else out)[(f"ctl_{ch}", "u_cmd")] for ch in CHANNELS]
+        w = [before[(f"ctl_{ch}", "u_cmd")] for ch in CHANNELS]
         measured = [out[("plant", s)] for s in _STATE]
         dc, F = self.fl.delta_c(measured, w)
         command = [before[("fl", f"{s}_c")] for s in SERVOS] if self.jacobi else dc

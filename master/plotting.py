@@ -191,17 +191,24 @@ def chain_figure(result: Result, envelope: Optional[PerformanceFunction], title:
                 series = [err]
                 ylabel = f"|d - d_hat| [{units['d']}]"
             ax.set_ylabel(ylabel)
-        _fit_y(row[0], t, series, zoom, log=log)
-        if log:
-            _fit_y(row[1], t, series, float(t[-1]), log=True)
-        if key in ("d", "|d - d_hat|") and T1 is not None:
-            _mark_T(row, T1, label=True, name="T1")
-        else:
-            _mark_T(row, T, label=True)
-        _legend_outside(row[1])
+        _finish_row(row, t, series, zoom, log, T, T1 if key in ("d", "|d - d_hat|") else None)
     if title:
         fig.suptitle(textwrap.fill(title, 110), fontsize=10)
     return fig
+
+
+def _finish_row(row, t, series, zoom: float, log: bool, T: float, T1: Optional[float]) -> None:
+    """Fit a row's two panels to its ``series`` (the left one to the first ``zoom`` s, the
+    right one, on a ``log`` axis, to the whole run t), mark T (T1 instead for an observer row,
+    when given) and put the legend beside the right panel."""
+    _fit_y(row[0], t, series, zoom, log=log)
+    if log:
+        _fit_y(row[1], t, series, float(t[-1]), log=True)
+    if T1 is not None:
+        _mark_T(row, T1, label=True, name="T1")
+    else:
+        _mark_T(row, T, label=True)
+    _legend_outside(row[1])
 
 
 def plot_chain_loop(result: Result, path: str | Path, envelope: Optional[PerformanceFunction],
@@ -281,16 +288,9 @@ def aircraft_figure(result: Result, envelope: Optional[PerformanceFunction], com
                            "|error|": "|error| [deg]", "rate": "body rate [deg/s]",
                            "servo": "deflection [deg]",
                            "|d - d_hat|": "|d - d_hat| [deg/s^3]"}[key])
-        _fit_y(row[0], t, series, zoom, log=log)
-        if log:
-            _fit_y(row[1], t, series, float(t[-1]), log=True)
-            if key == "|d - d_hat|":  # the first steps (estimate not started) dominate
-                row[1].set_ylim(None, max(np.nanmax(s[t >= 0.5]) for s in series) * 3.0)
-        if key == "|d - d_hat|" and T1 is not None:
-            _mark_T(row, T1, label=True, name="T1")
-        else:
-            _mark_T(row, T, label=True)
-        _legend_outside(row[1])
+        _finish_row(row, t, series, zoom, log, T, T1 if key == "|d - d_hat|" else None)
+        if key == "|d - d_hat|":  # the first steps (estimate not started) dominate
+            row[1].set_ylim(None, max(np.nanmax(s[t >= 0.5]) for s in series) * 3.0)
     if title:
         fig.suptitle(textwrap.fill(title, 110), fontsize=10)
     return fig

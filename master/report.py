@@ -24,7 +24,8 @@ Sections (name, cheap or not, what it runs; times on an idle core here):
 "Cheap" means deterministic (no timings: the runs are bit-reproducible) and quick enough for the
 test suite.  All sections: about 70 s here.  --figures also redraws the README's images
 (docs/sec41_case_a.png, sec42_aircraft.png, compare_sec41_case_a.png, sensitivity_T.png) from
-fresh runs (~40 s more); --figures-only does only that.
+the runs the sections made (~6 s more, the comparison's plot; 27 s alone: --figures-only does
+only that).
 
 Adding a section: write a function that returns the Markdown (in its own module if it is long),
 register it below with ``@section(NAME, cheap=..., summary=...)``, put the two markers into the
@@ -34,6 +35,7 @@ README and run this command.
 from __future__ import annotations
 
 import datetime
+import functools
 import json
 import math
 import os
@@ -195,6 +197,24 @@ def _load(name: str, **experiment):
     return scenario.from_dict(data, base=SCENARIOS, path=SCENARIOS / f"{name}.json")
 
 
+@functools.lru_cache(maxsize=None)
+def _run(name: str):
+    """(scenario, co-simulation result) of the scenario file ``name`` as it is: run once per
+    process, for the sections and the figures alike (the runs are deterministic)."""
+    from master import cosim
+
+    sc = _load(name)
+    return sc, cosim.simulate(sc)
+
+
+@functools.lru_cache(maxsize=None)
+def _sensitivity_runs():
+    """master/sensitivity.py's 48 runs, once per process (the section and the figure)."""
+    from master import sensitivity as sens
+
+    return sens.sweep()
+
+
 def _start(sc, component: str, variable: str) -> float:
     return float(sc.components[component].start(variable))
 
@@ -243,10 +263,9 @@ def chain_figures(name: str) -> dict:
     difference to the monolithic reference loop.
 
     name: the scenario's file stem (sec41_case_a, sec41_case_b)."""
-    from master import cosim, monolithic
+    from master import monolithic
 
-    sc = _load(name)
-    r = cosim.simulate(sc)
+    sc, r = _run(name)
     mono = monolithic.run_chain_loop(sc)
     env = _envelope(sc, "controller")
     T, rhoT = env.T, _start(sc, "controller", "rhoT")
@@ -316,11 +335,10 @@ def aircraft_figures() -> dict:
     attitude, max |error|/rho(t), the residual after T, the observer error after T1 against
     the true lumped disturbance, the largest body rates, deflections and deflection commands,
     and the largest difference to the monolithic reference."""
-    from master import cosim, monolithic
+    from master import monolithic
     from master.plotting import lumped_disturbance
 
-    sc = _load("sec42_aircraft")
-    r = cosim.simulate(sc)
+    sc, r = _run("sec42_aircraft")
     mono = monolithic.run_aircraft_loop(sc)
     t = r.column("time")
     env = _envelope(sc, "ctl_alpha")
@@ -450,7 +468,7 @@ def sensitivity() -> str:
     """The table of the settling time against T (master/sensitivity.py)."""
     from master import sensitivity as sens
 
-    return sens.table(sens.sweep())
+    return sens.table(_sensitivity_runs())
 
 
 @section("global_domain", cheap=False,
@@ -482,17 +500,16 @@ def figures(docs: Path = ROOT / "docs") -> List[Path]:
     docs: the folder of the images (default: docs/ of the project)."""
     import shutil
 
-    from master import cosim, plotting
-    from master import sensitivity as sens
+    from master import plotting
 
     out = []
-    sc = _load("sec41_case_a")
-    out.append(plotting.plot_chain_loop(cosim.simulate(sc), docs / "sec41_case_a.png",
+    sc, r = _run("sec41_case_a")
+    out.append(plotting.plot_chain_loop(r, docs / "sec41_case_a.png",
                                         _envelope(sc, "controller"), title=sc.description,
                                         T1=_start(sc, "observer", "T1")))
-    sc = _load("sec42_aircraft")
+    sc, r = _run("sec42_aircraft")
     commands = {ch: _start(sc, f"ctl_{ch}", "x1d") for ch in ("alpha", "beta", "bank")}
-    out.append(plotting.plot_aircraft_loop(cosim.simulate(sc), docs / "sec42_aircraft.png",
+    out.append(plotting.plot_aircraft_loop(r, docs / "sec42_aircraft.png",
                                            _envelope(sc, "ctl_alpha"), commands,
                                            title=sc.description,
                                            T1=_start(sc, "obs_alpha", "T1")))
@@ -502,7 +519,7 @@ def figures(docs: Path = ROOT / "docs") -> List[Path]:
         compare.compare(SCENARIOS / "sec41_case_a.json", Path(tmp))
         shutil.copyfile(Path(tmp) / "overlay.png", docs / "compare_sec41_case_a.png")
     out.append(docs / "compare_sec41_case_a.png")
-    out.append(plotting.plot_sensitivity(sens.sweep(), docs / "sensitivity_T.png"))
+    out.append(plotting.plot_sensitivity(_sensitivity_runs(), docs / "sensitivity_T.png"))
     return out
 
 

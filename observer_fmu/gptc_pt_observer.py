@@ -10,8 +10,7 @@ blocks between the controller and the plant.  The master derives it from its ste
 
 from pythonfmu import DefaultExperiment
 
-from gptc.laws import PTLaw
-from gptc.observer import OBSERVER_LAW_NAMES, PTObserver as ObserverModel
+from gptc.observer import OBSERVER_LAW_NAMES, PTObserver as ObserverModel, observer_law
 from gptc.timing import InputDelay
 from gptc_fmi.slave import GptcSlave
 
@@ -44,8 +43,7 @@ class PTObserver(GptcSlave):
         self.model = None
 
     def initialize(self):
-        law = PTLaw(self.alpha1, self.T1, self.p1, self.q1, self.mu1, N=1,
-                    names=OBSERVER_LAW_NAMES)
+        law = observer_law(*(getattr(self, k) for k in OBSERVER_LAW_NAMES))
         if not self.unit_scale > 0.0:
             raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
         self.model = ObserverModel(law, self.beta, e_hat0=self.e_hat0)

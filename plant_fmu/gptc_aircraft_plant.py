@@ -23,6 +23,7 @@ from gptc_fmi.vehicle import declare_vehicle, vehicle_of
 ANGLES = ("alpha", "beta", "bank")
 RATES = ("wx", "wy", "wz")
 SERVOS = ("dx", "dy", "dz")
+COMMANDS = tuple(f"{s}_c" for s in SERVOS)  # the servo-command inputs
 _MOMENT_TERMS = (("const", "N.m"), ("sin_amp", "N.m"), ("sin_freq", "rad/s"),
                  ("sin_phase", "rad"), ("cos_amp", "N.m"), ("cos_freq", "rad/s"),
                  ("cos_phase", "rad"), ("pulse_amp", "N.m"), ("pulse_start", "s"),
@@ -69,11 +70,7 @@ class AircraftPlant(GptcSlave):
         for axis in "xyz":
             self.output(f"Md{axis}", 0.0, "N.m", f"external moment Md{axis}(t) (truth)")
         self.model = None
-        self.t0 = 0.0
         self.applied = [0.0, 0.0, 0.0]
-
-    def setup_experiment(self, start_time, stop_time, tolerance):
-        self.t0 = start_time
 
     def initialize(self):
         if not self.substeps >= 1:
@@ -88,11 +85,11 @@ class AircraftPlant(GptcSlave):
         self._publish(self.t0)
 
     def step(self, current_time, step_size):
-        self.finite_inputs(*(f"{n}_c" for n in SERVOS))
+        self.finite_inputs(*COMMANDS)
         if self.kick.due(current_time, step_size):
             self.x = self.kick.apply(self.x)
         self.applied, warnings = self.limits.apply(
-            [getattr(self, f"{s}_c") for s in SERVOS], self.x[6:], current_time)
+            [getattr(self, c) for c in COMMANDS], self.x[6:], current_time)
         for line in warnings:
             self.log(line, Fmi2Status.warning)
         self.x = self.model.step(current_time, step_size, self.x, self.applied, self.substeps)

@@ -64,7 +64,6 @@ class ChainPlant(GptcSlave):
                         f"chain state x{i} = d^{i - 1}x1/dt^{i - 1} (0 when i > n)")
         self.output("d", 0.0, "1/s3", "disturbance d(t) acting on x_n' (truth)")
         self.model = None
-        self.t0 = 0.0
 
     def initialize(self):
         if not 1 <= self.n <= N_MAX:
@@ -76,9 +75,6 @@ class ChainPlant(GptcSlave):
         self.kick = Kick(self.kick_time,
                          [getattr(self, f"kick_x{i}") for i in range(1, self.n + 1)])
         self._publish(self.t0)
-
-    def setup_experiment(self, start_time, stop_time, tolerance):
-        self.t0 = start_time
 
     def step(self, current_time, step_size):
         self.finite_inputs("u")

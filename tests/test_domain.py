@@ -174,14 +174,13 @@ def small_study(built_fmus, tmp_path_factory):
     out = tmp_path_factory.mktemp("domain")
     rows = study.run_study(out, workers=0, plants=("chain",), steps=(1e-3, grid.CONTINUOUS),
                            epsilons=(1e-3,), kinds=["kick x1"], sizes={"kick x1": (0.05, 0.095)})
-    return out, rows
+    return out, rows, study.write_report(rows, out)
 
 
 def test_small_study_writes_rows_table_json_and_heatmap(small_study):
-    out, rows = small_study
+    out, rows, paths = small_study
     assert [r["status"] for r in rows] == ["ok"] * len(rows)
     assert len([r for r in rows if r["task"] == "run"]) == 2 * 2 + 2  # two timings + continuous
-    paths = study.write_report(rows, out)
     data = json.loads(paths["json"].read_text())
     assert {(e["h"], e["timing"]) for e in data["entries"]} == \
         {(1e-3, "step"), (1e-3, "sample"), (0.0, "none")}
@@ -189,26 +188,25 @@ def test_small_study_writes_rows_table_json_and_heatmap(small_study):
         assert e["plant"] == "chain" and e["perturbation"] == "kick x1" and e["t0"] == grid.T0
     assert paths["heatmap"].stat().st_size > 10_000
     table = paths["table"].read_text()
-    assert "| kick x1 (" in table and table == report.readme_markdown(paths["json"]) + "\n"
+    assert "| kick x1 (" in table
     # the trade-off row of h = 1 ms, eps = 1e-3 counts the rows: two sizes, both timings
     ok = sum(r["outcome"] == "ok" for r in rows if r["task"] == "run" and r["h"] == 1e-3)
     assert "| 1e-3 | 0.001 |" in table and f" {ok}/4 | 0/0 |" in table
 
 
 def test_the_guarantee_report_reads_the_json(small_study):
-    """The boundaries file is in the form master.guarantee.domain reads (if that module is
-    there): a kick x1 of 0.05 at h = 1 ms, eps = 1e-3 is inside the measured domain."""
-    gd = pytest.importorskip("master.guarantee.domain")
-    out, rows = small_study
-    path = study.write_report(rows, out)["json"]
-    entries, note = gd.load(path)
+    """The boundaries file is in the form master.guarantee.domain reads: a kick x1 of 0.05 at
+    h = 1 ms, eps = 1e-3 is inside the measured domain."""
+    from master.guarantee import domain as gd
+
+    entries, note = gd.load(small_study[2]["json"])
     status, text, entry = gd.check(entries, note, "chain", gd.Perturbation("kick x1", 0.05, 5.0),
                                    1e-3, 1e-3)
     assert status == "met", text
 
 
 def test_report_only_from_saved_rows(small_study, tmp_path):
-    out, _ = small_study
+    out = small_study[0]
     proc = subprocess.run([sys.executable, str(ROOT / "master" / "global_study.py"), "--domain",
                            "--report-only", str(out / "rows.json"), "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=300)

@@ -341,7 +341,7 @@ def _write_package(path, members, truncate):
         path.write_bytes(data[:len(data) // 2])
 
 
-def _check_cli_result(code, captured, out, lines_ok=None):
+def _check_cli_result(code, captured, out):
     assert code in (0, 1, 2), (code, captured.err)
     assert "Traceback" not in captured.err + captured.out, captured.err
     lines = captured.err.splitlines()

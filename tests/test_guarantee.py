@@ -268,3 +268,26 @@ def test_run_py_guarantee_checks_the_report_files_before_the_run(built_fmus, tmp
     err = capsys.readouterr().err
     assert "--guarantee (md)" in err and "--guarantee (json)" in err, err
     assert path.read_bytes() == before and not (tmp_path / "a.csv").exists()
+
+
+@pytest.mark.parametrize("kind, column, first, value", [
+    # a body rate is a sample at t: the peak at t = 0 is beyond the limit, so not within
+    ("body_rate", [0.5, 0.1, 0.05, 0.0], 0.0, 0.5),
+    # a command is computed at t_k and held over [t_k, t_(k+1)]: row k + 1 at t_k; row 0 is
+    # its start value
+    ("deflection", [0.9, 0.1, 0.5, 0.0], 0.01, 0.5),
+    # a servo rate: the difference over the step ending at t_(k+1)
+    ("deflection_rate", [0.0, 0.0, 0.004, 0.004], 0.02, 0.4),
+])
+def test_limit_peaks_agree_with_a_direct_reading_of_each_kind(kind, column, first, value):
+    """limit_peaks against the samples read by hand (h = 10 ms, limit 0.3): the peak, when it
+    is first exceeded and by what, and ``within`` false exactly when the peak is beyond."""
+    from master.guarantee.analysis import limit_peaks
+    from master.guarantee.limits import Limit
+    from master.results import Result
+
+    t = np.array([0.0, 0.01, 0.02, 0.03])
+    result = Result(["time", "plant.q"], np.column_stack([t, column]))
+    (p,) = limit_peaks(result, [Limit("q", kind, ("plant.q",), 0.3, "--limits")], 0.01)
+    assert p["peak"] == pytest.approx(value) and p["within"] is False
+    assert p["first_exceeded"] == pytest.approx(first) and p["at_first"] == pytest.approx(value)

@@ -71,12 +71,10 @@ class Model:
             sig = [x[0]]
         else:
             sig = list(x[:3])
-        return [(c.k * s - c.k * c.ref[0]) / c.law.envelope(t) for c, s in zip(self.controllers,
-                                                                                  sig)]
+        return [(c.k * s - c.ref[0]) / c.law.envelope(t) for c, s in zip(self.controllers, sig)]
 
     def _law(self, c, t, states, d_hat):
-        x = [c.k * s for s in states[:c.n]]
-        ref = [c.k * r for r in c.ref]
+        x, ref = [c.k * s for s in states[:c.n]], c.ref  # (the reference is in chain units)
         if not abs(x[0] - ref[0]) < c.law.envelope(t):
             raise _Outside(t)
         return c.law.control(t, x, ref, c.F, d_hat).u
@@ -95,17 +93,10 @@ class Model:
         dc = solve3(B, [w - 6.0 * X[i][3] for i, w in enumerate(demand)])
         return [d[0] for d in ac.rhs(t, [[v] for v in x], dc)]
 
-    def kick(self, x, params: dict):
-        """The state ``x`` after the kick of the perturbation parameters ``params`` (kick_x<i>
-        of the chain, kick_<alpha..wz> of the aircraft; unchanged without one)."""
-        x = list(x)
-        if self.plant == "chain":
-            for i in range(len(x)):
-                x[i] += params.get(f"kick_x{i + 1}", 0.0)
-        else:
-            for i, name in enumerate(("alpha", "beta", "bank", "wx", "wy", "wz")):
-                x[i] += params.get(f"kick_{name}", 0.0)
-        return x
+    def kick(self, x):
+        """The state ``x`` after the kick of the loop's perturbation parameters (its
+        :class:`gptc.events.Kick`; unchanged without one)."""
+        return [a + b for a, b in zip(x, self.loop.kick.dx)]
 
 
 def _integrate(model: Model, t_span, x, thr: float, on_step: Callable):
@@ -174,7 +165,7 @@ def perturbed(plant: str, eps: float, kind: grid.Kind, size: float, saved: dict,
     thr = discrete.threshold(saved["residual"])
     end = t0 + grid.T + grid.WINDOW
     edges = sorted({t0, end} | ({t0 + grid.PULSE_WIDTH} if not kind.timed else set()))
-    x = model.kick(saved["state"], params)
+    x = model.kick(saved["state"])
     peak, crossings, failure = [0.0], [], None
 
     def on_step(t, ratio, delta):

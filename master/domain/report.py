@@ -20,8 +20,6 @@ from typing import Dict, Iterable, List, Optional, Tuple
 
 from . import grid
 
-#: README markers between which :func:`replace_between_markers` writes :func:`readme_markdown`
-#: (the convention of master/report.py, section "global_domain")
 #: the boundaries file the README's tables are rendered from
 DEFAULT_JSON = grid.ROOT / "docs" / "global_domain.json"
 SHORT = {"envelope": "env.", "late": "late", "failed": "fail"}

@@ -48,6 +48,7 @@ import numpy as np
 
 from gptc.backstepping import GPTController
 from gptc.laws import PTLaw, settling_time
+from gptc.observer import OBSERVER_LAW_NAMES, observer_law
 from gptc.performance import PerformanceFunction
 from master import cosim, scenario
 from master.metrics import stays_below
@@ -237,8 +238,8 @@ def _window(t, lo, hi):
     return (t >= lo) & (t < hi)
 
 
-def _actuator_rows(result, act: Actuators, limits: List[Limit], h: float,
-                   chans: Sequence[Channel]) -> List[ActuatorRow]:
+def _actuator_rows(result, act: Actuators, h: float, chans: Sequence[Channel]
+                   ) -> List[ActuatorRow]:
     rows: List[ActuatorRow] = []
     if result is None:
         return rows
@@ -279,8 +280,22 @@ def _actuator_rows(result, act: Actuators, limits: List[Limit], h: float,
     return rows
 
 
+def limit_series(kind: str, v: np.ndarray, t: np.ndarray, h: float):
+    """(|values|, times) of a limited column ``v`` of a limit of ``kind``, on the run's times
+    ``t`` and step h: a servo rate from the differences of the deflections (the step ending at
+    t_(k+1)); a command or control from the second row on, at the start t_k of the step it is
+    held over (the first row is its start value); anything else (body rates, deflections) at
+    every sample."""
+    if kind == "deflection_rate":
+        return np.abs(np.diff(v)) / h, t[1:]
+    if kind in ("deflection", "control"):
+        return np.abs(v[1:]), t[1:] - h
+    return np.abs(v), t
+
+
 def limit_peaks(result, limits: List[Limit], h: float) -> List[dict]:
-    """For each limit: the run's peak over its columns, when, and whether it stays within.
+    """For each limit: the run's peak over its columns, when, and whether it stays within
+    (else the first time beyond it and the value then).
 
     Parameters: result, the run; limits, the limits; h, the communication step."""
     out = []
@@ -288,32 +303,20 @@ def limit_peaks(result, limits: List[Limit], h: float) -> List[dict]:
         return out
     t = result.column("time")
     for lim in limits:
-        best, at = 0.0, None
+        best, at, first, at_first = 0.0, None, None, None
         for col in lim.variables:
             v = _column(result, col)
             if v is None or v.size < 2:
                 continue
-            if lim.kind == "deflection_rate":
-                vals, times = np.abs(np.diff(v)) / h, t[1:]
-            elif lim.kind in ("deflection", "control"):
-                vals, times = np.abs(v[1:]), t[1:] - h
-            else:
-                vals, times = np.abs(v), t
+            vals, times = limit_series(lim.kind, v, t, h)
             k = int(np.argmax(vals))
             if vals[k] > best:
                 best, at = float(vals[k]), float(times[k])
-        first = None
-        for col in lim.variables:  # first time beyond the limit
-            v = _column(result, col)
-            if v is None or v.size < 2:
-                continue
-            vals = np.abs(np.diff(v)) / h if lim.kind == "deflection_rate" else np.abs(v[1:])
-            times = t[1:] if lim.kind == "deflection_rate" else t[1:] - h
             over = np.nonzero(vals > lim.value * (1 + 1e-12))[0]
             if over.size and (first is None or times[over[0]] < first):
                 first, at_first = float(times[over[0]]), float(vals[over[0]])
         out.append({"limit": lim, "peak": best, "at": at, "within": first is None,
-                    "first_exceeded": first, "at_first": at_first if first is not None else None})
+                    "first_exceeded": first, "at_first": at_first})
     return out
 
 
@@ -352,7 +355,7 @@ def analyse(path: Path, limits_text: Optional[str] = None, tol: float = DEFAULT_
     rep = GuaranteeReport(str(path), sc.description, h, sc.stop, tol, failure, failure_time,
                           reached, asdict(pert) if pert else None, note, warnings=warnings,
                           result=result)
-    rep.actuators = _actuator_rows(result, act, limits, h, chans)
+    rep.actuators = _actuator_rows(result, act, h, chans)
     peaks = limit_peaks(result, limits, h)
     for row in rep.actuators:
         for p in peaks:
@@ -591,8 +594,7 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
 def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelReport:
     P = o.params
     h, tol = rep.h, rep.tol
-    law = PTLaw(P["alpha1"], P["T1"], P["p1"], P["q1"], P["mu1"],
-                names=("alpha1", "T1", "p1", "q1", "mu1"))
+    law = observer_law(*(P[k] for k in OBSERVER_LAW_NAMES))
     T1 = P["T1"]
     theory: Dict[str, Optional[float]] = {"T": T1, "2T/pi": 2 * T1 / math.pi, "lemma1": None}
     achieved: Dict[str, Optional[float]] = {}

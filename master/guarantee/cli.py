@@ -96,11 +96,7 @@ def main(argv=None) -> int:
         return 2
     try:
         rep = analyse(args.scenario, args.limits, args.tol, args.domain)
-    except scenario.ScenarioError as exc:
-        for line in exc.problems:
-            print(f"error: {args.scenario}: {line}", file=sys.stderr)
-        return 2
-    except LimitsError as exc:
+    except (scenario.ScenarioError, LimitsError) as exc:
         for line in exc.problems:
             print(f"error: {args.scenario}: {line}", file=sys.stderr)
         return 2

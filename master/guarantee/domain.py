@@ -51,7 +51,7 @@ def perturbation_of(plant_params: dict, plant_kind: str) -> Optional[Perturbatio
              if k.startswith("kick_") and k != "kick_time" and float(v) != 0.0]
     if kicks:
         kind = "kick " + "+".join(name for name, _ in kicks)
-        size = max(abs(v) for _, v in kicks) if len(kicks) > 1 else abs(kicks[0][1])
+        size = max(abs(v) for _, v in kicks)
         return Perturbation(kind, size, float(p.get("kick_time", 0.0)))
     if int(p.get("du_eq", 0) or 0) and float(p.get("du_pulse_amp", 0.0) or 0.0):
         return Perturbation(f"unmatched pulse in x{int(p['du_eq'])}'",

@@ -24,6 +24,8 @@ import re
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence
 
+from master.errors import ProblemsError
+
 from .channels import Actuators, Channel
 
 DEG = math.pi / 180.0
@@ -31,12 +33,8 @@ MAX_DEFLECTION = 90.0 * DEG
 MAX_RATE = 1e5 * DEG
 
 
-class LimitsError(ValueError):
+class LimitsError(ProblemsError, ValueError):
     """Invalid limits; ``problems`` has one line per problem naming the field and the value."""
-
-    def __init__(self, problems: List[str]):
-        super().__init__("\n".join(problems))
-        self.problems = problems
 
 
 @dataclass(frozen=True)
@@ -171,6 +169,22 @@ def scenario_limits(data: dict, act: Actuators) -> List[Limit]:
         out.append(Limit("delta_rate", "deflection_rate", tuple(f"{p}.{s}" for s in act.servos),
                          rmax, "scenario"))
     return out
+
+
+#: the plant parameter that enforces a limit of every servo (the inverse of scenario_limits)
+PLANT_PARAMETER = {"delta": "delta_max", "delta_rate": "delta_rate_max"}
+
+
+def enforce_in_plant(data: dict, plant: Optional[str], limits: Sequence[Limit]) -> dict:
+    """``data`` (a scenario dictionary, changed in place and returned) with the plant
+    enforcing the limits it can: delta_max for a deflection limit, delta_rate_max for a rate
+    limit.  plant: the plant's component name (None: nothing to do); limits: the limits."""
+    if plant:
+        p = data["components"][plant].setdefault("parameters", {})
+        for lim in limits:
+            if lim.name in PLANT_PARAMETER:
+                p[PLANT_PARAMETER[lim.name]] = lim.value
+    return data
 
 
 def merge(scenario_side: List[Limit], given: List[Limit]) -> List[Limit]:

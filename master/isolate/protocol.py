@@ -30,7 +30,6 @@ import os
 import struct
 
 HEADER = struct.Struct("<IB")
-STEP_HEAD = struct.Struct("<dd")
 STEPPED_HEAD = struct.Struct("<BB")
 MAX_FRAME = 64 * 2**20  # a longer frame is a broken or hostile worker
 

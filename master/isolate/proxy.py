@@ -75,8 +75,8 @@ class ProxyInstance(Instance):
         super().__init__(comp)
         self.timeout, self.stop = timeout, stop
         self.alive = False
-        self.busy: Optional[str] = None   # the call in flight
-        self.pending_step = False         # begin_step sent, end_step not yet read
+        self.busy: Optional[str] = None   # the call in flight ("fmi2DoStep": begin_step sent,
+                                          # end_step not yet read)
         self.closing = False
         self.interrupted = False
         self.buf = b""
@@ -333,7 +333,6 @@ class ProxyInstance(Instance):
         self.time = t
         self.mark = self.seq
         self.busy = "fmi2DoStep"
-        self.pending_step = True
         if self.timeout is not None:
             self.t_call = time.monotonic()
         try:
@@ -355,7 +354,6 @@ class ProxyInstance(Instance):
             if len(data) == self._stepped.size and data[4] == STEPPED:
                 _, _, status, call, *out = self._stepped.unpack(data)
                 self.busy = None
-                self.pending_step = False
                 if status > OK_STATUS:
                     raise FMICallException(function=_call_name(call), status=status)
                 return out
@@ -363,7 +361,7 @@ class ProxyInstance(Instance):
         kind, payload = self._receive()
         if kind != STEPPED:
             raise self._broken(f"a frame of kind {kind} instead of a step's answer")
-        self.busy, self.pending_step = None, False
+        self.busy = None
         status, call = STEPPED_HEAD.unpack_from(payload)
         if status > OK_STATUS:
             raise FMICallException(function=_call_name(call), status=status)
@@ -389,7 +387,7 @@ class ProxyInstance(Instance):
         try:
             if self.interrupted:
                 return  # stopped while in a call: killed below
-            if self.pending_step and self.busy == "fmi2DoStep":
+            if self.busy == "fmi2DoStep":
                 self.end_step()  # a Jacobi step of this component that another one cut short
             if self.busy is None:
                 if self.instantiated and not self.fatal:

@@ -36,7 +36,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2ValueReference)
 
 from master.isolate.protocol import (ANSWER, CALL, CALL_INDEX, HEADER, LOG, QUIT, STEP,
-                                     STEPPED, TRACE, frame, write_all)
+                                     STEPPED, TRACE, frame, json_frame, write_all)
 
 _SET, _STEP, _GET = CALL_INDEX["fmi2SetReal"], CALL_INDEX["fmi2DoStep"], \
     CALL_INDEX["fmi2GetReal"]
@@ -79,7 +79,7 @@ class Worker:
 
     def answer(self, **value) -> None:
         """The ANSWER frame to a CALL: the keywords ``value`` as a JSON object."""
-        self.send(frame(ANSWER, json.dumps(value, allow_nan=True).encode()))
+        self.send(json_frame(ANSWER, value))
 
     def read_frame(self):
         """(kind, payload), or None when the master closed the pipe.  A STEP frame that

@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Dict, List, Optional
 
 from master import scenario as scenario_mod
+from master.errors import ProblemsError
 
 METRIC_VARS = ("delta1", "rho", "u", "u_cmd")       # controller outputs the metrics read
 CHANNEL_PARAMS = ("T", "rhoT")                      # controller parameters the metrics need
@@ -22,13 +23,9 @@ TOP_KEYS = ("description", "scenario", "experiment", "parameters", "samples", "s
 MAX_CASES = 100_000
 
 
-class SweepError(Exception):
+class SweepError(ProblemsError):
     """The sweep file, the table or the options are invalid; ``problems``: one line per
     problem."""
-
-    def __init__(self, problems: List[str]):
-        super().__init__("\n".join(problems))
-        self.problems = problems
 
 
 @dataclass

@@ -25,15 +25,12 @@ import re
 from dataclasses import dataclass
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from master.errors import ProblemsError
 from master.guarantee.channels import Channel
 
 
-class CasesError(ValueError):
+class CasesError(ProblemsError, ValueError):
     """Invalid --initial-errors / --mismatch / --sample; ``problems`` name field and value."""
-
-    def __init__(self, problems: List[str]):
-        super().__init__("\n".join(problems))
-        self.problems = problems
 
 
 @dataclass(frozen=True)

@@ -151,9 +151,7 @@ def main(argv=None) -> int:
         return fail(problems)
     try:
         setup, data, base, own = build_setup(args)
-    except scenario.ScenarioError as exc:
-        return fail(exc.problems)
-    except (LimitsError, CasesError, space_mod.SpaceError) as exc:
+    except (scenario.ScenarioError, LimitsError, CasesError, space_mod.SpaceError) as exc:
         return fail(exc.problems)
     client = None
     if args.scheduler:

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Dict, List, Optional
 
-from master.guarantee.limits import Limit
+from master.guarantee.limits import Limit, enforce_in_plant
 
 from . import space as space_mod
 from .cases import Case, case_data, horizon
@@ -55,14 +55,7 @@ class Setup:
         Parameters: values, the candidate."""
         data = space_mod.apply(copy.deepcopy(self.data), self.controllers, self.observers,
                                values)
-        if self.plant:
-            p = data["components"][self.plant].setdefault("parameters", {})
-            for lim in self.limits:
-                if lim.name == "delta":
-                    p["delta_max"] = lim.value
-                elif lim.name == "delta_rate":
-                    p["delta_rate_max"] = lim.value
-        return data
+        return enforce_in_plant(data, self.plant, self.limits)
 
     def payloads(self, trial: int, values: Dict[str, float], first_case: int) -> List[dict]:
         """One payload per case of a candidate.  Parameters: trial, its number; values, the

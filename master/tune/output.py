@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
-from master.guarantee.limits import DEG, Limit
+from master.guarantee.limits import DEG, Limit, enforce_in_plant
 
 from . import space as space_mod
 from .objective import Evaluation, pareto
@@ -251,13 +251,7 @@ def write_scenario(data: dict, base: Path, values: Dict[str, float], controllers
         fmu = Path(comp["fmu"])
         absolute = fmu if fmu.is_absolute() else (Path(base) / fmu).resolve()
         comp["fmu"] = os.path.relpath(absolute, target.parent)
-    if plant:
-        p = out["components"][plant].setdefault("parameters", {})
-        for lim in limits:
-            if lim.name == "delta":
-                p["delta_max"] = lim.value
-            elif lim.name == "delta_rate":
-                p["delta_rate_max"] = lim.value
+    enforce_in_plant(out, plant, limits)
     out["description"] = (out.get("description", "") + "; " + note).strip("; ")
     target.parent.mkdir(parents=True, exist_ok=True)
     target.write_text(json.dumps(out, indent=2) + "\n")

@@ -10,19 +10,17 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, Optional, Sequence
+
+from master.errors import ProblemsError
 
 CONTROLLER = ("T", "alpha", "p", "q", "mu", "rho0", "rhoT")
 OBSERVER = ("T1", "alpha1")
 NAMES = CONTROLLER + OBSERVER
 
 
-class SpaceError(ValueError):
+class SpaceError(ProblemsError, ValueError):
     """Invalid --space; ``problems`` names the field and the value."""
-
-    def __init__(self, problems: List[str]):
-        super().__init__("\n".join(problems))
-        self.problems = problems
 
 
 @dataclass(frozen=True)
