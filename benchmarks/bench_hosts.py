@@ -106,12 +106,10 @@ def one(host: str, stop: float):
             hosts.run_fmpy_container(sc)
         return time.perf_counter() - t0
     if host == "fmpy-ssp":
-        from fmpy.fmi1 import _FMU
         from fmpy.ssp.simulation import simulate_ssp
 
         import hosts
 
-        _FMU.freeLibrary = lambda self: None  # simulate_ssp unloads the FMUs at the end
         with tempfile.TemporaryDirectory(prefix="gptc_bench_ssp_") as tmp:
             path = hosts.export_fmpy_ssp(sc, Path(tmp))
             pset = hosts.fmpy_ssp_parameter_set(path)
@@ -135,10 +133,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.one:
         print(json.dumps(one(args.one, args.stop)))
-        sys.stdout.flush()
-        from master.process import hard_exit
-
-        hard_exit(0)
+        return
     steps = round(args.stop / 1e-3)
     runs = {}
     hosts_ = ("bare", "master", "master-jacobi", "libcosim", "container", "fmpy-container",

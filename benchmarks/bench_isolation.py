@@ -104,7 +104,4 @@ def sweep_cases(path: Path, n: int) -> None:
 
 
 if __name__ == "__main__":
-    from master.process import hard_exit
-
     main()
-    hard_exit(0)

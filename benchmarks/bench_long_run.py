@@ -40,7 +40,6 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from master import cli, cosim, progress, scenario  # noqa: E402
-from master.process import hard_exit  # noqa: E402
 
 H = 1e-3
 SHORT = 10_000
@@ -169,4 +168,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    hard_exit(main())
+    sys.exit(main())

@@ -85,7 +85,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    from master.process import hard_exit
-
     main()
-    hard_exit(0)

@@ -1,9 +1,11 @@
 """Build the native C chain plant FMU:  python cplant_fmu/build_cplant.py [--dest DIR]
 
-Compiles ``cplant_fmu/cchainplant.c`` against the standard FMI 2.0 headers that fmpy ships
+Compiles ``cplant_fmu/cchainplant.c`` (with ``fmu_front/crc32.h``, the checksum of serialised
+states it shares with the front library) against the standard FMI 2.0 headers that fmpy ships
 (``fmpy/c-code``) with the system C compiler into ``binaries/linux64/CChainPlant.so`` and zips it
-with ``modelDescription.xml`` and the source (``sources/cchainplant.c``) into
-``DEST/CChainPlant.fmu`` (default DEST: ``fmus/``).  The binary is a build output, not committed.
+with ``modelDescription.xml`` and the sources (``sources/cchainplant.c``, ``sources/crc32.h``)
+into ``DEST/CChainPlant.fmu`` (default DEST: ``fmus/``).  The binary is a build output, not
+committed.
 
 Compiler flags: ``-shared -fPIC -O2`` plus ``-ffp-contract=off`` (no fused multiply-add, so the
 RK4 arithmetic is the same IEEE sequence as the Python plant's and the two agree bit for bit on
@@ -19,7 +21,7 @@ import sys
 import tempfile
 import zipfile
 from pathlib import Path
-from typing import List, Optional
+from typing import List, Optional, Sequence
 
 HERE = Path(__file__).resolve().parent
 if str(HERE.parent / "fmu_front") not in sys.path:
@@ -31,10 +33,11 @@ from build_front import (BuildError, compile_shared, compiler,  # noqa: E402,F40
 
 ROOT = HERE.parent
 SOURCE = HERE / "cchainplant.c"
+CRC32 = ROOT / "fmu_front" / "crc32.h"
 MODEL_DESCRIPTION = HERE / "modelDescription.xml"
 MODEL_IDENTIFIER = "CChainPlant"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-ffp-contract=off", "-fvisibility=hidden",
-          "-std=c99", "-Wall", "-Wextra"]
+          "-std=c99", "-Wall", "-Wextra", "-pthread"]
 
 
 def _check_guid() -> str:
@@ -50,23 +53,25 @@ def _check_guid() -> str:
     return m.group(1)
 
 
-def compile_library(out: Path) -> Path:
-    """Compile the shared library to ``out``; raises BuildError with the compiler's output."""
-    return compile_shared("the C chain plant", [*CFLAGS, str(SOURCE), "-lm"], out)
+def compile_library(out: Path, extra_flags: Sequence[str] = ()) -> Path:
+    """Compile the shared library to ``out`` (extra_flags: more compiler flags, e.g. the
+    sanitizers of the tests); raises BuildError with the compiler's output."""
+    return compile_shared("the C chain plant", [*CFLAGS, *extra_flags, f"-I{CRC32.parent}",
+                                                str(SOURCE), "-lm"], out)
 
 
-def build(dest: Path) -> Path:
-    """Compile and zip ``dest/CChainPlant.fmu``; returns its path."""
+def build(dest: Path, extra_flags: Sequence[str] = ()) -> Path:
+    """Compile (with ``extra_flags``) and zip ``dest/CChainPlant.fmu``; returns its path."""
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     _check_guid()
     fmu = dest / f"{MODEL_IDENTIFIER}.fmu"
     with tempfile.TemporaryDirectory(prefix="cplant_build_") as tmp:
-        lib = compile_library(Path(tmp) / f"{MODEL_IDENTIFIER}.so")
+        lib = compile_library(Path(tmp) / f"{MODEL_IDENTIFIER}.so", extra_flags)
         partial = Path(tmp) / fmu.name
         members = [("modelDescription.xml", MODEL_DESCRIPTION),
                    (f"binaries/linux64/{MODEL_IDENTIFIER}.so", lib),
-                   (f"sources/{SOURCE.name}", SOURCE)]
+                   (f"sources/{SOURCE.name}", SOURCE), (f"sources/{CRC32.name}", CRC32)]
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
             for arcname, path in members:
                 info = zipfile.ZipInfo(arcname, date_time=(2020, 1, 1, 0, 0, 0))

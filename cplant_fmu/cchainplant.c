@@ -18,33 +18,45 @@
  * Semantics (as the Python FMU):
  * - parameters (variability fixed) may be set after fmi2Instantiate and in initialisation mode;
  *   they are validated at fmi2ExitInitializationMode (n in 1..5, b finite and non-zero,
- *   substeps >= 1, du_eq in 0..n-1, the disturbance parameters, x_i_0 and kick_x_i (i <= n) and
- *   kick_time finite, d_pulse_width >= 0, du_pulse_width >= 0); a violation is logged (status
- *   Error, naming the parameter) and returns fmi2Error;
- * - the input u is sampled at the start of fmi2DoStep and held over the step; a non-finite u is
- *   an error (logged, fmi2Error);
+ *   substeps in 1..10000, du_eq in 0..n-1, the disturbance parameters, x_i_0 and kick_x_i
+ *   (i <= n) and kick_time finite, d_pulse_width >= 0, du_pulse_width >= 0); a violation is
+ *   logged (status Error, naming the parameter) and returns fmi2Error;
+ * - the input u is sampled at the start of fmi2DoStep and held over the step; fmi2SetReal
+ *   refuses a non-finite u (logged, fmi2Error);
  * - the outputs x1..xn and d are published at fmi2ExitInitializationMode (d at the start time
  *   of fmi2SetupExperiment) and after every fmi2DoStep (d at the end of the step); read in
  *   initialisation mode they report what the parameters set so far give (x_i = x_i_0, d at the
  *   start time; some hosts copy their connections only there); they never change on an input,
  *   hence dependencies="" in <ModelStructure>.  Outputs x_i with i > n
  *   keep their start values (2, 1, 0, 0, 0), exactly as the Python FMU does;
+ * - every call is checked as the Python FMUs' front library checks it (fmu_front/fmi2_front.c):
+ *   the FMI 2.0 state machine (a call its state does not allow, like any error, leaves the
+ *   instance in the error state), NULL arrays, value references, variables that cannot be set
+ *   in the current state, step sizes, a communication point other than the one reached,
+ *   unknown log categories; a misuse returns fmi2Error with one logged message;
  * - fmi2GetFMUstate / fmi2SetFMUstate / fmi2FreeFMUstate and (de)serialisation capture the
- *   complete instance state (variable values, chain state, time, mode, jump done); a
- *   serialised state is a raw image with a header (magic, version, size), valid for this build.
+ *   complete instance state (variable values, chain state, time, mode, jump done).  States are
+ *   handles kept in a registry (a pointer that is none is refused, never dereferenced); a
+ *   serialised state carries magic, version, the GUID, the size and a CRC-32 (crc32.h) and is
+ *   range-checked (modes, and for an initialised state the parameter checks above and finite
+ *   states) before it is accepted.
  */
 
 #include <math.h>
+#include <pthread.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "crc32.h"
 
 #define MODEL_IDENTIFIER "CChainPlant"
 #define MODEL_GUID "{f853f844-aad1-4c7d-8882-356d5f3c7c7d}"
 #define N_MAX 5
+#define SUBSTEPS_MAX 10000 /* RK4 sub-steps per communication step, at most */
 
 /* Value references (identical to fmus/ChainPlant.fmu).  Integers: n, substeps, du_eq; every
  * other reference below N_VR is a Real. */
@@ -89,14 +101,24 @@ static const double REAL_START[N_VR] = {
 enum { D_CONST, D_SIN_AMP, D_SIN_FREQ, D_SIN_PHASE, D_COS_AMP, D_COS_FREQ, D_COS_PHASE,
        D_PULSE_AMP, D_PULSE_START, D_PULSE_WIDTH, N_D };
 
-typedef enum {
-    MODE_INSTANTIATED = 1, MODE_INITIALIZATION = 2, MODE_STEPPING = 3, MODE_TERMINATED = 4,
-    MODE_ERROR = 5
-} Mode;
+/* The FMI 2.0 co-simulation states (section 4.2.4), as bits; the C plant never returns
+ * fmi2Discard, so there is no "step failed" state. */
+enum { MODE_INSTANTIATED = 1, MODE_INITIALIZATION = 2, MODE_STEPPING = 4, MODE_TERMINATED = 8,
+       MODE_ERROR = 16 };
+#define M_ALL (MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEPPING | MODE_TERMINATED | MODE_ERROR)
+#define M_GET (MODE_INITIALIZATION | MODE_STEPPING | MODE_TERMINATED | MODE_ERROR)
+#define M_SET (MODE_INSTANTIATED | MODE_INITIALIZATION | MODE_STEPPING)
 
-static const char *const MODE_NAMES[] = {
-    "", "before fmi2EnterInitializationMode", "in initialization mode",
-    "after fmi2ExitInitializationMode", "after fmi2Terminate", "after an error"};
+static const char *mode_name(int mode) {
+    switch (mode) {
+    case MODE_INSTANTIATED: return "before fmi2EnterInitializationMode";
+    case MODE_INITIALIZATION: return "in initialization mode";
+    case MODE_STEPPING: return "after fmi2ExitInitializationMode";
+    case MODE_TERMINATED: return "after fmi2Terminate";
+    default: return "after an error (only fmi2FreeInstance, fmi2Reset, fmi2SetFMUstate, the "
+                    "getters and fmi2SetDebugLogging are allowed)";
+    }
+}
 
 /* Everything an FMU state holds: plain data, so a state is a copy of this struct. */
 typedef struct {
@@ -110,7 +132,9 @@ typedef struct {
     int mode;
 } State;
 
+#define INSTANCE_MAGIC 0x43435049u /* "CCPI" */
 typedef struct {
+    unsigned int magic;     /* INSTANCE_MAGIC while alive */
     fmi2CallbackFunctions cb;
     char *name;
     fmi2Boolean logging_on;
@@ -118,12 +142,39 @@ typedef struct {
     State s;
 } Instance;
 
+/* An FMU state: a copy of the State in a handle of this library.  Every live handle is in the
+ * registry, so that a pointer that is none (another FMU's state, a freed one, garbage) is
+ * refused without being dereferenced. */
+typedef struct Handle {
+    struct Handle *next;
+    const Instance *owner;
+    State s;
+} Handle;
+
+static pthread_mutex_t handles_lock = PTHREAD_MUTEX_INITIALIZER;
+static Handle *handles;
+
+/* Freed handles are kept for a while before their memory goes back to malloc, so that a host's
+ * dangling pointer to a state it freed is not the address of a new one: it is refused as long
+ * as fewer than QUARANTINE states were freed since. */
+#define QUARANTINE 64
+static Handle *quarantine[QUARANTINE];
+static size_t quarantined;
+
+/* Serialised state: magic "CCPS", version, the GUID (NUL-padded), the State's size, the State,
+ * and a CRC-32 of everything before it (crc32.h); integers in the machine's order (a state is
+ * for this build on this platform, as the GUID says). */
 #define STATE_MAGIC 0x53504343u /* "CCPS" */
-#define STATE_VERSION 2u
+#define STATE_VERSION 3u
 typedef struct {
     unsigned int magic, version;
+    char guid[48];
     unsigned long long size;
 } StateHeader;
+#define BLOB_SIZE (sizeof(StateHeader) + sizeof(State) + sizeof(uint32_t))
+
+static const char *const LOG_CATEGORIES[] = {"logStatusWarning", "logStatusDiscard",
+                                             "logStatusError", "logStatusFatal", "logAll"};
 
 /* ------------------------------------------------------------------------------------------ */
 /* logging                                                                                     */
@@ -148,13 +199,6 @@ static void vlog(const Instance *c, fmi2Status status, const char *category, con
     c->cb.logger(c->cb.componentEnvironment, c->name, status, category, esc);
 }
 
-static void log_error(Instance *c, const char *fmt, ...) {
-    va_list ap;
-    va_start(ap, fmt);
-    vlog(c, fmi2Error, "logStatusError", fmt, ap);
-    va_end(ap);
-}
-
 static void log_debug(const Instance *c, const char *fmt, ...) {
     va_list ap;
     if (!c->log_all)
@@ -164,26 +208,44 @@ static void log_debug(const Instance *c, const char *fmt, ...) {
     va_end(ap);
 }
 
-/* fmi2Error after a call that was not allowed or failed: the instance is then unusable */
-static fmi2Status fail(Instance *c) {
+static void log_error(const Instance *c, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    vlog(c, fmi2Error, "logStatusError", fmt, ap);
+    va_end(ap);
+}
+
+/* log an Error; the instance is then in the error state (FMI 2.0: it cannot continue) */
+static fmi2Status fail(Instance *c, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    vlog(c, fmi2Error, "logStatusError", fmt, ap);
+    va_end(ap);
     c->s.mode = MODE_ERROR;
     return fmi2Error;
 }
 
-static int allowed(Instance *c, const char *function, int modes) {
-    if (c == NULL)
-        return 0;
-    if (modes & (1 << c->s.mode))
-        return 1;
-    if (c->s.mode == MODE_ERROR)
-        log_error(c, "%s: not allowed after an error (only fmi2FreeInstance is)", function);
-    else
-        log_error(c, "%s: not allowed %s", function, MODE_NAMES[c->s.mode]);
-    return 0;
+static Instance *instance(fmi2Component comp) {
+    Instance *c = (Instance *)comp;
+    return c != NULL && c->magic == INSTANCE_MAGIC ? c : NULL;
 }
 
-#define M(mode) (1 << (mode))
-#define M_ANY (M(MODE_INSTANTIATED) | M(MODE_INITIALIZATION) | M(MODE_STEPPING) | M(MODE_TERMINATED))
+/* the instance, if the call is allowed in its state; else NULL (logged, error state) */
+static Instance *enter(fmi2Component comp, const char *function, int modes) {
+    Instance *c = instance(comp);
+    if (c == NULL)
+        return NULL;
+    if (!(modes & c->s.mode)) {
+        fail(c, "%s is not allowed %s", function, mode_name(c->s.mode));
+        return NULL;
+    }
+    return c;
+}
+
+#define ENTER(comp, name, modes)                                                               \
+    Instance *c = enter(comp, name, modes);                                                    \
+    if (c == NULL)                                                                             \
+        return fmi2Error
 
 /* ------------------------------------------------------------------------------------------ */
 /* the model: gptc/disturbance.py and gptc/chain.py                                            */
@@ -257,8 +319,7 @@ static void initial_outputs(State *s) {
 
 /* Parameter checks of plant_fmu/gptc_chain_plant.py, gptc/disturbance.py and gptc/chain.py;
  * logs one line per problem, returns the number of problems. */
-static int validate(Instance *c) {
-    const State *s = &c->s;
+static int validate(const Instance *c, const State *s) {
     int problems = 0, vr, i;
     if (s->n < 1 || s->n > N_MAX) {
         log_error(c, "ValueError: parameter n must lie in 1..%d, got %d", N_MAX, s->n);
@@ -291,9 +352,9 @@ static int validate(Instance *c) {
                   s->real[VR_B]);
         problems++;
     }
-    if (s->substeps < 1) {
-        log_error(c, "ValueError: parameter substeps must be an integer >= 1, got %d",
-                  s->substeps);
+    if (s->substeps < 1 || s->substeps > SUBSTEPS_MAX) {
+        log_error(c, "ValueError: parameter substeps must be an integer in 1..%d, got %d",
+                  SUBSTEPS_MAX, s->substeps);
         problems++;
     }
     for (i = 0; i < s->n && i < N_MAX; i++)
@@ -331,6 +392,7 @@ static void set_defaults(State *s) {
     s->mode = MODE_INSTANTIATED;
 }
 
+
 /* ------------------------------------------------------------------------------------------ */
 /* FMI 2.0 common functions                                                                    */
 
@@ -340,15 +402,26 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component comp, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-    Instance *c = (Instance *)comp;
-    size_t i;
-    if (c == NULL)
-        return fmi2Error;
-    c->logging_on = loggingOn;
-    c->log_all = loggingOn && nCategories == 0;
-    for (i = 0; i < nCategories; i++)
-        if (categories[i] != NULL && strcmp(categories[i], "logAll") == 0)
-            c->log_all = loggingOn;
+    size_t i, k;
+    int all = nCategories == 0;
+    ENTER(comp, "fmi2SetDebugLogging", M_ALL);
+    if (nCategories > 0 && categories == NULL)
+        return fail(c, "fmi2SetDebugLogging: categories is NULL with nCategories = %zu",
+                    nCategories);
+    for (i = 0; i < nCategories; i++) {
+        if (categories[i] == NULL)
+            return fail(c, "fmi2SetDebugLogging: category %zu is NULL", i);
+        for (k = 0; k < sizeof LOG_CATEGORIES / sizeof *LOG_CATEGORIES; k++)
+            if (strcmp(categories[i], LOG_CATEGORIES[k]) == 0)
+                break;
+        if (k == sizeof LOG_CATEGORIES / sizeof *LOG_CATEGORIES)
+            return fail(c, "fmi2SetDebugLogging: unknown log category '%.200s' (the "
+                        "modelDescription.xml lists this FMU's LogCategories)", categories[i]);
+        if (strcmp(categories[i], "logAll") == 0)
+            all = 1;
+    }
+    c->logging_on = loggingOn != fmi2False;
+    c->log_all = c->logging_on && all;
     return fmi2OK;
 }
 
@@ -357,15 +430,28 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible,
                               fmi2Boolean loggingOn) {
     Instance *c;
-    (void)fmuResourceLocation;
+    const char *problem = NULL;
+    char buf[300];
+    (void)fmuResourceLocation; /* the C plant has no resources */
     (void)visible;
-    if (functions == NULL || instanceName == NULL || fmuType != fmi2CoSimulation)
-        return NULL;
-    if (fmuGUID == NULL || strcmp(fmuGUID, MODEL_GUID) != 0) {
+    if (functions == NULL)
+        return NULL; /* nowhere to say why */
+    if (instanceName == NULL || instanceName[0] == '\0')
+        problem = "fmi2Instantiate: instanceName is NULL or empty (FMI 2.0 requires a "
+                  "non-empty name)";
+    else if (fmuType != fmi2CoSimulation)
+        problem = "fmi2Instantiate: fmuType is not fmi2CoSimulation: this FMU implements "
+                  "co-simulation only";
+    else if (fmuGUID == NULL || strcmp(fmuGUID, MODEL_GUID) != 0) {
+        snprintf(buf, sizeof buf, "fmi2Instantiate: wrong GUID %.100s, expected %s",
+                 fmuGUID ? fmuGUID : "(NULL)", MODEL_GUID);
+        problem = buf;
+    }
+    if (problem != NULL) {
         if (functions->logger != NULL)
-            functions->logger(functions->componentEnvironment, instanceName, fmi2Error,
-                              "logStatusError", "fmi2Instantiate: wrong GUID %s, expected %s",
-                              fmuGUID ? fmuGUID : "(null)", MODEL_GUID);
+            functions->logger(functions->componentEnvironment,
+                              instanceName ? instanceName : "", fmi2Error, "logStatusError",
+                              "%s", problem);
         return NULL;
     }
     c = (Instance *)calloc(1, sizeof *c);
@@ -377,18 +463,23 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     strcpy(c->name, instanceName);
+    c->magic = INSTANCE_MAGIC;
     c->cb = *functions;
-    c->logging_on = loggingOn;
-    c->log_all = loggingOn;
+    c->logging_on = loggingOn != fmi2False;
+    c->log_all = c->logging_on;
     set_defaults(&c->s);
     log_debug(c, "fmi2Instantiate: %s (guid %s)", MODEL_IDENTIFIER, MODEL_GUID);
     return c;
 }
 
+static void free_handles_of(const Instance *c);
+
 void fmi2FreeInstance(fmi2Component comp) {
-    Instance *c = (Instance *)comp;
+    Instance *c = instance(comp);
     if (c == NULL)
         return;
+    free_handles_of(c);
+    c->magic = 0;
     free(c->name);
     free(c);
 }
@@ -396,33 +487,32 @@ void fmi2FreeInstance(fmi2Component comp) {
 fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
                                fmi2Real tolerance, fmi2Real startTime, fmi2Boolean stopTimeDefined,
                                fmi2Real stopTime) {
-    Instance *c = (Instance *)comp;
-    (void)toleranceDefined;
-    (void)tolerance;
-    (void)stopTimeDefined;
-    (void)stopTime;
-    if (!allowed(c, "fmi2SetupExperiment", M(MODE_INSTANTIATED)))
-        return c ? fail(c) : fmi2Error;
+    ENTER(comp, "fmi2SetupExperiment", MODE_INSTANTIATED);
+    if (!isfinite(startTime))
+        return fail(c, "fmi2SetupExperiment: startTime = %g is not finite", startTime);
+    if (stopTimeDefined && !(isfinite(stopTime) && stopTime >= startTime))
+        return fail(c, "fmi2SetupExperiment: stopTime = %.17g must be finite and >= startTime "
+                    "= %.17g", stopTime, startTime);
+    if (toleranceDefined && !(isfinite(tolerance) && tolerance > 0.0))
+        return fail(c, "fmi2SetupExperiment: tolerance = %g must be finite and > 0", tolerance);
     c->s.start_time = startTime;
     c->s.time = startTime;
     return fmi2OK;
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component comp) {
-    Instance *c = (Instance *)comp;
-    if (!allowed(c, "fmi2EnterInitializationMode", M(MODE_INSTANTIATED)))
-        return c ? fail(c) : fmi2Error;
+    ENTER(comp, "fmi2EnterInitializationMode", MODE_INSTANTIATED);
     c->s.mode = MODE_INITIALIZATION;
     return fmi2OK;
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
-    Instance *c = (Instance *)comp;
     int i;
-    if (!allowed(c, "fmi2ExitInitializationMode", M(MODE_INITIALIZATION)))
-        return c ? fail(c) : fmi2Error;
-    if (validate(c) > 0)
-        return fail(c);
+    ENTER(comp, "fmi2ExitInitializationMode", MODE_INITIALIZATION);
+    if (validate(c, &c->s) > 0) {
+        c->s.mode = MODE_ERROR;
+        return fmi2Error;
+    }
     for (i = 0; i < N_MAX; i++)
         c->s.x[i] = i < c->s.n ? c->s.real[VR_X1_0 + i] : 0.0;
     /* d_u = Disturbance(const, sin_amp, sin_freq, pulse_amp, pulse_start, pulse_width) */
@@ -447,17 +537,13 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp) {
 }
 
 fmi2Status fmi2Terminate(fmi2Component comp) {
-    Instance *c = (Instance *)comp;
-    if (!allowed(c, "fmi2Terminate", M(MODE_STEPPING)))
-        return c ? fail(c) : fmi2Error;
+    ENTER(comp, "fmi2Terminate", MODE_STEPPING);
     c->s.mode = MODE_TERMINATED;
     return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component comp) {
-    Instance *c = (Instance *)comp;
-    if (c == NULL)
-        return fmi2Error;
+    ENTER(comp, "fmi2Reset", M_ALL);
     set_defaults(&c->s);
     return fmi2OK;
 }
@@ -471,19 +557,26 @@ static int is_integer_vr(fmi2ValueReference vr) {
 
 static int is_real_vr(fmi2ValueReference vr) { return vr < N_VR && !is_integer_vr(vr); }
 
+/* the arrays of an fmi2Get/Set call: 1 if usable (nvr = 0 needs none) */
+static int arrays(Instance *c, const char *function, const void *vr, size_t nvr,
+                  const void *value) {
+    if (nvr == 0 || (vr != NULL && value != NULL))
+        return 1;
+    fail(c, "%s: %s is NULL with nvr = %zu", function, vr == NULL ? "vr" : "value", nvr);
+    return 0;
+}
+
 fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[]) {
-    Instance *c = (Instance *)comp;
     size_t i;
-    if (!allowed(c, "fmi2GetReal", M_ANY | M(MODE_ERROR)))
+    ENTER(comp, "fmi2GetReal", M_GET);
+    if (!arrays(c, "fmi2GetReal", vr, nvr, value))
         return fmi2Error;
     if (c->s.mode == MODE_INITIALIZATION)
         initial_outputs(&c->s);
     for (i = 0; i < nvr; i++) {
-        if (!is_real_vr(vr[i])) {
-            log_error(c, "fmi2GetReal: no Real variable with value reference %u", vr[i]);
-            return fail(c);
-        }
+        if (!is_real_vr(vr[i]))
+            return fail(c, "fmi2GetReal: no Real variable has value reference %u", vr[i]);
         value[i] = c->s.real[vr[i]];
     }
     return fmi2OK;
@@ -491,9 +584,9 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) {
-    Instance *c = (Instance *)comp;
     size_t i;
-    if (!allowed(c, "fmi2GetInteger", M_ANY | M(MODE_ERROR)))
+    ENTER(comp, "fmi2GetInteger", M_GET);
+    if (!arrays(c, "fmi2GetInteger", vr, nvr, value))
         return fmi2Error;
     for (i = 0; i < nvr; i++) {
         if (vr[i] == VR_N)
@@ -502,73 +595,63 @@ fmi2Status fmi2GetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
             value[i] = c->s.substeps;
         else if (vr[i] == VR_DU_EQ)
             value[i] = c->s.du_eq;
-        else {
-            log_error(c, "fmi2GetInteger: no Integer variable with value reference %u", vr[i]);
-            return fail(c);
-        }
+        else
+            return fail(c, "fmi2GetInteger: no Integer variable has value reference %u", vr[i]);
     }
+    return fmi2OK;
+}
+
+static fmi2Status no_variables(fmi2Component comp, const char *function, int modes, size_t nvr,
+                               const char *type) {
+    ENTER(comp, function, modes);
+    if (nvr > 0)
+        return fail(c, "%s: the model has no %s variables", function, type);
     return fmi2OK;
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
-    Instance *c = (Instance *)comp;
     (void)vr;
     (void)value;
-    if (!allowed(c, "fmi2GetBoolean", M_ANY | M(MODE_ERROR)))
-        return fmi2Error;
-    if (nvr > 0) {
-        log_error(c, "fmi2GetBoolean: the model has no Boolean variables");
-        return fail(c);
-    }
-    return fmi2OK;
+    return no_variables(comp, "fmi2GetBoolean", M_GET, nvr, "Boolean");
 }
 
 fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
-    Instance *c = (Instance *)comp;
     (void)vr;
     (void)value;
-    if (!allowed(c, "fmi2GetString", M_ANY | M(MODE_ERROR)))
-        return fmi2Error;
-    if (nvr > 0) {
-        log_error(c, "fmi2GetString: the model has no String variables");
-        return fail(c);
-    }
-    return fmi2OK;
+    return no_variables(comp, "fmi2GetString", M_GET, nvr, "String");
 }
 
-/* may the variable be set now?  parameters (fixed): before fmi2ExitInitializationMode;
- * the input u: also while stepping; outputs: never */
-static int settable(Instance *c, const char *function, fmi2ValueReference vr) {
-    if (vr == VR_U)
-        return c->s.mode == MODE_INSTANTIATED || c->s.mode == MODE_INITIALIZATION
-               || c->s.mode == MODE_STEPPING;
-    if (vr < VR_U) {
-        if (c->s.mode == MODE_INSTANTIATED || c->s.mode == MODE_INITIALIZATION)
+/* May the variable be set now (FMI 2.0 section 4.2.4's table)?  Parameters (fixed) and the
+ * outputs' start values (initial="exact"): before fmi2ExitInitializationMode; the input u: also
+ * while stepping, and it must be finite. */
+static int settable(Instance *c, const char *function, fmi2ValueReference vr, double value) {
+    if (vr == VR_U) {
+        if (isfinite(value))
             return 1;
-        log_error(c, "%s: parameter %s (variability fixed) cannot be changed after "
-                  "fmi2ExitInitializationMode", function, VAR_NAMES[vr]);
+        fail(c, "%s: input u is not finite: %g", function, value);
         return 0;
     }
-    log_error(c, "%s: %s is an output and cannot be set", function,
-              vr < N_VR ? VAR_NAMES[vr] : "?");
+    if (c->s.mode == MODE_INSTANTIATED || c->s.mode == MODE_INITIALIZATION)
+        return 1;
+    fail(c, "%s: %s %s (value reference %u) cannot be set %s (before "
+         "fmi2ExitInitializationMode only)", function, vr < VR_U ? "parameter" : "output",
+         VAR_NAMES[vr], vr, mode_name(c->s.mode));
     return 0;
 }
 
 fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[]) {
-    Instance *c = (Instance *)comp;
     size_t i;
-    if (!allowed(c, "fmi2SetReal", M(MODE_INSTANTIATED) | M(MODE_INITIALIZATION) | M(MODE_STEPPING)))
-        return c ? fail(c) : fmi2Error;
+    ENTER(comp, "fmi2SetReal", M_SET);
+    if (!arrays(c, "fmi2SetReal", vr, nvr, value))
+        return fmi2Error;
     for (i = 0; i < nvr; i++) {
-        if (!is_real_vr(vr[i])) {
-            log_error(c, "fmi2SetReal: no Real variable with value reference %u", vr[i]);
-            return fail(c);
-        }
-        if (!settable(c, "fmi2SetReal", vr[i]))
-            return fail(c);
+        if (!is_real_vr(vr[i]))
+            return fail(c, "fmi2SetReal: no Real variable has value reference %u", vr[i]);
+        if (!settable(c, "fmi2SetReal", vr[i], value[i]))
+            return fmi2Error;
         c->s.real[vr[i]] = value[i];
     }
     return fmi2OK;
@@ -576,17 +659,15 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[]) {
-    Instance *c = (Instance *)comp;
     size_t i;
-    if (!allowed(c, "fmi2SetInteger", M(MODE_INSTANTIATED) | M(MODE_INITIALIZATION) | M(MODE_STEPPING)))
-        return c ? fail(c) : fmi2Error;
+    ENTER(comp, "fmi2SetInteger", M_SET);
+    if (!arrays(c, "fmi2SetInteger", vr, nvr, value))
+        return fmi2Error;
     for (i = 0; i < nvr; i++) {
-        if (!is_integer_vr(vr[i])) {
-            log_error(c, "fmi2SetInteger: no Integer variable with value reference %u", vr[i]);
-            return fail(c);
-        }
-        if (!settable(c, "fmi2SetInteger", vr[i]))
-            return fail(c);
+        if (!is_integer_vr(vr[i]))
+            return fail(c, "fmi2SetInteger: no Integer variable has value reference %u", vr[i]);
+        if (!settable(c, "fmi2SetInteger", vr[i], 0.0))
+            return fmi2Error;
         if (vr[i] == VR_N)
             c->s.n = value[i];
         else if (vr[i] == VR_SUBSTEPS)
@@ -599,148 +680,203 @@ fmi2Status fmi2SetInteger(fmi2Component comp, const fmi2ValueReference vr[], siz
 
 fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
-    Instance *c = (Instance *)comp;
     (void)vr;
     (void)value;
-    if (!allowed(c, "fmi2SetBoolean", M_ANY))
-        return c ? fail(c) : fmi2Error;
-    if (nvr > 0) {
-        log_error(c, "fmi2SetBoolean: the model has no Boolean variables");
-        return fail(c);
-    }
-    return fmi2OK;
+    return no_variables(comp, "fmi2SetBoolean", M_SET, nvr, "Boolean");
 }
 
 fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
-    Instance *c = (Instance *)comp;
     (void)vr;
     (void)value;
-    if (!allowed(c, "fmi2SetString", M_ANY))
-        return c ? fail(c) : fmi2Error;
-    if (nvr > 0) {
-        log_error(c, "fmi2SetString: the model has no String variables");
-        return fail(c);
-    }
-    return fmi2OK;
+    return no_variables(comp, "fmi2SetString", M_SET, nvr, "String");
 }
 
 /* ------------------------------------------------------------------------------------------ */
-/* FMU state                                                                                   */
+/* FMU states                                                                                  */
+
+static Handle *find_handle(const void *p) {
+    Handle *h;
+    pthread_mutex_lock(&handles_lock);
+    for (h = handles; h != NULL && (const void *)h != p; h = h->next)
+        ;
+    pthread_mutex_unlock(&handles_lock);
+    return h;
+}
+
+static Handle *new_handle(const Instance *owner) {
+    Handle *h = (Handle *)calloc(1, sizeof *h);
+    if (h == NULL)
+        return NULL;
+    h->owner = owner;
+    pthread_mutex_lock(&handles_lock);
+    h->next = handles;
+    handles = h;
+    pthread_mutex_unlock(&handles_lock);
+    return h;
+}
+
+static void free_handle(Handle *h) {
+    Handle **p, *oldest;
+    pthread_mutex_lock(&handles_lock);
+    for (p = &handles; *p != NULL; p = &(*p)->next)
+        if (*p == h) {
+            *p = h->next;
+            break;
+        }
+    oldest = quarantine[quarantined % QUARANTINE];
+    quarantine[quarantined++ % QUARANTINE] = h;
+    pthread_mutex_unlock(&handles_lock);
+    free(oldest);
+}
+
+static void free_handles_of(const Instance *c) {
+    for (;;) {
+        Handle *h;
+        pthread_mutex_lock(&handles_lock);
+        for (h = handles; h != NULL && h->owner != c; h = h->next)
+            ;
+        pthread_mutex_unlock(&handles_lock);
+        if (h == NULL)
+            return;
+        free_handle(h);
+    }
+}
+
+/* the state handle p, or NULL (logged, error state) */
+static Handle *handle_arg(Instance *c, const char *function, const void *p) {
+    Handle *h = p ? find_handle(p) : NULL;
+    if (h == NULL)
+        fail(c, "%s: %s is not an FMU state of this FMU (not returned by fmi2GetFMUstate or "
+             "fmi2DeSerializeFMUstate of %s, or already freed)", function,
+             p ? "the state" : "FMUstate NULL", MODEL_IDENTIFIER);
+    return h;
+}
 
 fmi2Status fmi2GetFMUstate(fmi2Component comp, fmi2FMUstate *FMUstate) {
-    Instance *c = (Instance *)comp;
-    State *copy;
-    if (!allowed(c, "fmi2GetFMUstate", M_ANY))
+    Handle *h = NULL;
+    ENTER(comp, "fmi2GetFMUstate", M_ALL);
+    if (FMUstate == NULL)
+        return fail(c, "fmi2GetFMUstate: FMUstate is NULL");
+    if (*FMUstate != NULL && (h = handle_arg(c, "fmi2GetFMUstate", *FMUstate)) == NULL)
         return fmi2Error;
-    if (FMUstate == NULL) {
-        log_error(c, "fmi2GetFMUstate: FMUstate is NULL");
-        return fmi2Error;
-    }
-    copy = (State *)*FMUstate;
-    if (copy == NULL) {
-        copy = (State *)malloc(sizeof *copy);
-        if (copy == NULL) {
-            log_error(c, "fmi2GetFMUstate: out of memory");
-            return fmi2Error;
-        }
-    }
-    *copy = c->s;
-    *FMUstate = copy;
+    if (h == NULL && (h = new_handle(c)) == NULL)
+        return fail(c, "fmi2GetFMUstate: out of memory");
+    h->s = c->s;
+    *FMUstate = h;
     return fmi2OK;
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component comp, fmi2FMUstate FMUstate) {
-    Instance *c = (Instance *)comp;
-    if (!allowed(c, "fmi2SetFMUstate", M_ANY))
+    Handle *h;
+    ENTER(comp, "fmi2SetFMUstate", M_ALL);
+    if ((h = handle_arg(c, "fmi2SetFMUstate", FMUstate)) == NULL)
         return fmi2Error;
-    if (FMUstate == NULL) {
-        log_error(c, "fmi2SetFMUstate: FMUstate is NULL");
-        return fmi2Error;
-    }
-    c->s = *(const State *)FMUstate;
+    c->s = h->s;
     return fmi2OK;
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component comp, fmi2FMUstate *FMUstate) {
-    (void)comp;
-    if (FMUstate != NULL) {
-        free(*FMUstate);
-        *FMUstate = NULL;
-    }
+    Handle *h;
+    ENTER(comp, "fmi2FreeFMUstate", M_ALL);
+    if (FMUstate == NULL)
+        return fail(c, "fmi2FreeFMUstate: FMUstate is NULL");
+    if (*FMUstate == NULL)
+        return fmi2OK;
+    if ((h = handle_arg(c, "fmi2FreeFMUstate", *FMUstate)) == NULL)
+        return fmi2Error;
+    free_handle(h);
+    *FMUstate = NULL;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component comp, fmi2FMUstate FMUstate, size_t *size) {
-    Instance *c = (Instance *)comp;
-    (void)FMUstate;
-    if (c == NULL || size == NULL)
+    ENTER(comp, "fmi2SerializedFMUstateSize", M_ALL);
+    if (handle_arg(c, "fmi2SerializedFMUstateSize", FMUstate) == NULL)
         return fmi2Error;
-    *size = sizeof(StateHeader) + sizeof(State);
+    if (size == NULL)
+        return fail(c, "fmi2SerializedFMUstateSize: size is NULL");
+    *size = BLOB_SIZE;
     return fmi2OK;
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component comp, fmi2FMUstate FMUstate,
                                  fmi2Byte serializedState[], size_t size) {
-    Instance *c = (Instance *)comp;
     StateHeader header;
-    if (c == NULL)
+    Handle *h;
+    uint32_t crc;
+    ENTER(comp, "fmi2SerializeFMUstate", M_ALL);
+    if ((h = handle_arg(c, "fmi2SerializeFMUstate", FMUstate)) == NULL)
         return fmi2Error;
-    if (FMUstate == NULL || serializedState == NULL) {
-        log_error(c, "fmi2SerializeFMUstate: FMUstate or buffer is NULL");
-        return fmi2Error;
-    }
-    if (size < sizeof header + sizeof(State)) {
-        log_error(c, "fmi2SerializeFMUstate: buffer of %zu bytes is too small (need %zu)", size,
-                  sizeof header + sizeof(State));
-        return fmi2Error;
-    }
+    if (serializedState == NULL)
+        return fail(c, "fmi2SerializeFMUstate: serializedState is NULL");
+    if (size < BLOB_SIZE)
+        return fail(c, "fmi2SerializeFMUstate: the buffer has %zu bytes, the state needs %zu "
+                    "(fmi2SerializedFMUstateSize)", size, BLOB_SIZE);
+    memset(&header, 0, sizeof header);
     header.magic = STATE_MAGIC;
     header.version = STATE_VERSION;
+    strncpy(header.guid, MODEL_GUID, sizeof header.guid - 1);
     header.size = sizeof(State);
     memcpy(serializedState, &header, sizeof header);
-    memcpy(serializedState + sizeof header, FMUstate, sizeof(State));
+    memcpy(serializedState + sizeof header, &h->s, sizeof(State));
+    crc = crc32_of(serializedState, sizeof header + sizeof(State));
+    memcpy(serializedState + sizeof header + sizeof(State), &crc, sizeof crc);
     return fmi2OK;
+}
+
+/* the range checks of a deserialised state; 1 if it is one this FMU can be in */
+static int valid_state(const Instance *c, const State *s) {
+    int i, ok = s->mode == MODE_INSTANTIATED || s->mode == MODE_INITIALIZATION ||
+                s->mode == MODE_STEPPING || s->mode == MODE_TERMINATED || s->mode == MODE_ERROR;
+    ok = ok && (s->kicked == 0 || s->kicked == 1) && isfinite(s->start_time) &&
+         isfinite(s->time) && isfinite(s->real[VR_U]);
+    if (ok && (s->mode & (MODE_STEPPING | MODE_TERMINATED))) { /* initialised: valid parameters */
+        ok = validate(c, s) == 0;
+        for (i = 0; ok && i < s->n; i++)
+            ok = isfinite(s->x[i]);
+    }
+    return ok;
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component comp, const fmi2Byte serializedState[],
                                    size_t size, fmi2FMUstate *FMUstate) {
-    Instance *c = (Instance *)comp;
     StateHeader header;
-    State *copy;
-    if (c == NULL)
-        return fmi2Error;
-    if (serializedState == NULL || FMUstate == NULL || size != sizeof header + sizeof(State)) {
-        log_error(c, "fmi2DeSerializeFMUstate: expected %zu bytes, got %zu",
-                  sizeof header + sizeof(State), size);
-        return fmi2Error;
-    }
+    State s;
+    uint32_t crc;
+    Handle *h;
+    char guid[sizeof header.guid];
+    ENTER(comp, "fmi2DeSerializeFMUstate", M_ALL);
+    if (serializedState == NULL || FMUstate == NULL)
+        return fail(c, "fmi2DeSerializeFMUstate: %s is NULL",
+                    serializedState == NULL ? "serializedState" : "FMUstate");
+    if (size != BLOB_SIZE)
+        return fail(c, "fmi2DeSerializeFMUstate: %zu bytes, a serialised state of this FMU has "
+                    "%zu", size, BLOB_SIZE);
     memcpy(&header, serializedState, sizeof header);
-    if (header.magic != STATE_MAGIC || header.version != STATE_VERSION
-        || header.size != sizeof(State)) {
-        log_error(c, "fmi2DeSerializeFMUstate: not a state serialised by this build of %s",
-                  MODEL_IDENTIFIER);
-        return fmi2Error;
-    }
-    copy = (State *)*FMUstate;
-    if (copy == NULL) {
-        copy = (State *)malloc(sizeof *copy);
-        if (copy == NULL) {
-            log_error(c, "fmi2DeSerializeFMUstate: out of memory");
-            return fmi2Error;
-        }
-    }
-    memcpy(copy, serializedState + sizeof header, sizeof *copy);
-    if (copy->mode < MODE_INSTANTIATED || copy->mode > MODE_ERROR || copy->n < 0
-        || copy->n > N_MAX || copy->du_eq < 0 || copy->du_eq >= N_MAX) {
-        if (*FMUstate == NULL)
-            free(copy);
-        log_error(c, "fmi2DeSerializeFMUstate: corrupt state");
-        return fmi2Error;
-    }
-    *FMUstate = copy;
+    memcpy(&s, serializedState + sizeof header, sizeof s);
+    memcpy(&crc, serializedState + sizeof header + sizeof s, sizeof crc);
+    memset(guid, 0, sizeof guid);
+    strncpy(guid, MODEL_GUID, sizeof guid - 1);
+    if (header.magic != STATE_MAGIC || header.version != STATE_VERSION ||
+        header.size != sizeof(State) || memcmp(header.guid, guid, sizeof guid) != 0)
+        return fail(c, "fmi2DeSerializeFMUstate: not a state serialised by this build of %s",
+                    MODEL_IDENTIFIER);
+    if (crc != crc32_of(serializedState, sizeof header + sizeof s))
+        return fail(c, "fmi2DeSerializeFMUstate: a state whose checksum does not match "
+                    "(corrupted)");
+    if (!valid_state(c, &s))
+        return fail(c, "fmi2DeSerializeFMUstate: the state's values are out of range");
+    h = *FMUstate != NULL ? find_handle(*FMUstate) : NULL;
+    if (h == NULL && (h = new_handle(c)) == NULL)
+        return fail(c, "fmi2DeSerializeFMUstate: out of memory");
+    h->s = s;
+    *FMUstate = h;
     return fmi2OK;
 }
+
+/* ------------------------------------------------------------------------------------------ */
+/* not provided (the capability flags say so)                                                  */
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueReference vUnknown_ref[],
                                         size_t nUnknown, const fmi2ValueReference vKnown_ref[],
@@ -748,102 +884,99 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component comp, const fmi2ValueRefer
                                         fmi2Real dvUnknown[]) {
     (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown; (void)dvKnown;
     (void)dvUnknown;
-    log_error((Instance *)comp, "fmi2GetDirectionalDerivative: not provided "
-              "(providesDirectionalDerivative=\"false\")");
-    return fmi2Error;
+    ENTER(comp, "fmi2GetDirectionalDerivative", M_ALL);
+    return fail(c, "fmi2GetDirectionalDerivative: not provided "
+                "(providesDirectionalDerivative=\"false\")");
 }
-
-/* ------------------------------------------------------------------------------------------ */
-/* co-simulation                                                                               */
 
 fmi2Status fmi2SetRealInputDerivatives(fmi2Component comp, const fmi2ValueReference vr[],
                                        size_t nvr, const fmi2Integer order[],
                                        const fmi2Real value[]) {
     (void)vr; (void)nvr; (void)order; (void)value;
-    log_error((Instance *)comp, "fmi2SetRealInputDerivatives: canInterpolateInputs=\"false\"");
-    return fmi2Error;
+    ENTER(comp, "fmi2SetRealInputDerivatives", M_ALL);
+    return fail(c, "fmi2SetRealInputDerivatives: not provided (canInterpolateInputs=\"false\")");
 }
 
 fmi2Status fmi2GetRealOutputDerivatives(fmi2Component comp, const fmi2ValueReference vr[],
                                         size_t nvr, const fmi2Integer order[], fmi2Real value[]) {
     (void)vr; (void)nvr; (void)order; (void)value;
-    log_error((Instance *)comp, "fmi2GetRealOutputDerivatives: maxOutputDerivativeOrder=\"0\"");
-    return fmi2Error;
+    ENTER(comp, "fmi2GetRealOutputDerivatives", M_ALL);
+    return fail(c, "fmi2GetRealOutputDerivatives: not provided (maxOutputDerivativeOrder=\"0\")");
 }
+
+fmi2Status fmi2CancelStep(fmi2Component comp) {
+    ENTER(comp, "fmi2CancelStep", M_ALL);
+    return fail(c, "fmi2CancelStep: no step is in progress (fmi2DoStep is synchronous)");
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* co-simulation                                                                               */
 
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
-    Instance *c = (Instance *)comp;
-    const double u = c ? c->s.real[VR_U] : 0.0;
+    const double t = currentCommunicationPoint, h = communicationStepSize;
     (void)noSetFMUStatePriorToCurrentPoint;
-    if (!allowed(c, "fmi2DoStep", M(MODE_STEPPING)))
-        return c ? fail(c) : fmi2Error;
-    if (!(communicationStepSize > 0.0) || !isfinite(currentCommunicationPoint)) {
-        log_error(c, "fmi2DoStep: invalid step t = %.17g, h = %.17g", currentCommunicationPoint,
-                  communicationStepSize);
-        return fail(c);
-    }
-    if (!isfinite(u)) {
-        log_error(c, "ValueError: input u is not finite: %g", u);
-        return fail(c);
-    }
-    if (!c->s.kicked && currentCommunicationPoint >= c->s.real[VR_KICK_TIME]
-                                                     - communicationStepSize / 2) {
+    ENTER(comp, "fmi2DoStep", MODE_STEPPING);
+    if (!isfinite(t) || !(isfinite(h) && h > 0.0))
+        return fail(c, "fmi2DoStep: currentCommunicationPoint = %.17g and communicationStepSize "
+                    "= %.17g must be finite, the step size > 0", t, h);
+    if (fabs(t - c->s.time) > 1e-9 * fmax(1.0, fabs(c->s.time)))
+        return fail(c, "fmi2DoStep: currentCommunicationPoint = %.17g is not the point the FMU "
+                    "reached, %.17g (a step starts where the last one ended, or where "
+                    "fmi2SetFMUstate put the FMU)", t, c->s.time);
+    if (!c->s.kicked && t >= c->s.real[VR_KICK_TIME] - h / 2) {
         int i; /* the jump, at the start of the step from the first t_k >= kick_time */
         for (i = 0; i < c->s.n; i++)
             c->s.x[i] = c->s.x[i] + c->s.real[VR_KICK_X1 + i];
         c->s.kicked = 1;
     }
-    chain_step(&c->s, currentCommunicationPoint, communicationStepSize, u);
-    c->s.time = currentCommunicationPoint + communicationStepSize;
+    chain_step(&c->s, t, h, c->s.real[VR_U]);
+    c->s.time = t + h;
     publish(&c->s, c->s.time);
     return fmi2OK;
 }
 
-fmi2Status fmi2CancelStep(fmi2Component comp) {
-    log_error((Instance *)comp, "fmi2CancelStep: fmi2DoStep is synchronous");
-    return fmi2Error;
+static fmi2Status status_call(fmi2Component comp, const char *function, const void *value) {
+    ENTER(comp, function, MODE_STEPPING | MODE_TERMINATED);
+    if (value == NULL)
+        return fail(c, "%s: value is NULL", function);
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Status *value) {
-    Instance *c = (Instance *)comp;
-    if (c == NULL || value == NULL)
-        return fmi2Error;
-    if (s == fmi2DoStepStatus) {
-        *value = fmi2OK;
-        return fmi2OK;
-    }
-    return fmi2Discard;
+    fmi2Status st = status_call(comp, "fmi2GetStatus", value);
+    (void)s;
+    return st == fmi2OK ? fmi2Discard : st; /* no asynchronous steps */
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Real *value) {
-    Instance *c = (Instance *)comp;
-    if (c == NULL || value == NULL)
-        return fmi2Error;
-    if (s == fmi2LastSuccessfulTime) {
-        *value = c->s.time;
-        return fmi2OK;
-    }
-    return fmi2Discard;
+    fmi2Status st = status_call(comp, "fmi2GetRealStatus", value);
+    if (st != fmi2OK)
+        return st;
+    if (s != fmi2LastSuccessfulTime)
+        return fmi2Discard;
+    *value = ((Instance *)comp)->s.time;
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Integer *value) {
-    (void)comp; (void)s; (void)value;
-    return fmi2Discard;
+    fmi2Status st = status_call(comp, "fmi2GetIntegerStatus", value);
+    (void)s;
+    return st == fmi2OK ? fmi2Discard : st;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component comp, const fmi2StatusKind s, fmi2Boolean *value) {
-    Instance *c = (Instance *)comp;
-    if (c == NULL || value == NULL)
-        return fmi2Error;
-    if (s == fmi2Terminated) {
-        *value = fmi2False;
-        return fmi2OK;
-    }
-    return fmi2Discard;
+    fmi2Status st = status_call(comp, "fmi2GetBooleanStatus", value);
+    if (st != fmi2OK)
+        return st;
+    if (s != fmi2Terminated)
+        return fmi2Discard;
+    *value = fmi2False;
+    return fmi2OK;
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component comp, const fmi2StatusKind s, fmi2String *value) {
-    (void)comp; (void)s; (void)value;
-    return fmi2Discard;
+    fmi2Status st = status_call(comp, "fmi2GetStringStatus", value);
+    (void)s;
+    return st == fmi2OK ? fmi2Discard : st;
 }

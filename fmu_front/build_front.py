@@ -1,23 +1,29 @@
 """The front library of the project's Python FMUs (linux64):  python fmu_front/build_front.py FMU...
 
-pythonfmu's binary (``binaries/linux64/<modelIdentifier>.so``, a copy of its prebuilt
-``libpythonfmu-export.so``) leaves the ``Py*`` symbols unresolved, so a host process that is not
-Python cannot load it.  :func:`wrap` post-processes an FMU built by pythonfmu's FmuBuilder:
+pythonfmu's FmuBuilder packs a slave script with pythonfmu's own prebuilt binaries.  Those are
+not fit for a host's process: they crash it on legal calls (a resource location with '%', a
+state blob they did not write), return OK on illegal ones, and corrupt the heap at exit (their
+library destructor resets a static ``std::shared_ptr`` the C++ runtime already destroyed).
+:func:`wrap` post-processes an FMU built by FmuBuilder:
 
-- pythonfmu's library moves to ``binaries/linux64/libpythonfmu-export.so`` (:data:`INNER`);
-- ``fmu_front.c``, compiled here with the system C compiler, becomes
-  ``binaries/linux64/<modelIdentifier>.so``: it exports the same fmi2* functions (checked with
-  ``nm -D --defined-only``), loads the shared libpython when the process has no Python, then
-  pythonfmu's library, and forwards every call (see the comment at the top of fmu_front.c);
-- ``resources/libpython.txt`` (:data:`RECORD`) records the Python this build runs on: its
-  version, the path of its shared libpython (sysconfig ``LIBDIR`` / ``INSTSONAME``), the soname
-  (the fallback, looked up through the library search path) and its home (``sys.base_prefix``).
+- ``binaries/linux64/<modelIdentifier>.so`` becomes the front library, compiled here from the C
+  sources of this folder (see ``front.h``) with the system C compiler: the whole FMI 2.0
+  co-simulation interface over the pythonfmu slave, with argument and state-machine checks,
+  loading Python when the host process has none.  ``bridge.py``, its Python half, is compiled
+  into the library as text (a generated header), so that it always matches its C half;
+- pythonfmu's win64 binary is removed: it is pythonfmu's library alone, untested, with the
+  faults above, so the FMU declares the one platform it is built and tested for;
+- ``resources/fmu_front.txt`` (:data:`RECORD`) records what the library needs: the Python this
+  build runs on (its version, the path of its shared libpython from sysconfig ``LIBDIR`` /
+  ``INSTSONAME``, the soname as the fallback looked up through the library search path, its
+  home ``sys.base_prefix``), the model's GUID, and the slave's module and class.
 
-The win64 binary pythonfmu ships is left as it is.  Compiler flags: ``-shared -fPIC -O2
--fvisibility=hidden`` (only the fmi2* functions are exported) and ``-Wl,-Bsymbolic`` (the
-library's own references bind to itself); ``CC`` in the environment overrides the compiler
-(default ``gcc``, else ``cc``).  Running this file wraps FMUs in place (they must come straight
-from FmuBuilder).
+Compiler flags: ``-shared -fPIC -O2 -fvisibility=hidden`` (only the fmi2* functions are
+exported: checked with ``nm -D --defined-only`` against :data:`FMI2_FUNCTIONS`) and
+``-Wl,-Bsymbolic`` (the library's own references bind to itself); ``CC`` in the environment
+overrides the compiler (default ``gcc``, else ``cc``), ``extra_flags`` of
+:func:`compile_library` adds flags (the sanitizer build of the tests).  Running this file wraps
+FMUs in place (they must come straight from FmuBuilder).
 """
 
 from __future__ import annotations
@@ -32,25 +38,38 @@ import sysconfig
 import tempfile
 import zipfile
 from pathlib import Path
-from typing import Dict, List, Optional, Set
+from typing import Dict, List, Optional, Sequence, Set
 
 HERE = Path(__file__).resolve().parent
-SOURCE = HERE / "fmu_front.c"
-INNER = "libpythonfmu-export.so"       # pythonfmu's library, next to the front library
-RECORD = "resources/libpython.txt"      # read by fmu_front.c (FRONT_RECORD)
+C_SOURCES = [HERE / name for name in ("fmi2_front.c", "slave.c", "python_host.c", "uri.c",
+                                       "record.c", "state_blob.c")]
+HEADERS = [HERE / "front.h", HERE / "crc32.h"]
+BRIDGE = HERE / "bridge.py"
+RECORD = "resources/fmu_front.txt"      # read by record.c (FRONT_RECORD)
 ENV_LIBPYTHON = "GPTC_LIBPYTHON"        # overrides the recorded libpython (FRONT_ENV_LIBPYTHON)
 CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-Bsymbolic", "-std=c99",
           "-Wall", "-Wextra", "-pthread"]
 
+#: the functions of an FMI 2.0 co-simulation FMU (the standard's fmi2Functions.h)
+FMI2_FUNCTIONS = frozenset(
+    "fmi2" + name for name in (
+        "GetTypesPlatform GetVersion SetDebugLogging Instantiate FreeInstance SetupExperiment "
+        "EnterInitializationMode ExitInitializationMode Terminate Reset GetReal GetInteger "
+        "GetBoolean GetString SetReal SetInteger SetBoolean SetString GetFMUstate SetFMUstate "
+        "FreeFMUstate SerializedFMUstateSize SerializeFMUstate DeSerializeFMUstate "
+        "GetDirectionalDerivative SetRealInputDerivatives GetRealOutputDerivatives DoStep "
+        "CancelStep GetStatus GetRealStatus GetIntegerStatus GetBooleanStatus "
+        "GetStringStatus").split())
+
 
 class BuildError(RuntimeError):
     """A C library or FMU could not be built or attached (no compiler, a compiler error, an FMU
-    whose pythonfmu library exports other functions); also cplant_fmu/build_cplant.py's."""
+    that is not FmuBuilder's); also cplant_fmu/build_cplant.py's."""
 
 
 def sources() -> List[Path]:
     """The files the front library is made from (they go into the FMUs' source digest)."""
-    return [SOURCE, Path(__file__).resolve()]
+    return [*C_SOURCES, *HEADERS, BRIDGE, Path(__file__).resolve()]
 
 
 def compiler() -> str:
@@ -97,10 +116,24 @@ def replace_atomically(partial: Path, dest: Path) -> None:
     os.replace(part, dest)
 
 
-def compile_library(out: Path) -> Path:
-    """Compile fmu_front.c into the shared library ``out``."""
-    return compile_shared("the front library", [*CFLAGS, f"-DFRONT_INNER_LIBRARY=\"{INNER}\"",
-                                                str(SOURCE), "-ldl"], out)
+def bridge_header(text: str) -> str:
+    """bridge_source.h: the Python source ``text`` as the C string BRIDGE_SOURCE."""
+    lines = []
+    for line in text.splitlines(keepends=True):
+        escaped = line.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+        lines.append(f'    "{escaped}"')
+    return ("/* generated by fmu_front/build_front.py from fmu_front/bridge.py */\n"
+            "static const char BRIDGE_SOURCE[] =\n" + "\n".join(lines) + ";\n")
+
+
+def compile_library(out: Path, extra_flags: Sequence[str] = ()) -> Path:
+    """Compile the front library into the shared library ``out``; extra_flags: more compiler
+    flags (e.g. ``-fsanitize=address,undefined``)."""
+    with tempfile.TemporaryDirectory(prefix="fmu_front_") as tmp:
+        (Path(tmp) / "bridge_source.h").write_text(bridge_header(BRIDGE.read_text()))
+        return compile_shared("the front library",
+                              [*CFLAGS, *extra_flags, f"-I{HERE}", f"-I{tmp}",
+                               *map(str, C_SOURCES), "-ldl", "-lm"], out)
 
 
 def exported_fmi2(library: Path) -> Set[str]:
@@ -116,7 +149,7 @@ def exported_fmi2(library: Path) -> Set[str]:
 
 
 def python_record() -> Dict[str, str]:
-    """The Python this build runs on, as fmu_front.c reads it from :data:`RECORD`."""
+    """The Python this build runs on, as python_host.c reads it from :data:`RECORD`."""
     version = f"{sys.version_info.major}.{sys.version_info.minor}"
     soname = sysconfig.get_config_var("INSTSONAME") or ""
     if ".so" not in soname:  # a static build names its .a here: the conventional soname
@@ -129,62 +162,77 @@ def python_record() -> Dict[str, str]:
     return {"version": version, "libpython": path, "soname": soname, "home": sys.base_prefix}
 
 
-def record_text(record: Optional[Dict[str, str]] = None) -> str:
+def record_text(record: Optional[Dict[str, str]] = None, model: Optional[Dict[str, str]] = None
+                ) -> str:
+    """The text of :data:`RECORD`: ``record`` (default: :func:`python_record`) and the model's
+    entries ``model`` (guid, slave_module, slave_class)."""
     record = python_record() if record is None else record
-    lines = ["# The Python this FMU was built with: binaries/linux64's front library loads its",
-             f"# shared libpython when the host process has no Python ({ENV_LIBPYTHON} overrides",
-             "# the path; the soname is the fallback) and runs it with this home.",
-             *(f"{k}={v}" for k, v in record.items())]
+    lines = ["# What the FMU's library (binaries/linux64, fmu_front/) needs: the Python this FMU",
+             "# was built with (its shared libpython is loaded when the host process has no",
+             f"# Python; {ENV_LIBPYTHON} overrides the path, the soname is the fallback; it runs",
+             "# with this home), the model's GUID and the pythonfmu slave's module and class.",
+             *(f"{k}={v}" for k, v in {**record, **(model or {})}.items())]
     return "\n".join(lines) + "\n"
 
 
-def model_identifier(fmu: Path) -> str:
-    """The co-simulation model identifier in the FMU's modelDescription.xml."""
+def python_part(text: str) -> str:
+    """The lines of a :data:`RECORD` text that describe the Python (what master/build.py
+    compares to decide whether an FMU is fresh)."""
+    keys = set(python_record())
+    return "".join(ln + "\n" for ln in text.splitlines() if ln.split("=", 1)[0] in keys)
+
+
+def model_entries(fmu: Path) -> Dict[str, str]:
+    """guid, modelIdentifier, slave_module and slave_class of an FMU built by FmuBuilder."""
     import xml.etree.ElementTree as ET
 
     with zipfile.ZipFile(fmu) as z:
-        cs = ET.fromstring(z.read("modelDescription.xml")).find("CoSimulation")
-    if cs is None or not cs.get("modelIdentifier"):
-        raise BuildError(f"{fmu} has no co-simulation model identifier")
-    return cs.get("modelIdentifier")
+        root = ET.fromstring(z.read("modelDescription.xml"))
+        try:
+            module = z.read("resources/slavemodule.txt").decode().strip()
+        except KeyError:
+            raise BuildError(f"{fmu} has no resources/slavemodule.txt (not built by pythonfmu's "
+                             f"FmuBuilder)") from None
+    cs = root.find("CoSimulation")
+    if cs is None or not cs.get("modelIdentifier") or not root.get("guid"):
+        raise BuildError(f"{fmu} has no co-simulation model identifier or no GUID")
+    return {"guid": root.get("guid"), "modelIdentifier": cs.get("modelIdentifier"),
+            "slave_module": module, "slave_class": root.get("modelName")}
 
 
 def wrap(fmu: Path, front: Path, record: Optional[Dict[str, str]] = None) -> Path:
-    """Attach the front library ``front`` (from :func:`compile_library`) to an FMU built by
-    pythonfmu, in place (atomically replaced)."""
+    """Make the front library ``front`` (from :func:`compile_library`) the binary of an FMU
+    built by pythonfmu, in place (atomically replaced)."""
     fmu = Path(fmu)
-    model_id = model_identifier(fmu)
+    model = model_entries(fmu)
+    model_id = model.pop("modelIdentifier")
     binary = f"binaries/linux64/{model_id}.so"
-    inner = f"binaries/linux64/{INNER}"
     record = python_record() if record is None else record
     if not record["libpython"]:
         print(f"warning: {sys.executable} has no shared libpython ({record['soname']} not found):"
               f" {fmu.name} will load in Python hosts only", file=sys.stderr)
+    ours = exported_fmi2(front)
+    if ours != FMI2_FUNCTIONS:
+        raise BuildError(f"the front library {front} exports other functions than FMI 2.0 "
+                         f"co-simulation: missing {sorted(FMI2_FUNCTIONS - ours)}, extra "
+                         f"{sorted(ours - FMI2_FUNCTIONS)}")
     with tempfile.TemporaryDirectory(prefix="fmu_front_") as tmp:
         with zipfile.ZipFile(fmu) as src:
             names = src.namelist()
-            if inner in names or RECORD in names:
-                raise BuildError(f"{fmu} already has a front library ({inner})")
+            if RECORD in names:
+                raise BuildError(f"{fmu} already has a front library ({RECORD})")
             if binary not in names:
                 raise BuildError(f"{fmu} has no {binary}")
-            original = Path(tmp) / INNER
-            original.write_bytes(src.read(binary))
-            theirs, ours = exported_fmi2(original), exported_fmi2(front)
-            missing, extra = theirs - ours, ours - theirs
-            if missing or extra:
-                raise BuildError(f"the front library and pythonfmu's {binary} differ in the fmi2 "
-                                 f"functions they export: missing {sorted(missing)}, "
-                                 f"extra {sorted(extra)}")
             partial = Path(tmp) / fmu.name
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as dst:
                 for item in src.infolist():
-                    data = src.read(item)
+                    if item.filename.startswith("binaries/") and item.filename != binary:
+                        continue  # pythonfmu's other platforms (win64)
                     if item.filename == binary:
-                        dst.writestr(_member(inner, item), data)
                         dst.writestr(_member(binary, item), front.read_bytes())
                     else:
-                        dst.writestr(item, data)
-                dst.writestr(_member(RECORD, None, 0o644), record_text(record))
+                        dst.writestr(item, src.read(item))
+                dst.writestr(_member(RECORD, None, 0o644), record_text(record, model))
         replace_atomically(partial, fmu)
     return fmu
 

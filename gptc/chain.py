@@ -17,6 +17,20 @@ from typing import List, Sequence
 
 from .disturbance import Disturbance
 
+#: the most RK4 sub-steps per communication step a plant takes (the plants refuse more: a step
+#: would take long enough to look like a hang to its host)
+SUBSTEPS_MAX = 10000
+
+
+def check_substeps(substeps: object) -> int:
+    """``substeps`` as given, or ValueError naming the parameter (an integer in
+    1..SUBSTEPS_MAX)."""
+    if isinstance(substeps, bool) or not (isinstance(substeps, int)
+                                          and 1 <= substeps <= SUBSTEPS_MAX):
+        raise ValueError(f"parameter substeps must be an integer in 1..{SUBSTEPS_MAX}, got "
+                         f"{substeps!r}")
+    return substeps
+
 
 class ChainPlant:
     """State and RK4 stepping of the order-n chain.
@@ -32,8 +46,7 @@ class ChainPlant:
             raise ValueError(f"parameter n (chain order) must be an integer >= 1, got {n!r}")
         if not (isinstance(b, (int, float)) and math.isfinite(b) and b != 0.0):
             raise ValueError(f"parameter b must be a finite non-zero number, got {b!r}")
-        if not (isinstance(substeps, int) and substeps >= 1):
-            raise ValueError(f"parameter substeps must be an integer >= 1, got {substeps!r}")
+        check_substeps(substeps)
         if len(x0) != n:
             raise ValueError(f"need {n} initial states, got {len(x0)}")
         for i, v in enumerate(x0, start=1):

@@ -22,6 +22,14 @@ Substituting, d_hat_k = dbar_k - beta e_tilde_k, where dbar_k is the average of 
 disturbance.  Against the instantaneous d(t_k) an O(h) lag remains (about h |d'| / 2).  The first
 sample only initialises the memory (d_hat_0 = 0: no difference quotient yet).  u_pt1 uses N = 1
 and no regularisation (it is never differentiated).
+
+The sample intervals h may differ from step to step (a host's variable steps, a last step that
+lands on the stop time): each update uses the length of the interval it closes, and h (F1 + u1)
+generalises to the integral of F1 + u1 over it.  An interval shorter than
+``MIN_INTERVAL * T1`` (a step of a few ulp) carries no information above rounding for the
+difference quotient: it is not processed on its own but joins the next one (d_hat is held, the
+integral of F1 + u1 accumulates).  For intervals of any length above that, the arithmetic is the
+formula above, bit for bit.
 """
 
 from __future__ import annotations
@@ -31,6 +39,9 @@ from typing import Optional
 
 from .laws import PTLaw
 
+
+#: the shortest sample interval processed on its own, as a fraction of T1 (module docstring)
+MIN_INTERVAL = 1e-9
 
 #: the observer's names of u_pt1's parameters (alpha1, T1, p1, q1, mu1), for messages
 OBSERVER_LAW_NAMES = ("alpha1", "T1", "p1", "q1", "mu1")
@@ -57,12 +68,17 @@ class PTObserver:
         if law.N != 1:
             raise ValueError("the observer law sums one error: N must be 1")
         self.law, self.beta, self.e_hat0, self.xhat0 = law, float(beta), float(e_hat0), xhat0
+        self.min_interval = MIN_INTERVAL * law.T
         self.started = False
         self.xhat = self.e = self.e_tilde = self.d_hat = 0.0
+        self.pending_h = self.pending_drive = 0.0  # a too short interval, not processed yet
+
+    #: what :meth:`state` saves
+    STATE = ("started", "xhat", "e", "e_tilde", "d_hat", "pending_h", "pending_drive")
 
     def update(self, x_n: float, F: float, u: float, h: float) -> float:
-        """Process the sample x_n(t_k); F and u are the values held over the elapsed step of
-        length h.  Returns d_hat_k."""
+        """Process the sample x_n(t_k); F and u are the values held over the elapsed interval
+        [t_(k-1), t_k] of length h (ignored at the first sample).  Returns d_hat_k."""
         if not self.started:
             self.started = True
             self.xhat = x_n if self.xhat0 is None else float(self.xhat0)
@@ -70,12 +86,30 @@ class PTObserver:
             self.e_tilde = self.e - self.e_hat0
             self.d_hat = 0.0
             return self.d_hat
+        self.pending_h += h
+        self.pending_drive += h * (F + u)
+        if self.pending_h < self.min_interval:
+            return self.d_hat  # joins the next interval (module docstring)
+        h, drive = self.pending_h, self.pending_drive
+        self.pending_h = self.pending_drive = 0.0
         e_prev = self.e
-        self.e = (x_n - self.xhat - h * (F + u)) / (1.0 + h * self.beta)
+        self.e = (x_n - self.xhat - drive) / (1.0 + h * self.beta)
         self.xhat = x_n - self.e
         self.e_tilde += h * self.law(self.e_tilde)
         self.d_hat = (self.e - e_prev) / h + self.beta * (self.e - self.e_tilde)
         return self.d_hat
+
+    def state(self) -> dict:
+        """The observer's memory (for the FMU state)."""
+        return {k: getattr(self, k) for k in self.STATE}
+
+    def restore(self, state: dict) -> None:
+        """Set the memory to ``state`` (what :meth:`state` returned)."""
+        if set(state) != set(self.STATE):
+            raise ValueError(f"observer state: entries {sorted(state)}, expected "
+                             f"{sorted(self.STATE)}")
+        for k in self.STATE:
+            setattr(self, k, state[k])
 
     @property
     def e_hat(self) -> float:

@@ -19,7 +19,11 @@ connection adds one communication step):
   returns the value read m steps earlier.
 
 For m = 0 both are the identity (the same floating-point values), so the Gauss-Seidel loop is
-unchanged.  The chain model (Sec. 4.1, eq. 20's plant) is
+unchanged.  Step sizes may vary from step to step (a host's variable steps, a short last step):
+the first control in flight acts over the step being taken, whose length the host gives with
+it, so for m = 1 (Jacobi) the prediction is exact for any step pattern; the later ones (m >= 2)
+act over steps the host has not chosen yet, and are taken to be of the same length (exact for
+fixed steps).  The chain model (Sec. 4.1, eq. 20's plant) is
 
     x_i' = x_(i+1) (i < n),   x_n' = w = F1 + u1 + d,
 
@@ -116,7 +120,9 @@ class DelayCompensator:
         return list(self.in_flight)
 
     def restore(self, values: Sequence[float]) -> None:
-        """Set the controls in flight to ``values`` (what :meth:`state` returned)."""
+        """Set the controls in flight to ``values`` (what :meth:`state` returned: m of them)."""
+        if len(values) != self.m:
+            raise ValueError(f"{len(values)} controls in flight, delay_steps is {self.m}")
         self.in_flight = list(values)
 
 
@@ -142,7 +148,9 @@ class InputDelay:
         return list(self.line)
 
     def restore(self, values: Sequence) -> None:
-        """Refill the delay line with ``values`` (what :meth:`state` returned; lists, which
-        tuples become in JSON, become tuples again)."""
+        """Refill the delay line with ``values`` (what :meth:`state` returned: none, or m + 1 of
+        them; lists, which tuples become in JSON, become tuples again)."""
+        if len(values) not in (0, self.m + 1) or (not self.m and values):
+            raise ValueError(f"a delay line of {len(values)} values, u_delay is {self.m}")
         self.line = deque((tuple(v) if isinstance(v, list) else v for v in values),
                           maxlen=self.m + 1)

@@ -129,10 +129,49 @@ def module_clash(resources: Optional[str], instance_name: str = "") -> Optional[
     return None
 
 
-def _reference_problem(exc: Exception) -> str:
-    if isinstance(exc, KeyError):
-        return f"no variable has value reference {exc.args[0]}"
-    return str(exc)
+_INTERNAL = "__gptc_internal__"  # the FMU state's entry beyond the variables
+
+
+def _plain_like(value):
+    """A reference for :func:`_same_shape` that admits ``value`` if it is a finite number, a
+    text or a list of such (the entries of a delay line, the names of the limited servos)."""
+    if isinstance(value, (list, tuple)):
+        return [_plain_like(v) for v in value]
+    return "" if isinstance(value, str) else 0.0
+
+
+def _same_shape(reference, value, where: str) -> None:
+    """Raise ValueError unless ``value`` has the shape of ``reference`` (an internal state of
+    the built model): the same dict keys, lists whose entries are like the reference's first,
+    numbers (finite, not booleans, or None: a value not known yet) where it has numbers or None,
+    booleans and strings where it has them.  The lengths of lists are checked by the blocks'
+    restore_internal."""
+    def bad(what):
+        raise ValueError(f"not an FMU state of this block: {where} {what}")
+
+    if isinstance(reference, dict):
+        if not isinstance(value, dict) or set(value) != set(reference):
+            bad(f"has entries {sorted(value) if isinstance(value, dict) else value!r}")
+        for k in reference:
+            _same_shape(reference[k], value[k], f"{where}.{k}")
+    elif isinstance(reference, (list, tuple)):
+        # (lengths are the blocks' to check: a delay line fills up; entries like the first)
+        if not isinstance(value, (list, tuple)):
+            bad("is not a list")
+        for i, v in enumerate(value):
+            _same_shape(reference[0] if reference else _plain_like(v), v, f"{where}[{i}]")
+    elif isinstance(reference, bool):
+        if not isinstance(value, bool):
+            bad(f"= {value!r} is not a boolean")
+    elif isinstance(reference, (int, float)) or reference is None:
+        if value is None:  # (a value not known yet: an interval before the first sample)
+            return
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            bad(f"= {value!r} is not a finite number")
+    elif isinstance(reference, str):
+        if not isinstance(value, str):
+            bad(f"= {value!r} is not text")
 
 
 def chain_unit(i: int) -> str:
@@ -161,14 +200,19 @@ class GptcSlave(Fmi2Slave):
     """pythonfmu slave with unit-annotated variables and exact output start values.
 
     Subclasses implement :meth:`initialize` (build the core model from the parameters) and
-    :meth:`step`.  No Python exception may cross into pythonfmu: it turns one into fmi2Fatal and
-    leaves the interpreter in a state where the host process later crashes in garbage
-    collection (measured with pythonfmu 0.7).  So every failure is logged with status Error
-    instead, and the FMU's front library (fmu_front/fmu_front.c) makes the call return
-    fmi2Error: a failure while initialising at fmi2ExitInitializationMode (and again at every
-    later step), an exception in a step at fmi2DoStep (do_step returns False), a non-finite
-    input at fmi2SetReal, a non-finite value read at fmi2GetReal, an unknown value reference
-    at any get/set call.
+    :meth:`step`.  The FMU's front library (fmu_front/) checks every call before it reaches the
+    slave (the FMI 2.0 state machine, value references and their types, what may be set when)
+    and turns an exception into fmi2Error with its message.  The slave reports the failures of
+    the model itself by logging them with status Error, which the front library returns as
+    fmi2Error: a module clash at fmi2Instantiate (which then returns NULL), a failure while
+    initialising at fmi2ExitInitializationMode, an exception in a step at fmi2DoStep (do_step
+    returns False), a non-finite input at fmi2SetReal, a non-finite value read at fmi2GetReal.
+
+    FMU state: the registered variables, the start time and time reached, whether the model is
+    built and, if so, the internal state of the model (:meth:`internal_state`).  Restoring one
+    (:meth:`_set_fmu_state`) is all or nothing: a state that is not one of this block (another
+    block's variables, values of the wrong type or shape) raises ValueError and leaves the
+    instance as it was.
     """
 
     author = "gptc project"
@@ -178,16 +222,17 @@ class GptcSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self._failure: Optional[str] = None
-        self._in_init = False  # between fmi2EnterInitializationMode and ...Exit...
+        self._in_init = False     # between fmi2EnterInitializationMode and ...Exit...
+        self.initialized = False  # the model is built (fmi2ExitInitializationMode succeeded)
+        self._built_for: tuple = ()  # the parameter values it was built with
         self.t0 = 0.0     # the start time (fmi2SetupExperiment)
         self._time = 0.0  # the current communication point (for messages)
         try:
-            self._clash = module_clash(self.resources, self.instance_name)
-        except Exception as exc:  # never into pythonfmu
-            self._clash = f"module check failed: {type(exc).__name__}: {exc}"
-        if self._clash:
-            self.log(self._clash, Fmi2Status.error)
+            clash = module_clash(self.resources, self.instance_name)
+        except Exception as exc:
+            clash = f"module check failed: {type(exc).__name__}: {exc}"
+        if clash:
+            self.log(clash, Fmi2Status.error)
 
     def initialize(self) -> None:
         """Build the core model from the parameters (at fmi2ExitInitializationMode)."""
@@ -207,16 +252,15 @@ class GptcSlave(Fmi2Slave):
 
     def exit_initialization_mode(self):
         """fmi2ExitInitializationMode (pythonfmu's Fmi2Slave.exit_initialization_mode):
-        :meth:`initialize`, or the module clash or exception logged as Error."""
+        :meth:`initialize`, or its exception logged as Error."""
         self._in_init = False
-        if self._clash:
-            self._failure = self._clash
-            self.log(self._failure, Fmi2Status.error)
-            return
         try:
             self.initialize()
         except Exception as exc:
             self._fail(exc)
+            return
+        self.initialized = True
+        self._built_for = self._parameter_values()
 
     def _initial_outputs(self) -> None:
         """In initialisation mode the outputs report what the values set so far give (a plant's
@@ -230,10 +274,8 @@ class GptcSlave(Fmi2Slave):
             pass
 
     def do_step(self, current_time, step_size):
-        """fmi2DoStep (pythonfmu's Fmi2Slave.do_step): :meth:`step`; False after a failure."""
-        if self._failure is not None:
-            self.log(self._failure, Fmi2Status.error)
-            return False
+        """fmi2DoStep (pythonfmu's Fmi2Slave.do_step): :meth:`step`; False (its exception
+        logged as Error) when it failed."""
         try:
             self.step(current_time, step_size)
         except Exception as exc:
@@ -243,7 +285,8 @@ class GptcSlave(Fmi2Slave):
         return True
 
     # -- fast value access (pythonfmu's get_real/set_real check each variable's class: ~40 % of
-    #    the adapter's cost per step in the aircraft loop, measured with cProfile) -------------
+    #    the adapter's cost per step in the aircraft loop, measured with cProfile); the front
+    #    library has checked that every value reference is a Real that may be set now --------
     def _accessors(self):
         if getattr(self, "_real_get", None) is None:
             reals = {vr: v for vr, v in self.vars.items() if isinstance(v, Real)}
@@ -256,12 +299,7 @@ class GptcSlave(Fmi2Slave):
         getters = self._accessors()[0]
         if self._in_init:
             self._initial_outputs()
-        try:
-            values = [float(getters[vr]()) for vr in vrs]
-        except KeyError as exc:
-            self._bad_reference("fmi2GetReal", f"no Real variable has value reference "
-                                               f"{exc.args[0]}")
-            return [float(getters[vr]()) if vr in getters else 0.0 for vr in vrs]
+        values = [float(getters[vr]()) for vr in vrs]
         if not _isfinite(sum(values)):  # fast path (a sum overflowing is checked one by one)
             self._not_finite_read(vrs, values)
         return values
@@ -269,13 +307,8 @@ class GptcSlave(Fmi2Slave):
     def set_real(self, vrs, values):
         """fmi2SetReal (pythonfmu's Fmi2Slave.set_real) through the value-reference table."""
         setters = self._accessors()[1]
-        try:
-            for vr, value in zip(vrs, values):
-                setters[vr](value)
-        except KeyError as exc:
-            self._bad_reference("fmi2SetReal", f"no settable Real variable has value reference "
-                                               f"{exc.args[0]}")
-            return
+        for vr, value in zip(vrs, values):
+            setters[vr](value)
         if not _isfinite(sum(values)):
             self._not_finite_set(vrs, values)
 
@@ -291,88 +324,79 @@ class GptcSlave(Fmi2Slave):
                  f"not finite, the simulation diverged", Fmi2Status.error)
 
     def _not_finite_set(self, vrs, values) -> None:
-        """fmi2SetReal of a NaN or infinite input: an Error naming it.  (The value is kept, and
-        the block's step refuses it again; parameters are checked at initialisation.)"""
+        """fmi2SetReal of a NaN or infinite input: an Error naming it.  (Parameters are checked
+        at initialisation.)"""
         for vr, value in zip(vrs, values):
             var = self.vars[vr]
             if not _isfinite(value) and var.causality == Fmi2Causality.input:
                 self.log(f"input {var.name} is not finite: {value!r}", Fmi2Status.error)
                 return
 
-    def _bad_reference(self, call: str, detail: str) -> None:
-        self.log(f"{call}: {detail}", Fmi2Status.error)
-
-    # pythonfmu raises TypeError (-> fmi2Fatal) for a value reference of another type or none:
-    # logged as an Error instead (fmi2Error), with default values for the getters.
-    def get_integer(self, vrs):
-        """fmi2GetInteger (pythonfmu's Fmi2Slave.get_integer)."""
-        try:
-            return super().get_integer(vrs)
-        except (KeyError, TypeError) as exc:
-            self._bad_reference("fmi2GetInteger", _reference_problem(exc))
-            return [0] * len(vrs)
-
-    def set_integer(self, vrs, values):
-        """fmi2SetInteger (pythonfmu's Fmi2Slave.set_integer)."""
-        try:
-            super().set_integer(vrs, values)
-        except (KeyError, TypeError) as exc:
-            self._bad_reference("fmi2SetInteger", _reference_problem(exc))
-
-    def get_boolean(self, vrs):
-        """fmi2GetBoolean (pythonfmu's Fmi2Slave.get_boolean)."""
-        try:
-            return super().get_boolean(vrs)
-        except (KeyError, TypeError) as exc:
-            self._bad_reference("fmi2GetBoolean", _reference_problem(exc))
-            return [False] * len(vrs)
-
-    def set_boolean(self, vrs, values):
-        """fmi2SetBoolean (pythonfmu's Fmi2Slave.set_boolean)."""
-        try:
-            super().set_boolean(vrs, values)
-        except (KeyError, TypeError) as exc:
-            self._bad_reference("fmi2SetBoolean", _reference_problem(exc))
-
-    def get_string(self, vrs):
-        """fmi2GetString (pythonfmu's Fmi2Slave.get_string)."""
-        try:
-            return super().get_string(vrs)
-        except (KeyError, TypeError) as exc:
-            self._bad_reference("fmi2GetString", _reference_problem(exc))
-            return [""] * len(vrs)
-
-    def set_string(self, vrs, values):
-        """fmi2SetString (pythonfmu's Fmi2Slave.set_string)."""
-        try:
-            super().set_string(vrs, values)
-        except (KeyError, TypeError) as exc:
-            self._bad_reference("fmi2SetString", _reference_problem(exc))
-
     # -- FMU state (fmi2GetFMUstate / SetFMUstate / Serialize): pythonfmu saves only the
     #    registered variables; the internal state of the core model goes along -------------
     def internal_state(self) -> dict:
-        """JSON-serialisable internal state beyond the registered variables (subclasses)."""
+        """JSON-serialisable internal state of the built model beyond the registered variables
+        (subclasses; called only when the model is built)."""
         return {}
 
     def restore_internal(self, state: dict) -> None:
-        """Inverse of :meth:`internal_state`: ``state`` is the dict it returned (subclasses)."""
+        """Inverse of :meth:`internal_state`: ``state`` is the dict it returned (subclasses;
+        the model is built, from the restored parameters, before this is called)."""
 
     def _get_fmu_state(self):
         state = super()._get_fmu_state()
-        state["__gptc_internal__"] = {"failure": self._failure, **self.internal_state()}
+        state[_INTERNAL] = {"initialized": self.initialized, "in_init": self._in_init,
+                            "t0": self.t0, "time": self._time,
+                            "model": self.internal_state() if self.initialized else None}
         return state
 
     def _set_fmu_state(self, state):
-        state = dict(state)
-        internal = dict(state.pop("__gptc_internal__", {}))
-        super()._set_fmu_state(state)
-        self._failure = internal.pop("failure", None)
-        self.restore_internal(internal)
+        backup = self._get_fmu_state()
+        try:
+            self._restore(state)
+        except Exception:
+            self._restore(backup)
+            raise
+
+    def _restore(self, state) -> None:
+        if not isinstance(state, dict) or not isinstance(state.get(_INTERNAL), dict):
+            raise ValueError("not an FMU state of this block (no internal state)")
+        by_name = {v.name: v for v in self.vars.values()}
+        unknown = sorted(set(state) - set(by_name) - {_INTERNAL})
+        if unknown:
+            raise ValueError(f"not an FMU state of this block: it has variable(s) "
+                             f"{', '.join(unknown[:5])} that {type(self).__name__} does not")
+        internal = state[_INTERNAL]
+        if set(internal) != {"initialized", "in_init", "t0", "time", "model"}:
+            raise ValueError(f"not an FMU state of this block: internal entries "
+                             f"{sorted(internal)}")
+
+        def set_variables():
+            for name, value in state.items():
+                var = by_name.get(name)
+                if var is not None and var.setter is not None:
+                    var.setter(value)
+
+        set_variables()
+        self.t0, self._time = float(internal["t0"]), float(internal["time"])
+        self._in_init = bool(internal["in_init"])
+        built = self.initialized and self._built_for == self._parameter_values()
+        self.initialized = bool(internal["initialized"])
+        if self.initialized:
+            if not built:  # the model of the restored parameters (it publishes its outputs)
+                self.initialize()
+                self._built_for = self._parameter_values()
+                set_variables()
+            _same_shape(self.internal_state(), internal["model"], "model")
+            self.restore_internal(internal["model"])
+
+    def _parameter_values(self) -> tuple:
+        """The values of the parameters, which the built model depends on."""
+        return tuple(v.getter() for v in self.vars.values()
+                     if v.causality == Fmi2Causality.parameter)
 
     def _fail(self, exc: Exception) -> None:
-        self._failure = f"{type(exc).__name__}: {exc}"
-        self.log(self._failure, Fmi2Status.error)
+        self.log(f"{type(exc).__name__}: {exc}", Fmi2Status.error)
 
     # -- declaration helpers ------------------------------------------------------------
     def parameter(self, name: str, start: float, unit: str, description: str) -> None:

@@ -18,7 +18,14 @@ HOST is one of
                         initialisation mode it copies them once, before
                         fmi2ExitInitializationMode, not after it);
 - ``fmpy-ssp``          ``fmpy.ssp.simulation.simulate_ssp`` on the scenario exported by
-                        ``master.ssp``: Jacobi, every connector starts at 0.0 (see run_fmpy_ssp).
+                        ``master.ssp``: Jacobi, every connector starts at 0.0 (see run_fmpy_ssp);
+- ``omsimulator``       OMSimulator (``OMSimulator`` on PATH; see ../shared/tools for a build) on
+                        the scenario exported by ``master.ssp``: its fixed-step master (Jacobi),
+                        a last step shortened to land on the stop time;
+- ``omsimulator-variable``  OMSimulator's variable-step master (``oms_solver_wc_mav``: each
+                        step tried, the FMUs put back with fmi2SetFMUstate and the step shrunk
+                        while a connection's value changes by more than the tolerance over it),
+                        steps between 1e-6 s and the scenario's step.
 
 The scenario is read and validated by ``master.scenario`` (components, parameters, connections,
 record, step); the CSV has the layout of ``master/run.py``'s (``time``, then
@@ -26,8 +33,7 @@ record, step); the CSV has the layout of ``master/run.py``'s (``time``, then
 are printed on stderr (set GPTC_HOST_DEBUG=1 for the hosts' debug logging).
 
 Run every host in a process of its own (the tests do): several pythonfmu FMUs share one Python
-interpreter per process, and the hosts unload FMU libraries when they finish, which a pythonfmu
-library does not survive in every case.
+interpreter per process (so one sys.modules), and each host sets up its FMUs its own way.
 """
 
 from __future__ import annotations
@@ -53,12 +59,13 @@ from master import cli, results, scenario, ssp  # noqa: E402
 from master.results import Result  # noqa: E402
 
 HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi", "fmpy-container",
-         "fmpy-ssp")
+         "fmpy-ssp", "omsimulator", "omsimulator-variable")
 #: How each host steps; the scenario is loaded with it, so that the blocks' timing parameters
 #: (master/timing.py) are derived for that stepping (None: the scenario's own Gauss-Seidel order)
 HOST_ALGORITHM = {"libcosim": "jacobi", "ecos": "jacobi", "ecos-proxy": "jacobi",
                   "container": None, "container-jacobi": "jacobi", "fmpy-container": "jacobi",
-                  "fmpy-ssp": "jacobi"}
+                  "fmpy-ssp": "jacobi", "omsimulator": "jacobi",
+                  "omsimulator-variable": "jacobi"}
 
 
 # -- scenario helpers ---------------------------------------------------------------------------
@@ -455,13 +462,11 @@ def run_fmpy_ssp(sc: scenario.Scenario) -> Result:
     whatever the FMUs' initial outputs (input start values in the parameter set are overwritten
     by them too); its time is accumulated (t += h) and it stops when t >= stop; its row labelled t
     holds the values after the step from t (written here at t + h), and it has no row at the
-    start time.  Its FMUs are unloaded at the end (fmpy's freeLibrary, made a no-op here: a
-    pythonfmu library does not survive it); the time of a failing step is noted by a wrapper of
-    fmpy.ssp.simulation.do_step that only records its argument."""
-    from fmpy.fmi1 import FMICallException, _FMU
+    start time.  Its FMUs are unloaded at the end; the time of a failing step is noted by a
+    wrapper of fmpy.ssp.simulation.do_step that only records its argument."""
+    from fmpy.fmi1 import FMICallException
     from fmpy.ssp import simulation as fmpy_ssp
 
-    _FMU.freeLibrary = lambda self: None  # this process runs only this host
     last = [None, sc.start]
     do_step = fmpy_ssp.do_step
 
@@ -487,6 +492,65 @@ def run_fmpy_ssp(sc: scenario.Scenario) -> Result:
     return Result(["time"] + names, data)
 
 
+# -- OMSimulator --------------------------------------------------------------------------------
+
+#: the Lua script run_omsimulator gives OMSimulator (fixed-step master: the lines of the
+#: variable-step one left out)
+OMS_SCRIPT = """model, status = oms_importFile("{ssp}")
+if status ~= 0 then error("oms_importFile failed") end
+oms_setResultFile(model, "{csv}", 1)
+oms_setStopTime(model, {stop!r})
+{variable}if oms_instantiate(model) ~= 0 then error("oms_instantiate failed") end
+if oms_initialize(model) ~= 0 then error("oms_initialize failed") end
+if oms_simulate(model) ~= 0 then error("oms_simulate failed") end
+oms_terminate(model)
+oms_delete(model)
+"""
+OMS_VARIABLE = """oms_setSolver(model .. ".root", oms_solver_wc_mav)
+oms_setVariableStepSize(model .. ".root", 1e-6, 1e-6, {step!r})
+"""
+
+
+def omsimulator() -> Optional[str]:
+    """The OMSimulator executable on PATH, or None."""
+    return shutil.which("OMSimulator")
+
+
+def run_omsimulator(sc: scenario.Scenario, variable: bool = False,
+                    stop: Optional[float] = None) -> Result:
+    """OMSimulator on the scenario exported by master.ssp (timing parameters for Jacobi), run by
+    a Lua script (OMS_SCRIPT); ``variable``: its variable-step master; ``stop``: the stop time
+    (default the scenario's; any, OMSimulator shortens its last step to land on it).  Its CSV
+    has a row before and one after the update of the inputs at every communication point (the
+    same outputs): the last of each time is kept."""
+    exe = omsimulator()
+    if exe is None:
+        raise RuntimeError("OMSimulator is not on PATH (../shared/tools/build_omsimulator.sh "
+                           "builds it)")
+    with tempfile.TemporaryDirectory(prefix="gptc_oms_") as tmp:
+        folder = Path(tmp)
+        (folder / "scenario.json").write_text(json.dumps(scenario_dict(sc)))
+        ssp.export(folder / "scenario.json", folder / "s.ssp")
+        script = OMS_SCRIPT.format(ssp="s.ssp", csv="r.csv", stop=float(stop or sc.stop),
+                                   variable=OMS_VARIABLE.format(step=float(sc.step))
+                                   if variable else "")
+        (folder / "run.lua").write_text(script)
+        proc = subprocess.run([exe, "run.lua"], cwd=folder, capture_output=True, text=True)
+        errors = [ln for ln in (proc.stdout + proc.stderr).splitlines()
+                  if ln.startswith("error:")]
+        if proc.returncode != 0 or errors or not (folder / "r.csv").is_file():
+            raise RuntimeError(f"OMSimulator exit status {proc.returncode}: "
+                               f"{' | '.join(errors) or proc.stderr.strip()[-500:]}")
+        data = np.genfromtxt(folder / "r.csv", delimiter=",", names=True, deletechars="",
+                             dtype=float)
+    columns = {n.strip('"').split(".root.", 1)[-1]: n for n in data.dtype.names}
+    time = data[columns["time"]]
+    last = np.append(np.diff(time) > 0, True)  # the last row of every time
+    names = [f"{c}.{v}" for c, v in sc.record]
+    return Result(["time"] + names,
+                  np.column_stack([time[last]] + [data[columns[n]][last] for n in names]))
+
+
 # -- command line -------------------------------------------------------------------------------
 
 def run(host: str, sc: scenario.Scenario) -> Result:
@@ -500,6 +564,8 @@ def run(host: str, sc: scenario.Scenario) -> Result:
         return run_fmpy_container(sc)
     if host == "fmpy-ssp":
         return run_fmpy_ssp(sc)
+    if host in ("omsimulator", "omsimulator-variable"):
+        return run_omsimulator(sc, variable=host == "omsimulator-variable")
     raise ValueError(f"unknown host {host!r}, expected one of {', '.join(HOSTS)}")
 
 
@@ -521,18 +587,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         result = run(args.host, sc)
     except Exception as exc:  # report the host's failure as one line
         print(f"error: {args.host}: {type(exc).__name__}: {exc}", file=sys.stderr)
-        sys.stderr.flush()
-        # (no interpreter teardown after a failed run either: it can abort in the pythonfmu
-        # libraries, "corrupted double-linked list", and hide the exit status)
-        os._exit(1)
+        return 1
     output = args.output or Path(f"{args.scenario.stem}_{args.host}.csv")
     results.write_csv(result, output)
     print(f"wrote {output} ({result.data.shape[0]} rows, {len(result.names) - 1} variables)")
-    sys.stdout.flush()
-    sys.stderr.flush()
-    # leave without the interpreter's teardown: the hosts unload pythonfmu libraries, after
-    # which a garbage collection can crash (the result is written and flushed by now)
-    os._exit(0)
+    return 0
 
 
 if __name__ == "__main__":

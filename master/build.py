@@ -7,12 +7,12 @@ mathematics package ``gptc`` (with that generated module) and the adapter packag
 its resources, plus ``resources/gptc_build_info.json`` holding the SHA-256 digest of
 those sources; :func:`stale_fmus` (and the test suite) compare it with the working tree.
 
-Then each FMU is post-processed by ``fmu_front/build_front.py``: pythonfmu's linux64 library is
-kept as ``binaries/linux64/libpythonfmu-export.so`` and our front library (``fmu_front.c``,
-compiled once per build with the system C compiler) becomes ``binaries/linux64/<name>.so``, so
-that the FMU loads in any host process, Python or not, with no LD_PRELOAD (see fmu_front.c);
-``resources/libpython.txt`` records the Python of this build.  The front library's sources are
-part of the digest.  linux64 only: the win64 binary pythonfmu ships is left as it is.
+Then each FMU is post-processed by ``fmu_front/build_front.py``: our front library (the C
+sources in ``fmu_front/``, compiled once per build with the system C compiler) becomes
+``binaries/linux64/<name>.so`` in place of pythonfmu's binaries, so that the FMU loads in any
+host process, Python or not, with no LD_PRELOAD, checks every call, and never takes its host
+down (see fmu_front/front.h); ``resources/fmu_front.txt`` records the Python of this build, the
+GUID and the slave.  The front library's sources are part of the digest.  linux64 only.
 
 An FMU that is already built from the current sources (same digest, same Python recorded) is
 kept as it is, unless --force; the C chain plant (cplant_fmu/build_cplant.py) is always
@@ -148,7 +148,8 @@ def fresh(block: Block, fmu_dir: Path) -> bool:
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return False
     return (info.get("sources_sha256") == source_digest(block)
-            and record == build_front.record_text())
+            and build_front.python_part(record) == build_front.python_part(
+                build_front.record_text()))
 
 
 def _generated_is_fresh(module) -> bool:
@@ -210,9 +211,9 @@ def main(argv: List[str] | None = None) -> int:
                 except build_front.BuildError as exc:
                     print(f"error: {exc}", file=sys.stderr)
                     return 1
-                done("compiled  fmu_front/fmu_front.c (the FMUs' linux64 library)", t0)
+                done("compiled  fmu_front/*.c (the FMUs' linux64 library)", t0)
             else:
-                done("skipped   fmu_front/fmu_front.c (every FMU is fresh)")
+                done("skipped   fmu_front/*.c (every FMU is fresh)")
             for block in BLOCKS:
                 t0 = time.perf_counter()
                 if block not in todo:

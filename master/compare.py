@@ -192,6 +192,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    from master.process import hard_exit
-
-    hard_exit(main())
+    sys.exit(main())

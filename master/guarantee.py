@@ -9,6 +9,5 @@ if __package__ in (None, ""):  # run as a script: make the project importable
 
 if __name__ == "__main__":
     from master.guarantee.cli import main
-    from master.process import hard_exit
 
-    hard_exit(main())
+    sys.exit(main())

@@ -570,6 +570,4 @@ def main(argv: Optional[List[str]] = None) -> int:
 
 
 if __name__ == "__main__":
-    from master.process import hard_exit
-
-    hard_exit(main())
+    sys.exit(main())

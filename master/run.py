@@ -361,10 +361,8 @@ class _Run:
 
     def abandon(self, stop: signals.Stop) -> None:
         """Called by the signal watcher with the ``stop`` request when an FMU call in this
-        process does not return: keep the rows so far and end the process without freeing the
-        FMUs (master.signals)."""
-        from master.process import hard_exit
-
+        process does not return: keep the rows so far and end the process by the signal,
+        without freeing the FMUs (master.signals.end_by_signal)."""
         rows = stop.rows() if stop.rows is not None else None
         t = f" at t = {rows.data[-1, 0]:.6g}" if rows is not None and rows.data.shape[0] else ""
         self.say(f"interrupted by {signal_name(stop.signum)}{t}: an FMU call in the master's "
@@ -373,7 +371,7 @@ class _Run:
                  f"stopped)")
         if self.partial is not None:
             self.keep_partial(rows)
-        hard_exit(128 + stop.signum)
+        signals.end_by_signal(stop.signum)
 
 
 def _start(sc, component, variable):
@@ -407,6 +405,4 @@ def print_summary(result, sc=None) -> None:
 
 
 if __name__ == "__main__":
-    from master.process import hard_exit
-
-    hard_exit(main())
+    sys.exit(main())

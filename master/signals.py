@@ -1,9 +1,8 @@
 """Stopping a run on SIGINT, SIGTERM and SIGHUP: at the next communication point, with the rows
 computed so far, exit status 128 + the signal.
 
-pythonfmu FMUs run their Python code in the master's interpreter, so an exception raised by a
-signal handler while their code runs would be caught there as a failed step (or escape into
-pythonfmu and crash the process later).  So during a run the handlers only record the signal
+Python FMUs run their code in the master's interpreter, so an exception raised by a signal
+handler while their code runs would be caught there as a failed step.  So during a run the handlers only record the signal
 in a :class:`Stop`; the step loop (master.cosim) checks it after every communication point,
 and a wait for an isolated component (master.isolate.proxy) every 0.25 s.
 
@@ -13,16 +12,20 @@ by the signal itself (``signal.set_wakeup_fd``, written by the C-level handler e
 main thread is stuck in an FMU's C code): when the run has not reached a communication point
 ``grace`` seconds after the signal (or a second signal arrives), the watcher calls ``on_hang``,
 which saves what can be saved and ends the process (master/run.py writes the partial file and
-exits 128 + the signal without freeing the FMUs).  The watcher acts only while
+ends by the signal itself, :func:`end_by_signal`, without freeing the FMUs: a shell sees the
+exit status 128 + the signal, a Python parent a return code of minus the signal).  The watcher acts only while
 ``Stop.running`` is set (inside master.cosim.simulate); while the result is being written the
 signal waits until the files are complete.
 """
 
 from __future__ import annotations
 
+import atexit
+import ctypes
 import os
 import select
 import signal
+import sys
 import threading
 from contextlib import contextmanager
 from typing import Callable, Optional
@@ -105,6 +108,22 @@ def stop_on_signals(stop: Optional[Stop] = None,
             watcher.close()
         for s, h in previous.items():
             signal.signal(s, h)
+
+
+def end_by_signal(signum: int) -> None:
+    """End the process by the signal ``signum`` with its default action, after the atexit
+    handlers (they remove the extracted FMUs) and with stdout and stderr flushed: the way out
+    when the main thread is stuck in an FMU's code, where the interpreter cannot finalise (the
+    shell's exit status is 128 + signum, as the normal stop's)."""
+    atexit._run_exitfuncs()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    # the default action back (libc's signal(): Python's signal.signal works in the main thread
+    # only, and this runs in the watcher's), then the signal itself
+    ctypes.CDLL(None).signal(signum, ctypes.c_void_p(0))  # SIG_DFL
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, [signum])
+    os.kill(os.getpid(), signum)
+    threading.Event().wait()  # (the signal ends the process)
 
 
 class _Watcher:

@@ -8,7 +8,6 @@ if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 if __name__ == "__main__":
-    from master.process import hard_exit
     from master.tune.cli import main
 
-    hard_exit(main())
+    sys.exit(main())

@@ -6,6 +6,11 @@ with the elapsed step are the ones read ``u_delay`` steps earlier (:class:`gptc.
 0 when they reach it in the step they acted over (the Gauss-Seidel order observer, controller,
 plant), 1 under a Jacobi master (the default: most third-party hosts step Jacobi), more with
 blocks between the controller and the plant.  The master derives it from its stepping.
+
+The elapsed interval a step processes is [t_(k-1), t_k], whose length is the step size of the
+previous fmi2DoStep (not the one of this call, which is the interval the new estimate is held
+over): so any step pattern a host uses is right, a last step of a few ulp to land on the stop
+time included (gptc.observer: an interval that short joins the next one).
 """
 
 from pythonfmu import DefaultExperiment
@@ -48,20 +53,20 @@ class PTObserver(GptcSlave):
             raise ValueError(f"parameter unit_scale must be > 0, got {self.unit_scale!r}")
         self.model = ObserverModel(law, self.beta, e_hat0=self.e_hat0)
         self.acted = InputDelay(self.u_delay)
+        self.elapsed = None  # the length of the interval the next step closes (module docstring)
 
     def internal_state(self):
-        m = self.model
-        state = {k: getattr(m, k) for k in ("started", "xhat", "e", "e_tilde", "d_hat")}
-        return {**state, "acted": self.acted.state()}
+        return {"model": self.model.state(), "acted": self.acted.state(), "elapsed": self.elapsed}
 
     def restore_internal(self, state):
-        state = dict(state)
-        self.acted.restore(state.pop("acted"))
-        for k, v in state.items():
-            setattr(self.model, k, v)
+        self.model.restore(state["model"])
+        self.acted.restore(state["acted"])
+        self.elapsed = state["elapsed"]
 
     def step(self, current_time, step_size):
         self.finite_inputs("x_n", "F", "u")
         F, u = self.acted((self.F, self.u))
-        self.d_hat = self.model.update(self.unit_scale * self.x_n, F, u, step_size)
+        h = step_size if self.elapsed is None else self.elapsed  # (unused at the first sample)
+        self.d_hat = self.model.update(self.unit_scale * self.x_n, F, u, h)
         self.e_tilde = self.model.e_tilde
+        self.elapsed = step_size

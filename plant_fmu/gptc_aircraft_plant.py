@@ -15,6 +15,7 @@ from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
 from gptc.aircraft import Aircraft
+from gptc.chain import check_substeps
 from gptc.disturbance import Disturbance
 from gptc.events import Kick, ServoLimits
 from gptc_fmi.slave import GptcSlave
@@ -73,8 +74,7 @@ class AircraftPlant(GptcSlave):
         self.applied = [0.0, 0.0, 0.0]
 
     def initialize(self):
-        if not self.substeps >= 1:
-            raise ValueError(f"parameter substeps must be >= 1, got {self.substeps}")
+        check_substeps(self.substeps)
         moments = [Disturbance(**{term: getattr(self, f"Md{axis}_{term}") for term, _ in _MOMENT_TERMS})
                    for axis in "xyz"]
         self.model = Aircraft(vehicle_of(self), moments)
@@ -100,6 +100,10 @@ class AircraftPlant(GptcSlave):
                 "limited": sorted(self.limits.limited)}
 
     def restore_internal(self, state):
+        if (len(state["x"]), len(state["applied"])) != (9, 3) or \
+                not set(state["limited"]) <= set(SERVOS):
+            raise ValueError("not an aircraft state: 9 states, 3 applied commands and the "
+                             "limited servos among dx, dy, dz expected")
         self.x, self.applied = list(state["x"]), list(state["applied"])
         self.kick.done, self.limits.limited = state["kicked"], set(state["limited"])
 

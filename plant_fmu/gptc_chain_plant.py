@@ -87,6 +87,8 @@ class ChainPlant(GptcSlave):
         return {"x": list(self.model.x), "kicked": self.kick.done}
 
     def restore_internal(self, state):
+        if len(state["x"]) != self.n:
+            raise ValueError(f"a chain state of {len(state['x'])} values, n is {self.n}")
         self.model.x = list(state["x"])
         self.kick.done = state["kicked"]
 

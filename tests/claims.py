@@ -34,9 +34,10 @@ def lemma1_settling_time(e0, alpha, T_, p, q, mu):
 CHAIN_RESIDUAL = {"gauss-seidel": 1e-9, "jacobi": 2e-9}
 
 
-def chain_claims(r, algorithm):
+def chain_claims(r, algorithm, observer_bound=1.6e-3):
     """Sec. 4.1 case (a)/(b) (Table 1): inside rho at every step (max ratio < 0.75), inside rhoT
-    from T, |x1| < 1e-6 for good before T, the residual after T, |d - d_hat| < 1.6e-3 after T1."""
+    from T, |x1| < 1e-6 for good before T, the residual after T, |d - d_hat| < observer_bound
+    after T1 (1.6e-3 for h = 1 ms)."""
     t, x1 = r.column("time"), r.column("plant.x1")
     rho = envelope(t)
     assert np.all(np.abs(x1) < rho)
@@ -45,7 +46,7 @@ def chain_claims(r, algorithm):
     assert t[np.nonzero(np.abs(x1) >= 1e-6)[0][-1] + 1] < T
     assert np.max(np.abs(x1[t >= T])) < CHAIN_RESIDUAL[algorithm]
     d, d_hat = r.column("plant.d"), r.column("observer.d_hat")
-    assert np.max(np.abs(d - d_hat)[t >= T1]) < 1.6e-3
+    assert np.max(np.abs(d - d_hat)[t >= T1]) < observer_bound
 
 
 COMMANDS = {"alpha": 15.0, "beta": 0.0, "bank": 45.0}  # deg (scenarios/sec42_aircraft.json)

@@ -9,6 +9,9 @@ functions fault at every call).  Faults: ``segv`` (a NULL dereference), ``abort`
 (fmi2Instantiate returns NULL without a message), ``logged_error`` (logs an Error, returns
 fmi2Error).  ``guid`` builds the plant unchanged with another GUID in its modelDescription.xml
 (fmi2Instantiate then logs a GUID mismatch and returns NULL).
+
+:func:`build_spin` builds a Python FMU (tests/data/gptc_spin_plant.py, with the project's front
+library) whose step never ends in Python code.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ FAULTS = {
 }
 # the first line of each function's body, after which the fault goes
 _ANCHORS = {
-    "fmi2DoStep": "    (void)noSetFMUStatePriorToCurrentPoint;\n",
+    "fmi2DoStep": '    ENTER(comp, "fmi2DoStep", MODE_STEPPING);\n',
     "fmi2ExitInitializationMode": None,
     "fmi2GetReal": None,
     "fmi2SetReal": None,
@@ -60,11 +63,21 @@ def _patched_source(function: str, fault: str, at: float) -> str:
     m = re.search(rf"^\S.*\b{function}\([^)]*\)\s*\{{\n", src, flags=re.M | re.S)
     assert m, function
     head_end = m.end()
-    # after the declarations at the top of the body (the instance pointer)
-    decl = re.compile(r"    (Instance \*c = \(Instance \*\)comp;|Instance \*c;)\n")
-    d = decl.match(src, head_end)
+    # after the instance pointer: the ENTER line of the function, or its declaration
+    d = re.compile(rf'(?:    [^\n]*\n)*?    (?:ENTER\(comp, "{function}"[^\n]*|Instance \*c;)\n')\
+        .match(src, head_end)
     insert = d.end() if d else head_end
     return src[:insert] + f"    {{ {body} }}\n" + src[insert:]
+
+
+def build_spin(dest: Path) -> Path:
+    """dest/SpinPlant.fmu: tests/data/gptc_spin_plant.py built as the project's FMUs are."""
+    sys.path.insert(0, str(ROOT))
+    from master import build as project_build
+
+    block = project_build.Block("SpinPlant", "tests/data/gptc_spin_plant.py")
+    Path(dest).mkdir(parents=True, exist_ok=True)
+    return project_build.build(block, Path(dest))
 
 
 def build(dest: Path, fault: str, function: str = "fmi2DoStep", at: float = 0.5,
@@ -81,8 +94,8 @@ def build(dest: Path, fault: str, function: str = "fmi2DoStep", at: float = 0.5,
                       _patched_source(function, fault, at))
     lib = work / "CChainPlant.so"
     cmd = [build_cplant.compiler(), *build_cplant.CFLAGS, "-Wno-unused-parameter",
-           "-Wno-unreachable-code", f"-I{build_cplant.fmi2_headers()}", str(source), "-o",
-           str(lib), "-lm"]
+           "-Wno-unreachable-code", f"-I{build_cplant.fmi2_headers()}",
+           f"-I{build_cplant.CRC32.parent}", str(source), "-o", str(lib), "-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)}: {proc.stderr}")

@@ -211,6 +211,7 @@ int main(int argc, char **argv)
         }
         printf("round %d done\n", round);
     }
+    free(fmus);
     printf("ok\n");
     return 0;
 }

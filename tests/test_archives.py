@@ -18,6 +18,7 @@ Properties checked:
 """
 
 import json
+import re
 import shutil
 import tempfile
 import zipfile
@@ -120,7 +121,7 @@ def test_a_zip_bomb_ssp_package_is_refused_before_extraction(tmp_path, capsys, b
             f.write(bytes(1 << 24))  # 1.1 GiB
     code, err = run_main(capsys, package, "--output", tmp_path / "o.csv")
     assert code == 2 and len(err) == 1, err
-    assert "it unpacks to 1.1 GiB, more than the limit of 1 GiB" in err[0]
+    assert re.search(r"it unpacks to 1\.\d+ GiB, more than the limit of 1 GiB", err[0]), err[0]
     assert list(private_tmp.iterdir()) == []
 
 

@@ -63,8 +63,7 @@ EXEMPT = {
     # fmi2DoStep, value references vrs and values of fmi2Get*/fmi2Set*); the FMI 2.0 standard
     # and pythonfmu document the parameters, the docstrings name the call
     "gptc_fmi.slave.GptcSlave": {
-        "setup_experiment", "do_step", "get_real", "set_real", "get_integer", "set_integer",
-        "get_boolean", "set_boolean", "get_string", "set_string"},
+        "setup_experiment", "do_step", "get_real", "set_real"},
     # (the FMI-call methods of master.instance.LocalInstance, master.isolate.proxy.ProxyInstance
     # and the do_* request handlers of master.isolate.worker.Worker mirror fmpy's FMU2Slave,
     # but their one-line docstrings name their few parameters: they need no entry)

@@ -192,10 +192,10 @@ def _real_inputs():
 @pytest.mark.parametrize("fmu,name", _real_inputs())
 def test_every_fmu_refuses_a_nan_input_naming_it(built_fmus, fmu, name):
     """A NaN input (which the master's validation would refuse: set here behind its back, as
-    another host might) is refused with a message naming the input: by fmi2SetReal itself in
-    the Python blocks (fmi2Error, so the master stops while setting the start values, before
-    any step), by the first fmi2DoStep in the C plant.  The controllers run with n = 5 here, the
-    order up to which they read the inputs of states and reference derivatives."""
+    another host might) is refused with a message naming the input by fmi2SetReal itself
+    (fmi2Error, so the master stops while setting the start values, before any step), in the
+    Python blocks and the C plant alike.  The controllers run with n = 5 here, the order up to
+    which they read the inputs of states and reference derivatives."""
     order = {"n": 5} if fmu.endswith("Controller.fmu") else {}
     sc = scenario.from_dict({"components": {"b": {"fmu": str(ROOT / "fmus" / fmu),
                                                   "parameters": order}},
@@ -205,13 +205,8 @@ def test_every_fmu_refuses_a_nan_input_naming_it(built_fmus, fmu, name):
     with pytest.raises(cosim.SimulationError) as info:
         cosim.simulate(sc)
     assert f"input {name} is not finite: nan" in str(info.value)
-    if fmu == "CChainPlant.fmu":
-        assert "fmi2DoStep at t = 0 failed" in str(info.value)
-        assert info.value.partial.data.shape[0] == 1
-        assert np.isfinite(info.value.partial.data).all()
-    else:
-        assert "fmi2SetReal of the start values at t = 0 failed (fmi2Error)" in str(info.value)
-        assert info.value.partial is None  # no communication point reached
+    assert "fmi2SetReal of the start values at t = 0 failed (fmi2Error)" in str(info.value)
+    assert info.value.partial is None  # no communication point reached
 
 
 # -- FMU errors said as they are -------------------------------------------------------------------

@@ -218,12 +218,11 @@ def test_every_fmu_runs_again_after_fmpy_removed_the_first_ones_folder(built_fmu
     one process share one sys.modules, so every later FMU runs on the first one's copy of gptc
     (found broken: FeedbackLinearization after AircraftPlant failed with FileNotFoundError,
     because gptc read its sources and imported modules lazily from the deleted folder).  In a
-    fresh interpreter that has not imported gptc itself, as a user's script would be."""
+    fresh interpreter that has not imported gptc itself, as a user's script would be; fmpy
+    unloads each FMU's library after its run, which the front library survives."""
     script = f"""
 import sys
 from fmpy import simulate_fmu
-from fmpy.fmi1 import _FMU
-_FMU.freeLibrary = lambda self: None  # (pythonfmu libraries must stay loaded)
 for _ in range(2):
     for name in {["AircraftPlant", "FeedbackLinearization", "GPTController", "PTObserver",
                   "ChainPlant", "FAPTCController", "NATCCController"]!r}:

@@ -13,9 +13,9 @@ on stderr is an "error: ..." line (or a warning an FMU logged, "[WARNING] compon
 the output CSV does not exist; on 0 the CSV exists, its times increase and every value in it is
 finite.
 
-Derandomized (the same examples in every run).  One parameter is kept in a safe range: the plant's
-``substeps`` costs linear time (2**31 - 1 is a valid value that would run for days), so values
-between 100 and 2**31 are not generated.
+Derandomized (the same examples in every run).  One parameter is kept in a fast range: the plant's
+``substeps`` costs linear time (up to 10000 are valid, 1000 times the default's work per step), so
+values between 100 and 2**31 are not generated.
 
 The same property is checked for three more inputs:
 

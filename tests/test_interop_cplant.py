@@ -66,7 +66,7 @@ def test_capabilities_are_declared_truthfully(cplant):
     assert cs.get("providesDirectionalDerivative") == "false"
     with zipfile.ZipFile(cplant) as z:
         assert set(z.namelist()) == {"modelDescription.xml", "binaries/linux64/CChainPlant.so",
-                                     "sources/cchainplant.c"}
+                                     "sources/cchainplant.c", "sources/crc32.h"}
 
 
 def test_fmpy_validate_finds_no_problem(cplant):
@@ -212,7 +212,7 @@ def test_random_parameters_inputs_and_steps_agree_with_the_python_plant(built_fm
     ("b", 0.0, "parameter b must be a finite non-zero number"),
     ("b", math.inf, "parameter b must be a finite non-zero number"),
     ("b", math.nan, "parameter b must be a finite non-zero number"),
-    ("substeps", 0, "parameter substeps must be an integer >= 1, got 0"),
+    ("substeps", 0, "parameter substeps must be an integer in 1..10000, got 0"),
     ("d_pulse_width", -1.0, "d_pulse_width must be >= 0"),
     ("d_sin_freq", math.inf, "d_sin_freq must be a finite number"),
     ("x2_0", math.nan, "parameter x2_0 must be finite"),
@@ -250,15 +250,17 @@ def test_non_finite_input_is_an_error(cplant):
 
 
 def test_outputs_and_fixed_parameters_cannot_be_set_while_stepping(cplant):
-    with _instance(cplant, "c_set", {}) as inst:
-        _drive(inst, [0.0], [1e-3])
-        with pytest.raises(FMICallException):
-            inst.fmu.setReal(_vrs(inst, ["b"]), [1.0])
-        assert any("parameter b" in m and "cannot be changed" in m for m in inst.messages)
-    with _instance(cplant, "c_set_out", {}) as inst:
-        with pytest.raises(FMICallException):
-            inst.fmu.setReal(_vrs(inst, ["x1"]), [1.0])
-        assert any("x1 is an output" in m for m in inst.messages)
+    """FMI 2.0 (section 4.2.4): a fixed parameter, and an output's start value
+    (initial="exact"), may be set only before fmi2ExitInitializationMode."""
+    for name in ("b", "x1"):
+        with _instance(cplant, f"c_set_{name}", {}) as inst:
+            inst.fmu.setReal(_vrs(inst, [name]), [1.0])  # before initialisation: allowed
+            _drive(inst, [0.0], [1e-3])
+            with pytest.raises(FMICallException):
+                inst.fmu.setReal(_vrs(inst, [name]), [1.0])
+            what = "parameter b" if name == "b" else "output x1"
+            assert any(f"{what} (value reference" in m and "cannot be set after "
+                       "fmi2ExitInitializationMode" in m for m in inst.messages), inst.messages
 
 
 # -- FMU state ------------------------------------------------------------------------------------

@@ -339,15 +339,16 @@ def test_two_builds_run_side_by_side_isolated_each_with_its_own_code(tmp_path, c
 def test_behind_the_masters_back_the_fmu_refuses_the_other_builds_code(tmp_path, built_fmus,
                                                                        other_build, monkeypatch):
     """The master's check switched off: the second build's instance finds its module imported
-    from the first build's FMU and logs an Error naming both (gptc_fmi/slave.py)."""
+    from the first build's FMU, logs an Error naming both (gptc_fmi/slave.py), and its
+    fmi2Instantiate returns NULL (the front library: an Error while the slave is created)."""
     monkeypatch.setattr(fmu_modules, "clashes", lambda components, imported=None: [])
     monkeypatch.setattr(fmu_modules, "IMPORTED", {})
     sc = scenario.load(two_plants(tmp_path, built_fmus, other_build))
     with pytest.raises(cosim.SimulationError) as info:
         cosim.simulate(sc)
     msg = str(info.value)
-    assert msg.startswith("component 'plant2': ") and "(fmi2Error): module clash: instance " \
-        "'plant2' of ChainPlant" in msg
+    assert msg.startswith("component 'plant2': fmi2Instantiate failed (returned NULL): module "
+                          "clash: instance 'plant2' of ChainPlant"), msg
     assert "brings Python module 'gptc_chain_plant' in another version than the one this " \
            "process imported first, from ChainPlant" in msg
 

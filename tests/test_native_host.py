@@ -214,19 +214,32 @@ def test_fmpy_simulate_fails_and_shows_the_parameter(built_fmus, tmp_path, fmu, 
     assert "fmi2ExitInitializationMode failed with status 3 (error)" in proc.stderr
 
 
+FMI2_CS = {  # the 34 functions of fmi2Functions.h a co-simulation FMU exports (FMI 2.0.4)
+    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate",
+    "fmi2FreeInstance", "fmi2SetupExperiment", "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2GetInteger",
+    "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
+    "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
+    "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus"}
+
+
 @pytest.mark.parametrize("name", NAMES)
-def test_front_library_exports_what_pythonfmu_exports(unpacked, name):
-    """Every fmi2 function of pythonfmu's library, and no other (nm -D --defined-only)."""
+def test_the_binary_is_the_front_library_alone(unpacked, name):
+    """binaries/ holds one library, linux64/<id>.so, exporting every function of FMI 2.0
+    co-simulation and no other (nm -D --defined-only): pythonfmu's binaries are gone."""
     u = unpacked[name]
-    linux64 = u.dir / "binaries" / "linux64"
-    front = build.build_front.exported_fmi2(linux64 / f"{u.id}.so")
-    inner = build.build_front.exported_fmi2(linux64 / build.build_front.INNER)
-    assert front == inner and len(front) == 34
-    assert (u.dir / "binaries" / "win64" / f"{u.id}.dll").is_file()  # left as pythonfmu made it
+    binaries = sorted(p.relative_to(u.dir).as_posix() for p in (u.dir / "binaries").rglob("*")
+                      if p.is_file())
+    assert binaries == [f"binaries/linux64/{u.id}.so"]
+    assert build.build_front.exported_fmi2(u.dir / binaries[0]) == FMI2_CS
 
 
 def test_front_library_sources_are_in_the_digest():
     for block in build.BLOCKS:
         files = build.source_files(block)
-        assert ROOT / "fmu_front" / "fmu_front.c" in files
-        assert ROOT / "fmu_front" / "build_front.py" in files
+        for name in ("fmi2_front.c", "slave.c", "python_host.c", "uri.c", "record.c",
+                     "state_blob.c", "front.h", "crc32.h", "bridge.py", "build_front.py"):
+            assert ROOT / "fmu_front" / name in files

@@ -2,8 +2,8 @@
 128 + the signal, the rows so far in the partial file (every value finite, on the time grid),
 no result file, no traceback, and the temporary folders (extracted FMUs) and worker processes
 gone.  Also when the FMU never returns: isolated, its process is killed within 0.25 s; in the
-master's own process the watcher ends the run 2 s after the signal (C code that sleeps in
-pause(), Python code that loops: substeps = 2**31 - 1).  A signal while the result is written
+master's own process the watcher ends the run 2 s after the signal, by the signal itself (C code
+that sleeps in pause(), Python code that loops: tests/data/gptc_spin_plant.py).  A signal while the result is written
 waits until the file is complete.  A sweep stopped by SIGTERM or SIGHUP writes its table and
 summary of the cases done.
 
@@ -36,6 +36,8 @@ def scenario_file(folder: Path, stop=1000.0, plant=None, **plant_parameters) -> 
         comp["fmu"] = str(ROOT / "fmus" / Path(comp["fmu"]).name)
     if plant is not None:
         data["components"]["plant"]["fmu"] = str(plant)
+        if Path(plant).name == "SpinPlant.fmu":  # none of the chain plant's parameters
+            data["components"]["plant"]["parameters"] = {}
     data["components"]["plant"]["parameters"].update(plant_parameters)
     data["experiment"]["stop"] = stop
     path = folder / "s.json"
@@ -160,17 +162,18 @@ def test_an_isolated_fmu_that_never_returns_is_stopped_at_once(tmp_path, built_f
 @pytest.mark.parametrize("case", ["C pause()", "Python loop"])
 def test_an_fmu_in_the_masters_process_that_never_returns_is_left_behind(tmp_path, built_fmus,
                                                                          case):
-    """The watcher writes the rows so far and ends the process without freeing the FMUs."""
+    """The watcher writes the rows so far and ends the process by the signal, without freeing
+    the FMUs (a shell's exit status 143)."""
     if case == "C pause()":
         plant = faulty_fmus.build(tmp_path / "fmus", "hang", at=0.5)
-        path, rows = scenario_file(tmp_path, stop=1.0, plant=plant), 501
         idle = True
-    else:  # a valid parameter whose step takes days
-        path, rows = scenario_file(tmp_path, stop=1.0, substeps=2**31 - 1), 1
+    else:  # a Python block's endless loop
+        plant = faulty_fmus.build_spin(tmp_path / "fmus")
         idle = False
+    path, rows = scenario_file(tmp_path, stop=1.0, plant=plant), 501
     code, err, out = run_and_signal(tmp_path, path, signal.SIGTERM, busy=1.5 if idle else 3.0,
                                     idle=idle)
-    assert code == 143, err
+    assert code == -signal.SIGTERM, err
     assert "an FMU call in the master's process did not return within 2 s, so the master stops " \
            "without freeing the FMUs" in err
     assert check_partial(out, rows).data.shape[0] == rows

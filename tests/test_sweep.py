@@ -8,6 +8,7 @@ import glob
 import json
 import math
 import os
+import signal
 import tempfile
 from pathlib import Path
 
@@ -147,7 +148,7 @@ def test_sweep_on_cluster_matches_in_process_runs(tmp_path, cluster, reference, 
 def crash_in_case_1(payload):
     """A task whose worker process dies in case 1 (as a crash in an FMU library would)."""
     if payload["case"] == 1:
-        os._exit(17)
+        os.kill(os.getpid(), signal.SIGKILL)
     return sweep_mod.run_case(payload)
 
 

@@ -8,7 +8,7 @@ Master -> worker:
   master.isolate.worker);
 - ``STEP``: ``<dd`` t, h, then the bound inputs as doubles: fmi2SetReal (if there are
   inputs), fmi2DoStep(t, h), fmi2GetReal (if there are outputs);
-- ``QUIT``: no payload; the worker ends its process (os._exit, no further FMI call).
+- ``QUIT``: no payload; the worker ends its process normally (no further FMI call).
 
 Worker -> master:
 

@@ -2,9 +2,7 @@
 
 Started by master.isolate.proxy, one per isolated component: it loads the component's FMU (an
 extracted folder the master made) with fmpy and answers the master's frames
-(master.isolate.protocol) until ``QUIT`` or the end of the request pipe, then ends with
-``os._exit`` (no interpreter finalisation: a process that ran pythonfmu FMUs can abort in their
-C++ static destructors, see master/process.py).
+(master.isolate.protocol) until ``QUIT`` or the end of the request pipe, then ends normally.
 
 The methods a ``CALL`` frame names: ``load`` (guid, unzipdir, modelIdentifier, instanceName,
 fmi_logging), ``instantiate`` (loggingOn, instanceName), ``setupExperiment`` (start, stop), ``set`` (type,
@@ -51,7 +49,7 @@ def _die_with(parent: int) -> None:
     except (OSError, AttributeError):  # pragma: no cover - not Linux: the pipe's end remains
         pass
     if os.getppid() != parent:  # the master ended before prctl took effect
-        os._exit(1)
+        sys.exit(1)
 
 
 class Worker:
@@ -298,12 +296,6 @@ def main(argv=None) -> None:
         Worker(request_fd, reply_fd, page_fd).serve()
     except (BrokenPipeError, ConnectionError, OSError):
         pass  # the master has gone
-    finally:
-        try:
-            sys.stdout.flush()
-            sys.stderr.flush()
-        finally:
-            os._exit(0)
 
 
 if __name__ == "__main__":

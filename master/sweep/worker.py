@@ -9,20 +9,17 @@ Why run_case looks the way it does:
   ``step_timeout`` fails its case with one line naming the component, the call and the time,
   and the Dask worker goes on with the next case;
 - with ``isolate`` false (``sweep.py --in-process``) the FMUs run in the worker process itself:
-  master.cosim extracts each FMU once per process and keeps its library loaded (pythonfmu 0.7
-  crashes the next garbage collection after an unload), so a worker reuses both across cases;
+  master.cosim extracts each FMU once per process and keeps its library loaded, so a worker
+  reuses both across cases;
   a process keeps the first module of a given name, so master.cosim refuses a case whose FMU
   brings another version of a module this worker imported (master.fmu_modules); and a crash of
   an FMU kills the worker (the case is then reported by the driver);
-- pythonfmu inserts each instance's resources folder at the front of sys.path and never takes it
-  out: run_case restores sys.path after every case;
-- a process that ran several co-simulations can abort in C++ static destructors at exit: worker
-  processes end with os._exit after the atexit handlers that remove the extracted FMUs.
+- the FMUs' front library inserts an FMU's resources folder at the front of sys.path (as
+  pythonfmu does) and never takes it out: run_case restores sys.path after every case.
 """
 
 from __future__ import annotations
 
-import atexit
 import logging
 import os
 import socket
@@ -51,10 +48,8 @@ def worker_setup() -> None:
     """Before every task in a worker process.  In a worker of :func:`master.sweep.local_cluster`
     with at most one worker per CPU: pin the thread that runs the task (and so the FMU
     processes it starts) to the worker's own CPU (master.isolate.placement).  Once per
-    process: quiet the master's warnings (they reach the error messages), move extraction into
-    the sweep's scratch folder, and end the process with os._exit after the atexit handlers
-    registered later (the removal of the extracted FMUs), skipping the C++ static destructors
-    of the FMU libraries that can abort a process at exit."""
+    process: quiet the master's warnings (they reach the error messages) and move extraction
+    into the sweep's scratch folder."""
     if _WORKER_STATE["guard"]:
         _pin_task_thread()
         return
@@ -68,15 +63,6 @@ def worker_setup() -> None:
     scratch = os.environ.get("GPTC_SWEEP_TMP")
     if scratch and os.path.isdir(scratch):
         tempfile.tempdir = scratch  # the driver removes it, even after a worker was killed
-
-    def _end():
-        try:
-            sys.stdout.flush()
-            sys.stderr.flush()
-        finally:
-            os._exit(0)
-
-    atexit.register(_end)  # atexit is LIFO: runs after master.cosim's cleanup
 
 
 def _pin_task_thread() -> None:
@@ -151,7 +137,7 @@ def run_case(payload: dict) -> dict:
         earlier = f"{row['error']} | then " if row["error"] else ""
         row["error"] = earlier + _one_line(f"{type(exc).__name__}: {exc}")
     finally:
-        sys.path[:] = saved_path  # pythonfmu prepends every instance's resources folder
+        sys.path[:] = saved_path  # the front library prepends every FMU's resources folder
     row["success"] = row["status"] == "ok" and all(
         row.get(f"{ch}:envelope_kept") and row.get(f"{ch}:converged_by_T")
         for ch in payload["channels"])
