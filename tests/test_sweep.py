@@ -49,10 +49,22 @@ def same(a, b) -> bool:
 
 
 @pytest.fixture(scope="module")
-def cluster(built_fmus):
+def two_workers(built_fmus):
     with sweep_mod.local_cluster(2, timeout=WORKER_TIMEOUT) as client:
-        client.wait_for_workers(2, timeout=WORKER_TIMEOUT)
         yield client
+
+
+@pytest.fixture
+def cluster(two_workers):
+    """The module's local cluster with both its workers up: a test that kills one (a dead worker
+    is restarted by its nanny) leaves the next to wait for it, bounded, instead of finding one
+    worker on a loaded machine."""
+    try:
+        two_workers.wait_for_workers(2, timeout=WORKER_TIMEOUT)
+    except Exception as exc:
+        pytest.fail(f"the local cluster has {len(two_workers.scheduler_info()['workers'])} of "
+                    f"its 2 workers after {WORKER_TIMEOUT:g} s: {type(exc).__name__}: {exc}")
+    return two_workers
 
 
 @pytest.fixture(scope="module")

@@ -85,15 +85,18 @@ def test_tiny_tuning_run_on_the_cluster_writes_table_plot_and_a_runnable_scenari
     """Sec. 4.1 (a) with |u| <= 2000, 3 candidates (the scenario's own first) x 2 initial
     errors on a 1-worker LocalCluster: every run is accounted for; the scenario's own gains are
     feasible here (peak |u| 898, settling 1.45 s < T), so a feasible candidate is chosen that
-    settles no later than they do; the written scenario loads and carries its parameters."""
+    settles no later than they do; the written scenario loads and carries its parameters.
+    With progress asked for but stderr not a terminal (captured), no bar is drawn into it."""
     out = tmp_path / "tune"
     target = tmp_path / "sc" / "tuned.json"
     code = tcli.main([str(SCENARIOS / "sec41_case_a.json"), "--limits", "u=2000",
                       "--space", "T=2:3", "--budget", "3", "--batch", "3", "--workers", "1",
-                      "--after", "0.3", "--no-progress", "--out-dir", str(out),
+                      "--after", "0.3", "--out-dir", str(out),
                       "--write-scenario", str(target), "--worker-timeout", "600"])
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out
     assert code == 0, printed
+    assert "\r" not in captured.err and "tuning:" not in captured.err, captured.err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["candidates"] == 3 and summary["runs"] == 6
     with open(out / "trials.csv") as f:

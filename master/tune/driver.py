@@ -101,7 +101,7 @@ def run(setup: Setup, budget: int, batch: int, seed: int, client=None,
     Parameters: setup; budget, number of candidates; batch, candidates per round (keep it fixed
     to compare worker counts: the candidates then do not depend on them); seed, optuna's seed;
     client, an existing dask client; n_workers, local cluster size; progress, a tqdm bar on
-    stderr; worker_timeout, s for the cluster waits; start_values, a first candidate (the
+    stderr (shown on a terminal only); worker_timeout, s for the cluster waits; start_values, a first candidate (the
     scenario's own parameters)."""
     import optuna
 
@@ -115,10 +115,10 @@ def run(setup: Setup, budget: int, batch: int, seed: int, client=None,
         study.enqueue_trial(space_mod.clip_to(setup.space, start_values))
     evals: List[Evaluation] = []
     bar = None
-    if progress:
-        from tqdm import tqdm
+    if progress:  # (on a terminal only, as every bar: master.progress)
+        from master import progress as progress_mod
 
-        bar = tqdm(total=budget * len(setup.cases), unit="run", desc="tuning", leave=True)
+        bar = progress_mod.bar(budget * len(setup.cases), "tuning", leave=True)
     t0 = time.perf_counter()
     rounds = 0
     next_case = 0
