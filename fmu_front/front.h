@@ -94,7 +94,6 @@ typedef struct {
     int (*PyDict_SetItemString)(PyObject *, const char *, PyObject *);
     PyObject *(*PyDict_GetItemString)(PyObject *, const char *);
     PyObject *(*PyEval_GetBuiltins)(void);
-    PyObject *(*PyImport_ImportModule)(const char *);
     PyObject *Py_None;
     int (*is_finalizing)(void); /* Py_IsFinalizing (3.13) or _Py_IsFinalizing; may be NULL */
 } PyApi;

@@ -144,7 +144,6 @@ static int resolve(void *lib, char *msg, size_t n)
     RESOLVE(PyErr_Occurred) RESOLVE(PyErr_Fetch) RESOLVE(PyErr_NormalizeException)
     RESOLVE(PyErr_Clear) RESOLVE(Py_CompileString) RESOLVE(PyEval_EvalCode) RESOLVE(PyDict_New)
     RESOLVE(PyDict_SetItemString) RESOLVE(PyDict_GetItemString) RESOLVE(PyEval_GetBuiltins)
-    RESOLVE(PyImport_ImportModule)
 #undef RESOLVE
     if ((py.Py_None = (PyObject *)dlsym(lib, "_Py_NoneStruct")) == NULL) {
         append(msg, n, "the Python in this process has no _Py_NoneStruct");

@@ -83,27 +83,24 @@ def test_every_form_of_resource_location_a_host_uses_works(name, kind, models, c
     assert [a[0] for a in answers] == ["ok", 0, 0, 0, 0], answers
 
 
-@pytest.mark.parametrize("name", NAMES)
-@pytest.mark.parametrize("change, words", [
-    ({"uri_kind": "http"}, "the scheme http: is not supported"),
-    ({"uri_kind": "other host"}, "it names the host 'server'"),
-    ({"uri_kind": "relative"}, "its path is not absolute"),
-    ({"uri_kind": "missing"}, "does not exist"),
-    ({"uri_kind": "null"}, "fmuResourceLocation is NULL"),
-    ({"name": None}, "instanceName is NULL"),
-    ({"name": ""}, "non-empty"),
-    ({"guid": "{wrong}"}, "wrong GUID {wrong}"),
-    ({"guid": None}, "wrong GUID (NULL)"),
-    ({"type": 0}, "co-simulation only"),
-])
+BAD_LOCATIONS = [("http", "the scheme http: is not supported"),
+                 ("other host", "it names the host 'server'"),
+                 ("relative", "its path is not absolute"), ("missing", "does not exist"),
+                 ("null", "fmuResourceLocation is NULL")]
+BAD_ARGUMENTS = [({"name": None}, "instanceName is NULL"), ({"name": ""}, "non-empty"),
+                 ({"guid": "{wrong}"}, "wrong GUID {wrong}"),
+                 ({"guid": None}, "wrong GUID (NULL)"), ({"type": 0}, "co-simulation only")]
+
+
+@pytest.mark.parametrize("name, change, words", [
+    *[(n, {"uri_kind": kind}, words) for n in PYTHON for kind, words in BAD_LOCATIONS],
+    *[(n, change, words) for n in NAMES for change, words in BAD_ARGUMENTS]])
 def test_bad_instantiate_arguments_return_null_with_a_message(name, change, words, models,
                                                                children):
     """(a nonexistent or http: location segfaulted, a NULL location or name aborted, a wrong or
     NULL GUID and a ModelExchange instantiate returned an instance).  The C plant has no
     resources and does not look at the location."""
     m = models[name]
-    if "uri_kind" in change and not m.resources.is_dir():
-        pytest.skip("the C plant has no resources folder to look for")
     call = instantiate(m, **change)
     call["uri"] = m.uris()[call["uri_kind"]]
     answers = bf.check_calls(m, children(name), [call, instantiate(m)])

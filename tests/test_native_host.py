@@ -4,8 +4,8 @@ PYTHONPATH (issue 10, items 4 and 5).
 ``tests/native_host.c`` is a minimal FMI 2.0 co-simulation host in C, compiled here with the
 system C compiler; it loads each FMU's binary with dlopen(RTLD_NOW | RTLD_LOCAL), as FMI Library,
 the FMU Compliance Checker and OMSimulator do.  The binary is the FMU's front library
-(fmu_front/fmu_front.c): it loads the shared libpython the FMU was built with, then pythonfmu's
-library, and returns fmi2Error when the block logged an error (so an invalid parameter fails
+(fmu_front/): it loads the shared libpython the FMU was built with, runs the block's pythonfmu
+slave, and returns fmi2Error when the block logged an error (so an invalid parameter fails
 fmi2ExitInitializationMode, not OK then Discard at the first step).  Also here: what fmpy's
 command line shows of such an error.
 """
