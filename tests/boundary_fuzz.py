@@ -38,7 +38,7 @@ from typing import Dict, List, Optional
 from hypothesis import strategies as st
 
 HERE = Path(__file__).resolve().parent
-TIMEOUT = 60.0  # seconds per sequence, for a loaded machine
+TIMEOUT = 120.0  # seconds per sequence: a hang, not a loaded machine (a sequence takes < 1 s)
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
 INSTANTIATED, INIT, STEP, FAILED, TERMINATED, ERRORED = (

@@ -163,16 +163,20 @@ def test_ctrl_c_stops_between_steps_and_keeps_the_rows(tmp_path, built_fmus):
     import signal
     import subprocess
     import sys
-    import time
+
+    from processes import cpu_seconds, wait_for
 
     data = json.loads(json.dumps(KICK))
     data["experiment"]["stop"] = 1000.0  # far longer than the test waits
     path, out = write_scenario(tmp_path, data), tmp_path / "out.csv"
     proc = subprocess.Popen([sys.executable, str(ROOT / "master" / "run.py"), str(path),
                              "--output", str(out)], stderr=subprocess.PIPE, text=True)
-    time.sleep(4.0)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    try:  # start-up takes about 1.5 CPU seconds; 100 steps take far less than the rest
+        wait_for(lambda: cpu_seconds(proc.pid) >= 4.0, "the run to use 4 CPU seconds")
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        proc.kill()
     assert proc.returncode == 130, err
     assert "Traceback" not in err and "interrupted by SIGINT at t = " in err
     assert not out.exists()

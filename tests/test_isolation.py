@@ -25,7 +25,6 @@ import re
 import signal
 import subprocess
 import sys
-import time
 import zipfile
 from pathlib import Path
 
@@ -33,6 +32,7 @@ import numpy as np
 import pytest
 
 import faulty_fmus
+from processes import children, in_pause, wait_for
 from master import cosim, fmu_modules, results, run, scenario
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -181,15 +181,11 @@ def test_a_worker_killed_from_outside_is_reported(tmp_path, faulty, reference):
                              str(chain_scenario(tmp_path, faulty["hang"])), "--output", str(out),
                              "--isolate", "plant"], stderr=subprocess.PIPE, text=True)
     try:
-        deadline = time.monotonic() + PROCESS_TIMEOUT
-        workers = []
-        while not workers and time.monotonic() < deadline:
-            time.sleep(0.2)
-            workers = [int(p.name) for p in Path("/proc").iterdir() if p.name.isdigit()
-                       and _ppid(p) == proc.pid]
-        assert workers, "no worker process started"
-        # the plant reaches t = 0.5 and hangs there: wait for the partial row count to stop
-        time.sleep(3.0)
+        # the plant reaches t = 0.5 and hangs there, in pause(), in the worker process
+        wait_for(lambda: in_pause(proc.pid), "the plant's worker to hang in pause()",
+                 PROCESS_TIMEOUT)
+        workers = children(proc.pid)
+        assert len(workers) == 1, workers
         os.kill(workers[0], signal.SIGKILL)
         _, err = proc.communicate(timeout=PROCESS_TIMEOUT)
     finally:
@@ -199,13 +195,6 @@ def test_a_worker_killed_from_outside_is_reported(tmp_path, faulty, reference):
            "(SIGKILL: Killed)" in err
     partial = results.read_csv(tmp_path / "out.partial.csv")
     assert np.array_equal(partial.data, reference.data[:51])
-
-
-def _ppid(proc_dir: Path) -> int:
-    try:
-        return int((proc_dir / "stat").read_text().rsplit(")", 1)[1].split()[1])
-    except (OSError, ValueError, IndexError):
-        return -1
 
 
 # -- hangs --------------------------------------------------------------------------------------------

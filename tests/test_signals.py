@@ -16,13 +16,13 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 import faulty_fmus
+from processes import cpu_seconds, in_pause, processes_with, wait_for
 from master import results
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -45,64 +45,14 @@ def scenario_file(folder: Path, stop=1000.0, plant=None, **plant_parameters) -> 
     return path
 
 
-def processes_with(marker: str):
-    """Processes whose environment holds the marker (our TMPDIR)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                if marker.encode() in (entry / "environ").read_bytes():
-                    found.append(int(entry.name))
-            except OSError:
-                pass
-    return found
-
-
-def cpu_seconds(pid: int) -> float:
-    """CPU time of the process and its children (the worker processes), from /proc."""
-    total = 0.0
-    tick = os.sysconf("SC_CLK_TCK")
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-        except (OSError, IndexError):
-            continue
-        if int(entry.name) == pid or int(fields[1]) == pid:
-            total += (int(fields[11]) + int(fields[12])) / tick
-    return total
-
-
-PAUSE = 34  # the pause() system call on x86_64 (what the "hang" test plant sleeps in)
-
-
-def in_pause(pid: int) -> bool:
-    """A thread of the process or of one of its children is in pause()."""
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            if int(entry.name) != pid and ppid != pid:
-                continue
-            for task in (entry / "task").iterdir():
-                if (task / "syscall").read_text().split()[0] == str(PAUSE):
-                    return True
-        except (OSError, IndexError, ValueError):
-            continue
-    return False
-
-
 def wait_until_stepping(pid: int, busy: float, idle: bool) -> None:
     """Until the run has used `busy` CPU seconds (start-up is about 1.5 s), or, with idle,
     until the FMU sleeps in its endless pause()."""
-    deadline = time.monotonic() + TIMEOUT
-    while time.monotonic() < deadline:
-        if in_pause(pid) if idle else cpu_seconds(pid) >= busy:
-            return
-        time.sleep(0.2)
-    raise AssertionError("the run did not get going")
+    if idle:
+        wait_for(lambda: in_pause(pid), "the FMU to sleep in pause()", TIMEOUT)
+    else:
+        wait_for(lambda: cpu_seconds(pid) >= busy, f"the run to use {busy:g} CPU seconds",
+                 TIMEOUT)
 
 
 def run_and_signal(tmp_path, scenario, sig, *args, busy=3.0, idle=False):
@@ -123,10 +73,8 @@ def run_and_signal(tmp_path, scenario, sig, *args, busy=3.0, idle=False):
         proc.kill()
     leftovers = sorted(p.name for p in private.iterdir())
     assert leftovers == [], leftovers  # extracted FMUs removed
-    deadline = time.monotonic() + 30
-    while processes_with(str(private)) and time.monotonic() < deadline:
-        time.sleep(0.2)  # a killed worker is reaped by its parent, which has ended
-    assert processes_with(str(private)) == []
+    # a killed worker is reaped by its parent, which has ended
+    wait_for(lambda: processes_with(str(private)) == [], "the run's processes to be gone", 30)
     return proc.returncode, err, out
 
 
@@ -221,12 +169,9 @@ def test_a_stopped_sweep_writes_the_table_of_the_cases_done(tmp_path, built_fmus
                             stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                             env={**os.environ, "TMPDIR": str(private)})
     try:
-        deadline = time.monotonic() + TIMEOUT
         partial = out / "table.partial.csv"
-        while time.monotonic() < deadline:  # two cases done
-            if partial.exists() and len(partial.read_text().splitlines()) >= 3:
-                break
-            time.sleep(0.5)
+        wait_for(lambda: partial.exists() and len(partial.read_text().splitlines()) >= 3,
+                 "two cases of the sweep to be done", TIMEOUT, poll=0.5)
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=TIMEOUT)
     finally:
