@@ -3,7 +3,7 @@ the same scenario with the FMUs of another build, side by side in one run:
 
     python benchmarks/bench_boundary.py --baseline DIR [SCENARIO] [--repeat 5]
 
-DIR holds the other build's FMUs (e.g. ``python master/build.py --dest DIR`` in a checkout of an
+DIR holds the other build's FMUs (e.g. ``gptc build --dest DIR`` in a checkout of an
 earlier commit: issue 18 compared pythonfmu's own library behind the old front library with the
 front library that checks every call).  Each measurement is a fresh process that runs the
 scenario once to load everything, then times a second run; the two builds alternate, and the

@@ -17,7 +17,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from master import cli, cosim, monolithic, progress, scenario  # noqa: E402
+from master import cli, cosim, progress, scenario  # noqa: E402
+
+from gptc_studies import monolithic
 
 
 def main() -> None:

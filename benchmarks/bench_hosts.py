@@ -31,13 +31,12 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "interop"))
 
 
-from hosts import HOST_ALGORITHM  # noqa: E402
+from gptc_studies.interop.hosts import HOST_ALGORITHM  # noqa: E402
 
 #: how each host steps (the timing parameters are derived for it): the third-party hosts as
-#: interop/hosts.py has them (None: the scenario's Gauss-Seidel order), and our own runs
+#: gptc hosts has them (None: the scenario's Gauss-Seidel order), and our own runs
 ALGORITHM = {"bare": "gauss-seidel", "master": "gauss-seidel", "master-jacobi": "jacobi",
              **{host: a or "gauss-seidel" for host, a in HOST_ALGORITHM.items()}}
 
@@ -80,7 +79,7 @@ def one(host: str, stop: float):
         from libcosimpy.CosimExecution import CosimExecution
         from libcosimpy.CosimSlave import CosimLocalSlave
 
-        import hosts
+        from gptc_studies.interop import hosts
 
         ex = CosimExecution.from_step_size(round(sc.step * 1e9))
         slaves, index = [], {}
@@ -99,7 +98,7 @@ def one(host: str, stop: float):
         ex.step(sc.n_steps)
         return time.perf_counter() - t0
     if host in ("container", "fmpy-container"):
-        import hosts
+        from gptc_studies.interop import hosts
 
         t0 = time.perf_counter()
         hosts.run_container(sc, sequential=True) if host == "container" else \
@@ -108,7 +107,7 @@ def one(host: str, stop: float):
     if host == "fmpy-ssp":
         from fmpy.ssp.simulation import simulate_ssp
 
-        import hosts
+        from gptc_studies.interop import hosts
 
         with tempfile.TemporaryDirectory(prefix="gptc_bench_ssp_") as tmp:
             path = hosts.export_fmpy_ssp(sc, Path(tmp))

@@ -12,7 +12,7 @@ macro-step of each mode, their ratio (target for the Sec. 4.1 loop: < 2), and ch
 modes give bit-identical results.
 
 --cases N also runs N cases of a sweep of the scenario (x1(0) varied, 1 s each) the way a sweep
-worker does (master.sweep.worker.run_case), in-process and isolated (the default of sweeps)
+worker does (gptc_studies.sweep.worker.run_case), in-process and isolated (the default of sweeps)
 alternately, and prints the mean time per case of each and their ratio: the isolated cases
 reuse the worker processes of the earlier ones (master/isolate/proxy.py), so this is the
 steady-state cost of a sweep."""
@@ -81,7 +81,7 @@ def main(argv=None) -> None:
 
 def sweep_cases(path: Path, n: int) -> None:
     """Mean time per case of a sweep, in-process and isolated, alternating."""
-    from master import sweep as sweep_mod
+    from gptc_studies import sweep as sweep_mod
 
     grid = [round(-2.0 + 4.0 * k / max(n - 1, 1), 6) for k in range(n)]
     sw = sweep_mod.sweep_from_dict({"scenario": str(path.resolve()), "experiment": {"stop": 1.0},

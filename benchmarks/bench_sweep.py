@@ -4,13 +4,13 @@
     python benchmarks/bench_sweep.py [--runs 200] [--stop 1.0] [--workers 1 2] [--repeat 1]
                                      [--in-process]
 
-Each case's FMUs run isolated, each in a process of its own, as master/sweep.py does by
+Each case's FMUs run isolated, each in a process of its own, as gptc sweep does by
 default (``--in-process``: in the Dask worker itself).  Each configuration gets a fresh
 cluster (started and connected before the clock starts); the clock covers submitting every
 case, the co-simulations (the first case on each worker includes the extraction of the FMUs)
 and gathering the rows.  Prints the wall time of each, the sum of the run times measured in
 the workers, and the speed-up of each configuration over the first.  The sweep's own progress
-(master/sweep.py) counts the cases.  About 2 min isolated, 1 min in process with the defaults
+(gptc sweep) counts the cases.  About 2 min isolated, 1 min in process with the defaults
 here (both cores idle: the 2-worker figure needs them).
 """
 
@@ -21,7 +21,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from master import cli, sweep  # noqa: E402
+from master import cli  # noqa: E402
+
+from gptc_studies import sweep
 
 
 def bench_sweep(runs: int, stop: float) -> sweep.Sweep:
@@ -61,7 +63,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=1, metavar="N",
                         help="runs of each configuration; the fastest counts (default: 1)")
     parser.add_argument("--in-process", action="store_true",
-                        help="run each case's FMUs in the Dask worker itself, as master/sweep.py "
+                        help="run each case's FMUs in the Dask worker itself, as gptc sweep "
                         "--in-process does (default: isolated, each FMU in a process of its own, "
                         "as the sweep's default)")
     args = parser.parse_args()

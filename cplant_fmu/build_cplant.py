@@ -24,12 +24,10 @@ from pathlib import Path
 from typing import List, Optional, Sequence
 
 HERE = Path(__file__).resolve().parent
-if str(HERE.parent / "fmu_front") not in sys.path:
-    sys.path.insert(0, str(HERE.parent / "fmu_front"))
 
 # the project's C build helpers (compiler and fmi2_headers are used by tests/faulty_fmus.py too)
-from build_front import (BuildError, compile_shared, compiler,  # noqa: E402,F401
-                         fmi2_headers, replace_atomically)
+from fmu_front.build_front import (BuildError, compile_shared, compiler,  # noqa: E402,F401
+                                   fmi2_headers, replace_atomically)
 
 ROOT = HERE.parent
 SOURCE = HERE / "cchainplant.c"

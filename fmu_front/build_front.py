@@ -176,7 +176,7 @@ def record_text(record: Optional[Dict[str, str]] = None, model: Optional[Dict[st
 
 
 def python_part(text: str) -> str:
-    """The lines of a :data:`RECORD` text that describe the Python (what master/build.py
+    """The lines of a :data:`RECORD` text that describe the Python (what gptc build
     compares to decide whether an FMU is fresh)."""
     keys = set(python_record())
     return "".join(ln + "\n" for ln in text.splitlines() if ln.split("=", 1)[0] in keys)

@@ -24,5 +24,5 @@ backstepping_codegen.source_digest()
 for _generated in ("_aircraft_generated", "_backstepping_generated"):
     try:  # (checked for freshness where they are used)
         __import__(f"{__name__}.{_generated}")
-    except ImportError:  # not generated yet (a source checkout before master/build.py)
+    except ImportError:  # not generated yet (a source checkout before gptc build)
         pass

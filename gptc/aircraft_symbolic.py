@@ -1,5 +1,5 @@
 """Symbolic derivation of the feedback linearisation (eq. 7) and code generation, once, at build
-time (``python -m gptc.aircraft_symbolic`` or ``python master/build.py``).
+time (``python -m gptc.aircraft_symbolic`` or ``gptc build``).
 
 The model is not written again here: :meth:`gptc.aircraft.Aircraft.rhs` is evaluated on sympy
 symbols (states, servo commands, moments and vehicle parameters), giving the vector field f.

@@ -11,7 +11,7 @@ preprocessing with ``factor_terms`` memoised on subexpressions: :func:`_factor_t
 its argument and flags (the Dummy symbols it uses are replaced back before it returns), so every
 cached result is the expression sympy computes, and :func:`cse` returns exactly what
 ``sympy.cse(exprs, symbols=..., optimizations="basic")`` returns (tested in
-``tests/test_codegen_cse.py``).  With a sympy whose ``factor_terms`` or basic optimisations
+``tests/gptc/test_codegen_cse.py``).  With a sympy whose ``factor_terms`` or basic optimisations
 differ from the copied ones (checked by the digest of their source) it uses sympy's own, slow
 but the same by definition.
 

@@ -62,12 +62,12 @@ _UNITS: Dict[str, Dict[str, int]] = {
 }
 
 
-BUILD_INFO = "gptc_build_info.json"  # in the FMU's resources (written by master/build.py)
+BUILD_INFO = "gptc_build_info.json"  # in the FMU's resources (written by gptc build)
 _DIGESTS: Dict[str, str] = {}  # module file or folder -> its digest, computed from the files
 
 
 def module_digest(path: Path) -> str:
-    """SHA-256 of a module's source at ``path``, as master/build.py records it: a package
+    """SHA-256 of a module's source at ``path``, as gptc build records it: a package
     folder's *.py files (relative name, NUL, content, NUL, in sorted order), or a single file's
     bytes."""
     if path.is_dir():

@@ -31,6 +31,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Optional
 
+from master.errors import MasterError
+
 GiB, MiB = 2**30, 2**20
 
 
@@ -53,7 +55,7 @@ _PATH_MAX = 4000       # bytes of a member path (PATH_MAX 4096 less room for the
 _CHUNK = 1 << 20
 
 
-class ArchiveError(Exception):
+class ArchiveError(MasterError):
     """An archive is refused or cannot be extracted; the message says why (one line)."""
 
 

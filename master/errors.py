@@ -1,5 +1,16 @@
-"""The exceptions a co-simulation run ends with (raised by master.cosim, caught by the CLIs),
-and the common base of the input errors that list their problems."""
+"""The master's exceptions, one hierarchy (in the manner of python-control's exception.py)::
+
+    MasterError                 every error the master and the studies raise on purpose
+    +-- ProblemsError           invalid input, one line per problem (field and value)
+    |   +-- ScenarioError       a scenario (master.scenario)
+    |   +-- UsageError          a combination of command-line options
+    |   +-- SweepError, LimitsError, CasesError, SpaceError   (the studies' inputs)
+    +-- SimulationError         a run failed (master.cosim)
+    |   +-- WorkerFailure       an isolated FMU's process failed (master.isolate)
+    +-- ArchiveError            an FMU or SSP archive refused (master.archive)
+    Interrupted (KeyboardInterrupt)   a run stopped by a signal
+
+``except MasterError`` catches all of them but an interruption."""
 
 from __future__ import annotations
 
@@ -7,7 +18,11 @@ import signal
 from typing import List, Optional
 
 
-class ProblemsError(Exception):
+class MasterError(Exception):
+    """The base of the errors the master and the studies raise on purpose (module docstring)."""
+
+
+class ProblemsError(MasterError):
     """Invalid input; ``problems``: one line per problem naming the field and the value (the
     message joins them).  The base of the input errors of the sweep, guarantee and tuning
     options (SweepError, LimitsError, CasesError, SpaceError)."""
@@ -17,7 +32,15 @@ class ProblemsError(Exception):
         self.problems = problems
 
 
-class SimulationError(Exception):
+class UsageError(ProblemsError):
+    """An invalid combination of command-line options (the CLIs print it as a usage error,
+    exit status 2); ``problem``: one line, or a list of them."""
+
+    def __init__(self, problem):
+        super().__init__([problem] if isinstance(problem, str) else list(problem))
+
+
+class SimulationError(MasterError):
     """A run failed; the message (one line) names the component, the FMI call or variable, the
     status and the time.  ``partial``: the Result up to the last communication point reached
     (every value finite), None if none was reached."""

@@ -1,10 +1,16 @@
 """Run a co-simulation:  python master/run.py SCENARIO [--output FILE.csv] [--plot FILE.png]
 
+The generic FMI 2.0 master's command (anyone's FMUs; ``gptc run`` is this command with the
+paper's additions: the loop plots and ``--guarantee``, gptc_studies/run.py).
+
 SCENARIO is a scenario JSON file, an SSP 1.0 package (.ssp) or a SystemStructure.ssd next to its
-FMUs (see master/ssp.py).  The result goes to --output, by default out/<scenario stem>.csv under
+FMUs (see gptc ssp).  The result goes to --output, by default out/<scenario stem>.csv under
 the current folder (the line "wrote ..." at the end says where).  Every run prints a summary:
 the max |value| of each recorded variable, its unit (from the FMU's modelDescription) and when
 it occurred.
+
+--plot draws every recorded variable against time, one panel per component, labelled with its
+unit.
 
 Isolation: --isolate runs every component (--isolate plant,controller: those) in a worker process
 of its own that answers the master's FMI calls (master/isolate), as does "isolate" in the
@@ -53,21 +59,11 @@ if __package__ in (None, ""):  # run as a script: make the project importable
 from master import archive, cli, cosim, outputs, results, scenario, signals  # noqa: E402
 from master.errors import signal_name  # noqa: E402
 
+PARENTS = (cli.step_timeout_options,)
+
 TITLE_CHARS = 200  # of the scenario's description in a plot title
 PLOT_TYPES = ("png", "pdf", "svg", "svgz", "eps", "ps", "jpg", "jpeg", "tif", "tiff", "webp",
               "pgf", "raw", "rgba")
-
-
-def envelope_of(sc: scenario.Scenario, name: str = "controller"):
-    """The performance function of the named controller component, if it has one.
-
-    sc: the scenario; name: the controller component (default "controller")."""
-    from gptc.performance import PerformanceFunction
-
-    comp = sc.components.get(name)
-    if comp is None or not {"rho0", "rhoT", "T"} <= set(comp.variables):
-        return None
-    return PerformanceFunction(*(_start(sc, name, n) for n in ("rho0", "rhoT", "T")))
 
 
 def load(path: Path, isolate=None, allow_external: bool = False) -> scenario.Scenario:
@@ -117,9 +113,9 @@ def _setup_logging(args) -> List[logging.Handler]:
     return handlers
 
 
-def build_parser():
-    """The command line (see the module docstring)."""
-    parser = cli.parser(__doc__)
+def add_arguments(parser) -> None:
+    """The command line's arguments (see the module docstring), added to ``parser`` (which has
+    the PARENTS' options already)."""
     parser.add_argument("scenario", type=Path, help="scenario JSON file, .ssp package or .ssd")
     parser.add_argument("--output", metavar="FILE",
                         help="result CSV (default: out/<scenario stem>.csv under the current "
@@ -137,9 +133,6 @@ def build_parser():
                         help="run every component (or the comma-separated COMPONENTS) in a "
                              "worker process of its own (default: those the scenario's "
                              "\"isolate\" names, else none)")
-    parser.add_argument("--step-timeout", type=float, metavar="S",
-                        help="seconds any one FMI call of an isolated component may take "
-                             "before its process is killed (default: no limit)")
     parser.add_argument("--max-unpacked-size", metavar="SIZE", default="1G",
                         help="largest size an FMU or SSP archive may unpack to, e.g. 4G "
                              "(default: %(default)s)")
@@ -149,10 +142,6 @@ def build_parser():
     parser.add_argument("--allow-external-sources", action="store_true",
                         help="let an SSD's component sources point outside the package "
                              "(absolute or ../ paths; default: refused)")
-    parser.add_argument("--guarantee", action="store_true",
-                        help="after the run, the guarantee report (master/guarantee.py), also "
-                             "written as <output stem>.guarantee.md/.json/.png (default: off)")
-    return parser
 
 
 def _option_problems(args) -> List[str]:
@@ -179,25 +168,53 @@ def _option_problems(args) -> List[str]:
     return problems
 
 
-def main(argv=None) -> int:
-    """Command line: see the module docstring.  argv: the arguments (default: sys.argv[1:]).
-    Returns the exit status."""
-    args = build_parser().parse_args(argv)
+class Extension:
+    """What a command built on this one adds to a run (gptc_studies/run.py): files written
+    next to the result, work after the run, its own plot.  This default adds nothing and
+    plots every recorded variable (:func:`plot_result`)."""
+
+    def files(self, args, output: Path) -> Dict[str, Path]:
+        """{label: path} of the files written besides the result, checked before the run.
+
+        args: the parsed arguments; output: the result file."""
+        return {}
+
+    def after(self, args, sc, result, output: Path) -> None:
+        """Called after the result is written.  args: the parsed arguments; sc: the scenario;
+        result: the run's Result; output: the result file."""
+
+    def plot(self, sc, result, path: Path, title: str) -> None:
+        """Draw the run into ``path``.  sc: the scenario; result: the Result; title: the plot
+        title (the scenario's description, shortened)."""
+        plot_result(result, path, units_of(result, sc), title)
+
+
+def execute(args, extension: Optional[Extension] = None) -> int:
+    """Run the command (see the module docstring); returns the exit status.
+
+    args: the parsed arguments; extension: what a command built on this one adds (default:
+    nothing, :class:`Extension`)."""
     problems = _option_problems(args)
     if problems:
         for line in problems:
             print(f"error: {line}", file=sys.stderr)
         return 2
-    run = _Run(args)
+    run = _Run(args, extension or Extension())
     with signals.stop_on_signals(run.stop, on_hang=run.abandon):
         return run.main()
+
+
+def main(argv=None) -> int:
+    """Command line: see the module docstring.  argv: the arguments (default: sys.argv[1:]).
+    Returns the exit status."""
+    return cli.command_main(sys.modules[__name__], argv)
 
 
 class _Run:
     """One invocation of the command line: the scenario, the paths, the stop request."""
 
-    def __init__(self, args):
-        self.args = args
+    def __init__(self, args, extension: Extension):
+        self.args, self.extension = args, extension
         self.stop = signals.Stop()
         self.name = args.scenario
         self.output: Optional[Path] = None
@@ -259,10 +276,7 @@ class _Run:
         if args.plot is not None:
             files["--plot"] = args.plot
             suffixes["--plot"] = args.plot.suffix
-        if args.guarantee:  # the report's files, next to the result
-            for ext in ("md", "json", "png"):
-                files[f"--guarantee ({ext})"] = \
-                    self.output.with_name(f"{self.output.stem}.guarantee.{ext}")
+        files.update(self.extension.files(args, self.output))
         inputs = [("the scenario", args.scenario)] + [
             (f"the FMU of component {c.name!r}", c.fmu) for c in sc.components.values()]
         found = outputs.problems(files, inputs, suffixes)
@@ -287,10 +301,7 @@ class _Run:
         code = self.write_result(result)
         if code == 0:
             print_summary(result, sc)
-            if args.guarantee:  # the predefined-time guarantee of this run (master/guarantee/)
-                from master.guarantee.cli import report_after_run
-
-                report_after_run(self.name, result, self.output)
+            self.extension.after(args, sc, result, self.output)
             code = self.plot(sc, result)
         if self.stop.signum:  # a signal while the files were written: they are complete
             self.say(f"stopped by {signal_name(self.stop.signum)} after the run had ended "
@@ -332,18 +343,11 @@ class _Run:
         args = self.args
         if not args.plot:
             return 0
-        from master import plotting
-
         title = sc.description if len(sc.description) <= TITLE_CHARS else \
             sc.description[:TITLE_CHARS - 4] + " ..."
 
         def draw(path):
-            if "plant.alpha" in result.names:
-                commands = {ch: _start(sc, f"ctl_{ch}", "x1d") for ch in ("alpha", "beta", "bank")}
-                plotting.plot_aircraft_loop(result, path, envelope_of(sc, "ctl_alpha"),
-                                            commands, title=title)
-            else:
-                plotting.plot_chain_loop(result, path, envelope_of(sc), title=title)
+            self.extension.plot(sc, result, path, title)
         try:
             outputs.atomic_write(args.plot, draw, binary=None, suffix=args.plot.suffix)
         except (OSError, ValueError, RuntimeError) as exc:
@@ -374,10 +378,6 @@ class _Run:
         signals.end_by_signal(stop.signum)
 
 
-def _start(sc, component, variable):
-    return float(sc.components[component].start(variable))
-
-
 def units_of(result, sc) -> Dict[str, str]:
     """The unit of every recorded column of ``result``, from the modelDescriptions of the
     scenario ``sc``'s FMUs ("" if none)."""
@@ -402,6 +402,40 @@ def print_summary(result, sc=None) -> None:
         k = int(abs(col).argmax())
         print(f"{name:<28} {abs(col[k]):14.6g} {units.get(name, ''):<8} "
               f"{result.data[k, 0]:9.4g}")
+
+
+def plot_result(result, path: Path, units: Dict[str, str], title: str = "") -> None:
+    """Every recorded variable of ``result`` against time, one panel per component, each line
+    labelled with its unit; written to ``path`` (the format from its extension).
+
+    result: the Result; path: the image file; units: {column: unit} (:func:`units_of`);
+    title: the figure title."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    groups: Dict[str, List[int]] = {}
+    for i, name in enumerate(result.names[1:], start=1):
+        groups.setdefault(name.partition(".")[0], []).append(i)
+    fig, axes = plt.subplots(len(groups) or 1, 1, sharex=True, squeeze=False,
+                             figsize=(8, 2.2 * max(1, len(groups))))
+    t = result.data[:, 0]
+    for ax, (comp, cols) in zip(axes[:, 0], groups.items()):
+        for i in cols:
+            name = result.names[i]
+            unit = units.get(name, "")
+            ax.plot(t, result.data[:, i], label=name.partition(".")[2] + (f" [{unit}]" if unit
+                                                                             else ""))
+        ax.set_ylabel(comp)
+        ax.legend(fontsize="small", loc="upper right")
+        ax.grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel("t [s]")
+    if title:
+        fig.suptitle(title, fontsize="small")
+    fig.tight_layout()
+    fig.savefig(path, format=Path(path).suffix.lstrip(".").lower() or None)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -51,6 +51,7 @@ from fmpy import platform as FMI_PLATFORM
 from fmpy import read_model_description, sharedLibraryExtension
 
 from . import archive, fmu_modules, timing
+from .errors import ProblemsError
 
 SCHEMA_PATH = Path(__file__).with_name("scenario.schema.json")
 
@@ -67,8 +68,9 @@ MAX_PROBLEMS = 100
 _C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 
-class ScenarioError(Exception):
-    """The scenario is invalid; ``problems`` lists one line per problem."""
+class ScenarioError(ProblemsError):
+    """The scenario is invalid; ``problems`` lists one line per problem (each on one line, at
+    most MAX_PROBLEMS of them and a line saying how many more)."""
 
     def __init__(self, problems: List[str]):
         problems = [" | ".join(ln.strip() for ln in str(p).splitlines() if ln.strip())
@@ -76,8 +78,7 @@ class ScenarioError(Exception):
         if len(problems) > MAX_PROBLEMS + 1:
             problems = problems[:MAX_PROBLEMS] + [
                 f"... and {len(problems) - MAX_PROBLEMS} more problems"]
-        super().__init__("\n".join(problems))
-        self.problems = problems
+        super().__init__(problems)
 
 
 @dataclass

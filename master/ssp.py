@@ -1,7 +1,7 @@
 """SSP 1.0 packages: export a scenario as ``.ssp`` (``SystemStructure.ssd`` plus the FMUs under
 ``resources/``) and read an ``.ssp`` or ``.ssd`` back into a scenario for the master.
 
-    python master/ssp.py export scenarios/sec41_case_a.json out/sec41_case_a.ssp
+    gptc ssp export scenarios/sec41_case_a.json out/sec41_case_a.ssp
     python master/run.py out/sec41_case_a.ssp
 
 The SSD carries the components (FMU sources), their start values as inline parameter sets
@@ -42,11 +42,9 @@ import zipfile
 from pathlib import Path
 from typing import Dict, Tuple
 
-if __package__ in (None, ""):  # run as a script: make the project importable
-    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from master import archive, cli, outputs  # noqa: E402
-from master.scenario import ScenarioError, from_dict, read_json  # noqa: E402
+from master import archive, cli, outputs
+from master.scenario import ScenarioError, from_dict, read_json
 
 NS = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
       "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
@@ -346,9 +344,8 @@ def _from_ssd_checked(root: ET.Element, path: Path, allow_external: bool) -> dic
         raise ScenarioError([f"scenario: {path}: unreadable SSD element: {exc}"]) from None
 
 
-def main(argv=None) -> int:
-    """Command line: see the module docstring.  argv: the arguments (default: sys.argv[1:])."""
-    parser = cli.parser(__doc__)
+def add_arguments(parser) -> None:
+    """The command line's arguments (see the module docstring), added to ``parser``."""
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                 help="export (the only command; export --help for its options)")
     ex = sub.add_parser("export", help="write a scenario JSON file as an SSP 1.0 package",
@@ -361,7 +358,10 @@ def main(argv=None) -> int:
                     help="the stepping the timing parameters in the parameter sets are derived "
                          "for (default: jacobi, as OMSimulator and fmpy.ssp step; gauss-seidel: "
                          "in the scenario's order)")
-    args = parser.parse_args(argv)
+
+
+def execute(args) -> int:
+    """Command line: see the module docstring.  args: the parsed arguments."""
     try:
         print(f"wrote {export(args.scenario, args.ssp, args.timing_for)}")
     except ScenarioError as exc:
@@ -371,5 +371,8 @@ def main(argv=None) -> int:
     return 0
 
 
-if __name__ == "__main__":
-    sys.exit(main())
+def main(argv=None) -> int:
+    """Command line: see the module docstring.  argv: the arguments (default:
+    sys.argv[1:]).  Returns the exit status."""
+    return cli.command_main(sys.modules[__name__], argv)
+

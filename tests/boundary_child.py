@@ -1,4 +1,4 @@
-"""The child process of the FMI boundary fuzzer (tests/test_boundary_fuzz.py,
+"""The child process of the FMI boundary fuzzer (tests/gptc_fmi/test_boundary_fuzz.py,
 benchmarks/fuzz_boundary.py): it loads one FMU's binary with ctypes, as a C host does, and makes
 the FMI calls it is sent, with any arguments, NULL pointers and garbage included.
 

@@ -1,6 +1,6 @@
 """The FMI boundary fuzzer: hypothesis-generated sequences of FMI 2.0 calls, any order and any
 arguments, made on an FMU through ctypes in a child process (tests/boundary_child.py), checked
-against a model of what FMI 2.0 allows.  Used by tests/test_boundary_fuzz.py (a bounded budget)
+against a model of what FMI 2.0 allows.  Used by tests/gptc_fmi/test_boundary_fuzz.py (a bounded budget)
 and benchmarks/fuzz_boundary.py (longer runs that print what was tried).
 
 What is checked, for every call of every sequence:

@@ -1,7 +1,7 @@
 """The paper's claims as assertions on a result, shared by the tests of our master and of the
 third-party hosts.  The envelope and the settling bound are written here from the paper's
 equations (eq. 16, Lemma 1), not taken from the code under test; the bounds are those measured
-in our own runs (tests/test_paper_claims.py, tests/test_aircraft.py), per stepping."""
+in our own runs (tests/gptc_studies/test_paper_claims.py, tests/gptc/test_aircraft.py), per stepping."""
 
 import math
 

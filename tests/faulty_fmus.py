@@ -18,13 +18,11 @@ from __future__ import annotations
 
 import re
 import subprocess
-import sys
 import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "cplant_fmu"))
-import build_cplant  # noqa: E402
+from cplant_fmu import build_cplant
 
 FAULTS = {
     "segv": "*(volatile int *)0 = 1;",
@@ -72,8 +70,7 @@ def _patched_source(function: str, fault: str, at: float) -> str:
 
 def build_spin(dest: Path) -> Path:
     """dest/SpinPlant.fmu: tests/data/gptc_spin_plant.py built as the project's FMUs are."""
-    sys.path.insert(0, str(ROOT))
-    from master import build as project_build
+    from gptc_studies import build as project_build
 
     block = project_build.Block("SpinPlant", "tests/data/gptc_spin_plant.py")
     Path(dest).mkdir(parents=True, exist_ok=True)

@@ -2,12 +2,15 @@
 
 import functools
 import json
+import sys
 from pathlib import Path
 
 from master import cosim, scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
+#: the gptc command, run as a subprocess with this interpreter (as the console script does)
+GPTC = [sys.executable, "-m", "gptc_studies"]
 
 
 @functools.lru_cache(maxsize=None)

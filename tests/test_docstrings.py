@@ -47,10 +47,8 @@ import tokenize
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
 
-PACKAGES = ("gptc", "gptc_fmi", "master")
+PACKAGES = ("gptc", "gptc_fmi", "master", "gptc_studies")
 
 #: modules that may be skipped because they cannot be imported here, each with the reason
 #: (none at present: every module imports in the project's environment)
@@ -84,7 +82,8 @@ def _modules():
         root = importlib.import_module(package)
         found.append(root)
         for info in pkgutil.walk_packages(root.__path__, package + ".", onerror=onerror):
-            if "generated" in info.name or info.name in UNIMPORTABLE:
+            if "generated" in info.name or info.name in UNIMPORTABLE or \
+                    info.name.endswith(".__main__"):  # running the command is not importing
                 continue
             try:
                 found.append(importlib.import_module(info.name))

@@ -1,4 +1,4 @@
-"""A Jacobi master with the step pattern of the caller (tests/test_step_patterns.py): any
+"""A Jacobi master with the step pattern of the caller (tests/gptc_fmi/test_step_patterns.py): any
 sequence of communication step sizes, and steps tried then retried after fmi2SetFMUstate, as
 third-party hosts do (OMSimulator's last step of a few ulp to land on the stop time, its
 variable-step master, error-controlled masters that reject a step).

@@ -13,7 +13,7 @@ restored after) and its workers to the CPU the master is on.  Runs outside the m
 are not pinned by the run itself: a sweep's cases in Dask workers run side by side and must not
 share one CPU.  A local cluster of at most as many workers as CPUs gives each worker a CPU of
 its own instead (:func:`local_worker_cpus`, applied to the thread that runs the tasks by
-master.sweep.worker.worker_setup), so that a case's hand-overs stay on one CPU there too
+gptc_studies.sweep.worker.worker_setup), so that a case's hand-overs stay on one CPU there too
 (benchmarks/bench_sweep.py: 200 isolated runs on 1 worker 103 s unpinned, 2 workers 35 s).
 """
 

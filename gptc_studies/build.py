@@ -1,0 +1,236 @@
+"""Build the project's FMUs from source into fmus/:  gptc build [--dest DIR] [--force]
+
+First the aircraft's feedback linearisation is derived symbolically into
+``gptc/_aircraft_generated.py`` and the controller's jet arithmetic is compiled into
+``gptc/_backstepping_generated.py`` (each when stale).  Each FMU bundles its pythonfmu script, the
+mathematics package ``gptc`` (with that generated module) and the adapter package ``gptc_fmi`` in
+its resources, plus ``resources/gptc_build_info.json`` holding the SHA-256 digest of
+those sources; :func:`stale_fmus` (and the test suite) compare it with the working tree.
+
+Then each FMU is post-processed by ``fmu_front/build_front.py``: our front library (the C
+sources in ``fmu_front/``, compiled once per build with the system C compiler) becomes
+``binaries/linux64/<name>.so`` in place of pythonfmu's binaries, so that the FMU loads in any
+host process, Python or not, with no LD_PRELOAD, checks every call, and never takes its host
+down (see fmu_front/front.h); ``resources/fmu_front.txt`` records the Python of this build, the
+GUID and the slave.  The front library's sources are part of the digest.  linux64 only.
+
+An FMU that is already built from the current sources (same digest, same Python recorded) is
+kept as it is, unless --force; the C chain plant (cplant_fmu/build_cplant.py) is always
+rebuilt (0.3 s).  A progress bar (on a terminal) names the step under way, and one line per
+step says what was generated or built and how long it took.  From cold (no generated modules,
+no FMUs) the build takes 5-7 s here (2 cores, shared; 2.5-3 s of it generate the controller
+code for n = 1..4, 1-2 s the aircraft's F and B, with gptc/cse.py); with every FMU fresh, under
+1 s.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List, Optional
+
+ROOT = Path(__file__).resolve().parent.parent
+from cplant_fmu import build_cplant  # the C chain plant (issue 5), compiled with the system C compiler
+from fmu_front import build_front  # the front library
+
+from master import cli
+
+BUILD_INFO = "resources/gptc_build_info.json"
+PACKAGES = ("gptc", "gptc_fmi")
+
+
+@dataclass(frozen=True)
+class Block:
+    """One of the project's FMUs."""
+
+    name: str      # FMU model name and file stem
+    script: str    # path of the pythonfmu script, relative to the project root
+
+
+BLOCKS = (
+    Block("ChainPlant", "plant_fmu/gptc_chain_plant.py"),
+    Block("PTObserver", "observer_fmu/gptc_pt_observer.py"),
+    Block("GPTController", "controller_fmu/gptc_gpt_controller.py"),
+    Block("AircraftPlant", "plant_fmu/gptc_aircraft_plant.py"),
+    Block("FeedbackLinearization", "controller_fmu/gptc_feedback_linearization.py"),
+    Block("FAPTCController", "controller_fmu/gptc_faptc_controller.py"),
+    Block("NATCCController", "controller_fmu/gptc_natcc_controller.py"),
+)
+
+
+def source_files(block: Block) -> List[Path]:
+    """Every file whose content goes into the FMU of ``block`` (and this build script)."""
+    files = [ROOT / block.script, Path(__file__).resolve()]
+    for package in PACKAGES:
+        files += sorted((ROOT / package).glob("*.py"))
+    return files + build_front.sources()
+
+
+def source_digest(block: Block) -> str:
+    """SHA-256 of the pythonfmu version and the :func:`source_files` of ``block`` (each: its
+    relative name, NUL, its content, NUL): the ``sources_sha256`` of the FMU's build info."""
+    import pythonfmu
+
+    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n".encode())
+    for f in source_files(block):
+        h.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def build(block: Block, dest: Path, front: Optional[Path] = None) -> Path:
+    """Build the FMU of ``block`` into dest and return its path.  front: the compiled front
+    library (from build_front.compile_library; compiled here when not given)."""
+    from pythonfmu import FmuBuilder
+
+    from gptc_fmi.slave import module_digest  # the digest the FMU checks at load time
+
+    modules = [(p, ROOT / p) for p in PACKAGES] + [(Path(block.script).stem, ROOT / block.script)]
+    with tempfile.TemporaryDirectory(prefix="gptc_build_") as tmp:
+        info = Path(tmp) / Path(BUILD_INFO).name
+        info.write_text(json.dumps({"block": block.name, "sources_sha256": source_digest(block),
+                                    "modules_sha256": {name: module_digest(path)
+                                                       for name, path in modules}}, indent=1))
+        fmu = FmuBuilder.build_FMU(ROOT / block.script, dest=Path(tmp) / f"{block.name}.fmu",
+                                   project_files=[ROOT / p for p in PACKAGES] + [info],
+                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
+        if front is None:
+            front = build_front.compile_library(Path(tmp) / "front.so")
+        build_front.wrap(Path(fmu), front)
+        # atomic replacement: a process reading the old FMU is not disturbed
+        target = Path(dest) / f"{block.name}.fmu"
+        part = target.with_suffix(".fmu.part")
+        shutil.copyfile(fmu, part)
+        os.replace(part, target)
+    return target
+
+
+def stale_fmus(fmu_dir: Path = ROOT / "fmus") -> Dict[str, str]:
+    """{block name: reason} for every FMU in fmu_dir that is missing or not built from the
+    current sources."""
+    problems = {}
+    for block in BLOCKS:
+        path = fmu_dir / f"{block.name}.fmu"
+        if not path.is_file():
+            problems[block.name] = f"{path} is missing"
+            continue
+        with zipfile.ZipFile(path) as z:
+            try:
+                info = json.loads(z.read(BUILD_INFO))
+            except KeyError:
+                problems[block.name] = f"{path} has no {BUILD_INFO}"
+                continue
+        if info.get("sources_sha256") != source_digest(block):
+            problems[block.name] = f"{path} is stale: rebuild with gptc build"
+    return problems
+
+
+def fresh(block: Block, fmu_dir: Path) -> bool:
+    """Whether fmu_dir holds block's FMU built from the current sources (digest) by the Python
+    running now (the front library's record).
+
+    block: the block; fmu_dir: the folder of the FMUs."""
+    path = Path(fmu_dir) / f"{block.name}.fmu"
+    try:
+        with zipfile.ZipFile(path) as z:
+            info = json.loads(z.read(BUILD_INFO))
+            record = z.read(build_front.RECORD).decode()
+    except (OSError, KeyError, ValueError, zipfile.BadZipFile):
+        return False
+    return (info.get("sources_sha256") == source_digest(block)
+            and build_front.python_part(record) == build_front.python_part(
+                build_front.record_text()))
+
+
+def _generated_is_fresh(module) -> bool:
+    """Whether a code generator's module (module.TARGET) exists and records the digest of its
+    current sources (module.source_digest())."""
+    try:
+        text = module.TARGET.read_text()
+    except OSError:
+        return False
+    return f'SOURCE_DIGEST = "{module.source_digest()}"' in text
+
+
+def add_arguments(parser) -> None:
+    """The command line's arguments (see the module docstring), added to ``parser``."""
+    parser.add_argument("--dest", type=Path, default=ROOT / "fmus", metavar="DIR",
+                        help="folder the FMUs are written to (default: fmus/ of the project)")
+    parser.add_argument("--force", action="store_true",
+                        help="rebuild every FMU, also those already built from the current "
+                             "sources (default: off, only missing or stale ones are built)")
+
+
+def execute(args) -> int:
+    """Command line: see the module docstring.  args: the parsed arguments."""
+    args.dest.mkdir(parents=True, exist_ok=True)
+    from tqdm import tqdm
+
+    from gptc import aircraft_symbolic, backstepping_codegen
+
+    start = time.perf_counter()
+    generators = (
+        (aircraft_symbolic, aircraft_symbolic.load,
+         "aircraft F, B and vector field (sympy, eq. 7)"),
+        (backstepping_codegen, backstepping_codegen.ensure,
+         f"controller code, n = 1..{backstepping_codegen.N_MAX} (sympy cse)"))
+    steps = len(generators) + 1 + len(BLOCKS) + 1  # generators, front library, FMUs, C plant
+    built = 0
+    with tqdm(total=steps, desc="build", unit="step", disable=None, leave=False) as bar:
+        def done(message: str, since: Optional[float] = None) -> None:
+            took = "" if since is None else f" ({time.perf_counter() - since:.1f} s)"
+            tqdm.write(message + took)
+            bar.update()
+
+        for module, make, what in generators:
+            name = module.TARGET.relative_to(ROOT)
+            t0 = time.perf_counter()
+            if _generated_is_fresh(module):
+                done(f"fresh     {name}: {what}")
+                continue
+            bar.set_description(f"generating {name}")
+            make()
+            done(f"generated {name}: {what}", t0)
+        todo = [b for b in BLOCKS if args.force or not fresh(b, args.dest)]
+        with tempfile.TemporaryDirectory(prefix="gptc_front_") as tmp:
+            t0 = time.perf_counter()
+            front = None
+            if todo:
+                bar.set_description("compiling the front library")
+                try:
+                    front = build_front.compile_library(Path(tmp) / "front.so")
+                except build_front.BuildError as exc:
+                    print(f"error: {exc}", file=sys.stderr)
+                    return 1
+                done("compiled  fmu_front/*.c (the FMUs' linux64 library)", t0)
+            else:
+                done("skipped   fmu_front/*.c (every FMU is fresh)")
+            for block in BLOCKS:
+                t0 = time.perf_counter()
+                if block not in todo:
+                    done(f"fresh     {args.dest / block.name}.fmu (--force rebuilds it)")
+                    continue
+                bar.set_description(f"building {block.name}.fmu")
+                done(f"built     {build(block, args.dest, front)}", t0)
+                built += 1
+        t0 = time.perf_counter()
+        bar.set_description("building CChainPlant.fmu")
+        done(f"built     {build_cplant.build(args.dest)}", t0)
+        built += 1
+    print(f"{built} FMU(s) built, {len(BLOCKS) + 1 - built} fresh, in {args.dest} "
+          f"({time.perf_counter() - start:.1f} s)")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Command line: see the module docstring.  argv: the arguments (default:
+    sys.argv[1:]).  Returns the exit status."""
+    return cli.command_main(sys.modules[__name__], argv)
+

@@ -1,0 +1,198 @@
+"""Compare the proposed controller with the FAPTC and NATCC baselines on a scenario:
+
+    gptc compare scenarios/sec41_case_a.json [--output-dir DIR]
+
+The scenario is run once per controller: every component whose FMU is GPTController.fmu gets
+FAPTCController.fmu or NATCCController.fmu from the same folder instead (the interface is the
+same; parameters the baseline does not have are dropped and listed).  Writes DIR/metrics.csv,
+DIR/metrics.md (per controller and channel, see :mod:`gptc_studies.metrics`) and DIR/overlay.png
+(errors with the envelope, |error| on a log scale, u).  For a scenario with a late perturbation
+(a plant ``kick_*`` or an unmatched pulse ``du_pulse_start``), the reconvergence time after it.
+
+Three co-simulations: about 6 s for Sec. 4.1 (10 s, 3 FMUs) and 25 s for the aircraft (20 s, 8
+FMU instances) on an idle core here.  On a terminal a progress bar shows the controller and the
+simulated time; one line per controller (on stderr) says how its run went and how long it took.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional
+
+
+from master import cli, cosim, progress, scenario
+from gptc_studies.metrics import TrackingMetrics, tracking_metrics
+
+VARIANTS = {"GPT (proposed)": "GPTController.fmu", "FAPTC": "FAPTCController.fmu",
+            "NATCC": "NATCCController.fmu"}
+METRIC_VARS = ("delta1", "rho", "u", "u_cmd")
+
+
+def controllers_of(data: dict) -> List[str]:
+    """The components of the scenario dict ``data`` that run GPTController.fmu."""
+    return [name for name, c in data["components"].items()
+            if Path(c["fmu"]).name == VARIANTS["GPT (proposed)"]]
+
+
+def perturbation_time(data: dict) -> Optional[float]:
+    """t0 of a late perturbation in the plant's parameters of the scenario dict ``data`` (a
+    kick at kick_time, an unmatched pulse at du_pulse_start), if any."""
+    p = data["components"].get("plant", {}).get("parameters", {})
+    if any(v for k, v in p.items() if k.startswith("kick_") and k != "kick_time"):
+        return float(p.get("kick_time", 0.0))
+    if p.get("du_eq") and p.get("du_pulse_amp"):
+        return float(p.get("du_pulse_start", 0.0))
+    return None
+
+
+def variant(data: dict, fmu_name: str, base: Path) -> tuple[dict, Dict[str, List[str]]]:
+    """The scenario dict ``data`` with the controllers' FMU swapped for ``fmu_name`` in the same
+    folder (``base``: the folder relative paths start from), the parameters it lacks dropped
+    and its metric variables recorded; and the parameters dropped per component."""
+    new = copy.deepcopy(data)
+    dropped = {}
+    record = list(new.get("record", []))
+    for name in controllers_of(data):
+        comp = new["components"][name]
+        comp["fmu"] = str(Path(comp["fmu"]).with_name(fmu_name))
+        from fmpy import read_model_description
+
+        fmu_path = (base / comp["fmu"]).resolve()
+        if not fmu_path.is_file():
+            raise scenario.ScenarioError([f"components.{name}.fmu: the baseline FMU "
+                                          f"{fmu_path} does not exist"])
+        md = read_model_description(str(fmu_path), validate=False)
+        known = {v.name for v in md.modelVariables}
+        params = comp.get("parameters", {})
+        dropped[name] = sorted(set(params) - known)
+        comp["parameters"] = {k: v for k, v in params.items() if k in known}
+        record += [f"{name}.{v}" for v in METRIC_VARS if f"{name}.{v}" not in record]
+    new["record"] = record
+    return new, dropped
+
+
+def compare(path: Path, out_dir: Path) -> List[dict]:
+    """Run the scenario at ``path`` once per controller of VARIANTS and write metrics.csv,
+    metrics.md and overlay.png into ``out_dir``; returns the rows (one per controller and
+    channel).  ScenarioError when the scenario is invalid or has no GPTController.fmu."""
+    data = scenario.read_json(path)  # ScenarioError for a missing or malformed file
+    base = path.parent
+    scenario.from_dict(data, base=base, path=path)  # every problem of the scenario, one per line
+    names = controllers_of(data)
+    if not names:
+        raise scenario.ScenarioError([f"components: no component uses "
+                                      f"{VARIANTS['GPT (proposed)']}"])
+    t0 = perturbation_time(data)
+    rows, runs = [], {}
+    outer = progress.bar(len(VARIANTS), "compare", unit="controller", leave=False)
+    for label, fmu in VARIANTS.items():
+        outer.set_description(f"compare: {label}")
+        vdata, dropped = variant(data, fmu, base)
+        sc = scenario.from_dict(vdata, base=base, path=path)
+        failure = None
+        started = time.perf_counter()
+        try:
+            with progress.simulation(sc, desc=label, leave=False) as report:
+                result = cosim.simulate(sc, progress=report)
+        except cosim.SimulationError as exc:
+            failure, result = str(exc), None  # reported by its message, not plotted
+        outer.update()
+        progress.write(f"{label}: {'failed: ' + failure if failure else 'ran'} "
+                       f"({time.perf_counter() - started:.1f} s)", file=sys.stderr)
+        runs[label] = result
+        for name in names:
+            comp = sc.components[name]
+            row = {"controller": label, "channel": name, "failure": failure or "",
+                   "dropped_parameters": " ".join(dropped[name])}
+            if result is not None:
+                m = tracking_metrics(result, name, float(comp.start("T")),
+                                     float(comp.start("rhoT")), t0)
+                row.update(m.as_dict())
+            rows.append(row)
+    outer.close()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    write_tables(rows, out_dir)
+    from gptc_studies.plotting import plot_comparison
+
+    plot_comparison(runs, names, out_dir / "overlay.png", title=data.get("description", ""),
+                    units=plot_units(sc, names),
+                    T={name: float(sc.components[name].start("T")) for name in names})
+    return rows
+
+
+def plot_units(sc: scenario.Scenario, names: List[str]) -> Dict[str, tuple]:
+    """{controller: (unit of Delta1, unit of u)} for the plot: degrees when the controller
+    converts radians to degrees (unit_scale = 180/pi, the aircraft), else the dimensionless
+    chain ("-" and 1/s^n).
+
+    sc: the scenario; names: the controller components."""
+    out = {}
+    for name in names:
+        comp = sc.components[name]
+        n = int(comp.start("n"))
+        per_s = "/s" if n == 1 else f"/s^{n}"
+        degrees = abs(float(comp.start("unit_scale")) - 180.0 / math.pi) < 1e-9
+        out[name] = ("deg", "deg" + per_s) if degrees else ("-", "1" + per_s)
+    return out
+
+
+FIELDS = ["controller", "channel"] + list(TrackingMetrics.__dataclass_fields__) + \
+    ["failure", "dropped_parameters"]
+
+
+def _fmt(v) -> str:
+    if v is None or v == "":
+        return "-"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else f"{v:.4g}"
+    return str(v)
+
+
+def write_tables(rows: List[dict], out_dir: Path) -> None:
+    """metrics.csv and metrics.md (the failures as notes below the table) of the ``rows``
+    :func:`compare` made, in ``out_dir``."""
+    with open(out_dir / "metrics.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k, "") for k in FIELDS})
+    cols = [c for c in FIELDS if c not in ("failure", "dropped_parameters")]
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    lines += ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]
+    notes = [f"- {r['controller']} / {r['channel']}: {r['failure']}" for r in rows if r["failure"]]
+    (out_dir / "metrics.md").write_text("\n".join(lines + ([""] + notes if notes else [])) + "\n")
+
+
+def add_arguments(parser) -> None:
+    """The command line's arguments (see the module docstring), added to ``parser``."""
+    parser.add_argument("scenario", type=Path,
+                        help="scenario JSON file with at least one GPTController.fmu component")
+    parser.add_argument("--output-dir", type=Path, metavar="DIR",
+                        help="folder for metrics.csv, metrics.md and overlay.png (default: "
+                             "out/compare/<scenario stem>, relative to the current folder)")
+
+
+def execute(args) -> int:
+    """Command line: see the module docstring.  args: the parsed arguments."""
+    out = args.output_dir or Path("out") / "compare" / args.scenario.stem
+    try:
+        rows = compare(args.scenario, out)
+    except scenario.ScenarioError as exc:
+        for line in exc.problems:
+            print(f"error: {args.scenario}: {line}", file=sys.stderr)
+        return 2
+    print((out / "metrics.md").read_text(), end="")
+    print(f"wrote {out / 'metrics.csv'}, {out / 'metrics.md'}, {out / 'overlay.png'}")
+    return 0 if rows else 1
+
+
+def main(argv=None) -> int:
+    """Command line: see the module docstring.  argv: the arguments (default:
+    sys.argv[1:]).  Returns the exit status."""
+    return cli.command_main(sys.modules[__name__], argv)
+

@@ -1,0 +1,198 @@
+"""The "global" claim of Remarks 5-6 (errors arising later inside the envelope reconverge
+within T) under late perturbations:
+
+    gptc global [SCENARIO] [--t0 5] [--output-dir out/global]
+    gptc global --domain [--workers 2] [--output-dir out/domain] [--docs] [--readme]
+    gptc global --domain --report-only out/domain/rows.json [--docs]
+
+Comparison (default).  After the first convergence, at t0 > T, the plant of SCENARIO (a Sec. 4.1
+chain scenario, default scenarios/sec41_case_a.json) is perturbed by a state kick in x1, x2 or
+x3, or by an unmatched disturbance pulse in x1' (0.1 s long) that the observer, which sees only
+x3', cannot cancel.  Every perturbation is run through the FMUs with each controller (the
+proposed one, FAPTC, NATCC) at the scenario's step and eps; the table gives the reconvergence
+time (until |Delta1| stays below 1e-6 to the end, t0 + T + 1 s) or why there was none, and
+whether it is within T.  Writes OUT/global.md and OUT/global.csv and prints the table.
+
+Domain (--domain).  Where the claim holds for the proposed controller, measured (see
+gptc_studies/domain): the Sec. 4.1 chain and the Sec. 4.2 aircraft, late perturbations of growing size
+(chain: x1, x2, x3 kicks, an unmatched pulse in x1', a matched pulse in x3'; aircraft: alpha and
+pitch-rate kicks, a pitch moment pulse), over h in {1e-3, 1e-4, 1e-5} s, eps in {1e-6, 1e-4,
+1e-3, 1e-2}, both kick timings (at the start of the plant step, as the plant FMUs do, or just
+before a sample), plus the continuous-time loop (scipy, ideal observer) as h -> 0.  About 1100
+runs of the monolithic reference (bit-identical to the co-simulation) on a local Dask cluster
+(gptc_studies.sweep), each continued from a state saved just before t0 = 5 s; a few hours of CPU.
+Writes OUT/rows.json (every run), OUT/table.md (a table per plant and the (h, eps) trade-off,
+printed), OUT/global_domain.json (the boundaries) and OUT/global_domain.png (the heat map);
+--docs also copies the last two to docs/, --readme (with --docs) then writes the tables into
+README.md between its markers <!-- report:global_domain --> and <!-- /report:global_domain -->
+(gptc report's section "global_domain", which reads docs/global_domain.json).
+
+Exit status: 0 done, 1 some run of the domain study failed (not: a perturbation that did not
+reconverge, which is a result), 2 invalid options.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import json
+import shutil
+import sys
+from pathlib import Path
+
+
+from master import cli, cosim, scenario
+from master.errors import UsageError
+from gptc_studies.compare import VARIANTS, variant
+from gptc_studies.metrics import tracking_metrics
+
+ROOT = Path(__file__).resolve().parent.parent
+PERTURBATIONS = (
+    [("kick x1", {"kick_x1": a}) for a in (0.01, 0.05, 0.09)]
+    + [("kick x2", {"kick_x2": a}) for a in (0.1, 0.5, 2.0)]
+    + [("kick x3", {"kick_x3": a}) for a in (1.0, 10.0, 50.0)]
+    + [("unmatched pulse in x1'", {"du_eq": 1, "du_pulse_amp": a, "du_pulse_width": 0.1})
+       for a in (0.1, 0.5, 2.0)]
+)
+FIELDS = ["perturbation", "size", "controller", "reconvergence", "within_T", "note"]
+
+
+def study(path: Path, t0: float, out: Path) -> list:
+    """Run every perturbation of PERTURBATIONS with each controller through the FMUs; write
+    OUT/global.csv and OUT/global.md and return the rows.
+
+    path: the chain scenario; t0: the perturbation time (s, > T); out: output folder."""
+    from master.progress import bar
+
+    base_data = json.loads(path.read_text())
+    ctl = base_data["components"]["controller"]["parameters"]
+    T, rhoT = float(ctl.get("T", 3.0)), float(ctl.get("rhoT", 0.1))
+    rows = []
+    with bar(len(PERTURBATIONS) * len(VARIANTS), "late perturbations") as progress:
+        for kind, params in PERTURBATIONS:
+            data = copy.deepcopy(base_data)
+            p = data["components"]["plant"]["parameters"]
+            p.update(params)
+            p["kick_time"] = t0
+            p["du_pulse_start"] = t0
+            data["experiment"]["stop"] = t0 + T + 1.0
+            size = next(v for k, v in params.items() if k.startswith(("kick_x", "du_pulse_amp")))
+            for label, fmu in VARIANTS.items():
+                vdata, _ = variant(data, fmu, path.parent)
+                sc = scenario.from_dict(vdata, base=path.parent, path=path)
+                row = {"perturbation": kind, "size": size, "controller": label}
+                try:
+                    r = cosim.simulate(sc)
+                except cosim.SimulationError as exc:
+                    row.update(reconvergence="", within_T="no",
+                               note=str(exc).split(": ", 1)[-1])
+                else:
+                    m = tracking_metrics(r, "controller", T, rhoT, t0)
+                    t = r.column("time")
+                    peak = float(abs(r.column("controller.delta1")[t > t0]).max())
+                    row.update(reconvergence="" if m.reconvergence is None
+                               else f"{m.reconvergence:.3f}",
+                               within_T="yes" if m.reconvergence is not None
+                               and m.reconvergence <= T else "no",
+                               note=f"peak |Delta1| after t0 = {peak:.3g}")
+                rows.append(row)
+                progress.update(1)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "global.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    (out / "global.md").write_text(markdown(rows))
+    return rows
+
+
+def markdown(rows: list) -> str:
+    """The comparison rows as one Markdown table."""
+    lines = ["| " + " | ".join(FIELDS) + " |", "|" + "---|" * len(FIELDS)]
+    lines += ["| " + " | ".join(str(r[k]) or "-" for k in FIELDS) + " |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def domain(args) -> int:
+    """The --domain study (or its report from --report-only rows); prints the tables.  args:
+    the parsed command line; returns the exit status (1 when a run failed)."""
+    from gptc_studies.domain import study as domain_study
+
+    out = args.output_dir or Path("out") / "domain"
+    if args.report_only:
+        rows, meta = domain_study.load_rows(args.report_only)
+    else:
+        rows = domain_study.run_study(out, workers=args.workers)
+        meta = domain_study.load_rows(out / "rows.json")[1]
+    failed = [r for r in rows if r.get("status") != "ok"]
+    for r in failed[:10]:
+        print(f"error: {r['task']} {r['plant']} h={r['h']} eps={r['eps']} "
+              f"{r.get('kind', '')} {r.get('size', '')}: {r.get('error', '').splitlines()[0]}",
+              file=sys.stderr)
+    paths = domain_study.write_report(rows, out)
+    print(paths["table"].read_text(), end="")
+    if meta:
+        print(f"\n{meta.get('prefixes')} prefixes + {meta.get('runs')} runs, wall "
+              f"{meta.get('wall_time_s', 0):.0f} s, CPU {meta.get('cpu_time_s', 0):.0f} s, "
+              f"{meta.get('workers')} worker(s)")
+    if args.docs:
+        shutil.copy2(paths["json"], ROOT / "docs" / "global_domain.json")
+        shutil.copy2(paths["heatmap"], ROOT / "docs" / "global_domain.png")
+        print("wrote docs/global_domain.json, docs/global_domain.png")
+    if args.readme:  # (the README's section reads docs/global_domain.json: --docs first)
+        from gptc_studies import report as readme_report
+
+        readme_report.update(["global_domain"])
+        print("wrote the table into README.md")
+    return 1 if failed else 0
+
+
+def add_arguments(parser) -> None:
+    """The command line's arguments (see the module docstring), added to ``parser``."""
+    parser.add_argument("scenario", type=Path, nargs="?",
+                        default=ROOT / "scenarios" / "sec41_case_a.json",
+                        help="chain scenario of the comparison (default: "
+                        "scenarios/sec41_case_a.json)")
+    parser.add_argument("--t0", type=float, default=5.0,
+                        help="time of the perturbation in the comparison, s (default: 5)")
+    parser.add_argument("--output-dir", type=Path, default=None, metavar="DIR",
+                        help="output folder (default: out/global, with --domain out/domain)")
+    parser.add_argument("--domain", action="store_true",
+                        help="run the domain study instead of the comparison (default: off)")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="--domain: Dask worker processes of the local cluster, 0 = run in "
+                        "this process (default: 2)")
+    parser.add_argument("--report-only", type=Path, metavar="ROWS",
+                        help="--domain: write the report from the rows.json of an earlier run "
+                        "instead of running (default: run)")
+    parser.add_argument("--docs", action="store_true",
+                        help="--domain: copy global_domain.json and global_domain.png to docs/ "
+                        "(default: off)")
+    parser.add_argument("--readme", action="store_true",
+                        help="--domain --docs: write the tables into README.md between its "
+                        "report:global_domain markers (default: off)")
+
+
+def execute(args) -> int:
+    """Command line: see the module docstring.  args: the parsed arguments.
+    Returns the exit status."""
+    if args.workers < 0:
+        raise UsageError(f"--workers: expected 0 or more, got {args.workers}")
+    if not args.domain and (args.report_only or args.docs or args.readme):
+        raise UsageError("--report-only, --docs and --readme go with --domain")
+    if args.readme and not args.docs:
+        raise UsageError("--readme goes with --docs (the README's tables are read from "
+                     "docs/global_domain.json)")
+    if args.domain:
+        return domain(args)
+    out = args.output_dir or Path("out") / "global"
+    rows = study(args.scenario, args.t0, out)
+    print(markdown(rows), end="")
+    return 0
+
+
+def main(argv=None) -> int:
+    """Command line: see the module docstring.  argv: the arguments (default:
+    sys.argv[1:]).  Returns the exit status."""
+    return cli.command_main(sys.modules[__name__], argv)
+

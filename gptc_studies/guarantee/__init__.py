@@ -1,0 +1,17 @@
+"""The predefined-time guarantee report (beyond the paper): for every controller and observer
+channel of a run, what Lemma 1 / Theorem 2 promise against what the run achieved, the conditions
+under which the promise holds checked on the run, and a verdict.
+
+Modules: :mod:`.criteria` (the sampling criteria and their derivation), :mod:`.channels` (what a
+scenario's channels and actuators are), :mod:`.limits` (actuator limits: scenario and
+``--limits``), :mod:`.domain` (the global-claim domain study), :mod:`.analysis` (the report),
+:mod:`.render` (Markdown, JSON, figure), :mod:`.readme` (the README section),
+:mod:`.cli` (``gptc guarantee``, ``run.py --guarantee``).
+"""
+
+from .analysis import (APPLIES_MET, APPLIES_VIOLATED, DOES_NOT_APPLY, NOT_ASSESSED, ChannelReport,
+                       Condition, GuaranteeReport, analyse)
+from .render import figure, markdown, to_json
+
+__all__ = ["analyse", "markdown", "to_json", "figure", "GuaranteeReport", "ChannelReport",
+           "Condition", "APPLIES_MET", "APPLIES_VIOLATED", "DOES_NOT_APPLY", "NOT_ASSESSED"]

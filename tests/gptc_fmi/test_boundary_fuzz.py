@@ -1,0 +1,51 @@
+"""The FMU boundary under hostile hosts (issue 18, item 4): hypothesis-generated sequences of
+FMI calls, any order and any arguments (NaN, inf, huge, negative, NULL, garbage state blobs and
+handles, odd resource URIs), made through ctypes on every FMU in a child process: the child never
+crashes or hangs, no buffer is overrun, and every call FMI 2.0 does not allow returns fmi2Error
+with a message naming the function (tests/boundary_fuzz.py has the oracle).
+
+The FMUs are extracted into a folder named with 'é', '#', '%' and a space, so every resource URI
+is one a careless host gets wrong.  The budget here is ``GPTC_FUZZ_EXAMPLES`` sequences per FMU
+(default 200, derandomized: the same sequences every run); benchmarks/fuzz_boundary.py runs
+longer, random ones."""
+
+import os
+import sys
+from pathlib import Path
+
+import pytest
+from fmpy import extract
+
+import boundary_fuzz  # noqa: E402
+
+from gptc_studies import build  # noqa: E402
+
+NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
+EXAMPLES = int(os.environ.get("GPTC_FUZZ_EXAMPLES", "200"))
+
+pytestmark = pytest.mark.skipif(sys.platform != "linux" or os.uname().machine != "x86_64",
+                                reason="the FMUs' binaries are built for linux64 only")
+
+
+@pytest.fixture(scope="module")
+def models(built_fmus, tmp_path_factory):
+    root = tmp_path_factory.mktemp("fuzz") / "odd é#%20 name"
+    root.mkdir()
+    return {n: boundary_fuzz.Model.read(n, Path(extract(str(built_fmus / f"{n}.fmu"),
+                                                        str(root / n))))
+            for n in NAMES}
+
+
+@pytest.fixture(scope="module")
+def children(models):
+    kids = {}
+    yield lambda name: kids.setdefault(name, boundary_fuzz.ChildProcess(models[name]))
+    for kid in kids.values():
+        kid.close()
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_call_sequence_is_answered_and_every_illegal_call_is_an_error(name, models,
+                                                                            children):
+    tally = boundary_fuzz.fuzz(models[name], children(name), EXAMPLES)
+    assert tally.sequences >= EXAMPLES and tally.illegal > 0, tally
