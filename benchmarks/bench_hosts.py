@@ -6,7 +6,7 @@ by side:
     python benchmarks/bench_hosts.py [--stop 10] [--repeat 3]
 
 The Sec. 4.1 loop of case (a) (observer, controller, plant; all seven connections), with the
-blocks' timing parameters derived for each host's stepping (master/timing.py), so that every
+blocks' timing parameters derived for each host's stepping (master/timing_rules.py), so that every
 host, Jacobi ones included, runs the whole horizon; one recorded variable.  Each host runs in its
 own process.  "bare" is the three FMUs' fmi2DoStep calls alone, in a
 Python loop through fmpy with no data exchange: the FMUs' own cost, the same in every host.

@@ -37,7 +37,7 @@ _isfinite = math.isfinite
 #: ``<Delay kind="computation" parameter=P sample=S output=O/>`` (P = steps between the sample
 #: read on input S and the step from which output O acts on S's source) or
 #: ``<Delay kind="input" parameter=P input=I sample=S/>`` (P = steps between reading input I
-#: and the step it acts over on S's source); master/timing.py derives P from its stepping.
+#: and the step it acts over on S's source); master/timing_rules.py derives P from its stepping.
 TIMING_TOOL = "org.gptc.timing"
 
 # FMI 2.0 BaseUnit exponents (kg, m, s, A, K, mol, cd, rad) of every unit the FMUs use.

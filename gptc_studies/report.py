@@ -475,9 +475,9 @@ def sensitivity() -> str:
                  "--domain, ~1.5 h)")
 def global_domain() -> str:
     """The domain of the global claim, from the boundaries the study wrote (gptc_studies/domain)."""
-    from gptc_studies.domain import report as domain_report
+    from gptc_studies.domain import tables as domain_tables
 
-    return domain_report.readme_markdown(ROOT / "docs" / "global_domain.json")
+    return domain_tables.readme_markdown(ROOT / "docs" / "global_domain.json")
 
 
 @section("guarantee", cheap=False,

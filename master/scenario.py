@@ -24,7 +24,7 @@ validation, and :class:`ScenarioError` carries them all.  Checked beyond the sch
 - ``order`` names every component exactly once, ``record`` names Real variables (checked in
   linear time: a record of 100 000 entries is no slower to refuse than one of ten);
 - ``isolate`` (true, or a list of components) names components of the scenario;
-- timing parameters a block declares (master/timing.py) get the value the stepping and the
+- timing parameters a block declares (master/timing_rules.py) get the value the stepping and the
   connections imply, unless the scenario sets them (then a differing value is noted);
 - the experiment is finite, stop > start, the step divides stop - start into a whole number of
   steps (to a relative 1e-9: the master never shortens or stretches the last step), is at least
@@ -50,7 +50,7 @@ import jsonschema
 from fmpy import platform as FMI_PLATFORM
 from fmpy import read_model_description, sharedLibraryExtension
 
-from . import archive, fmu_modules, timing
+from . import archive, fmu_modules, timing_rules
 from .errors import ProblemsError
 
 SCHEMA_PATH = Path(__file__).with_name("scenario.schema.json")
@@ -85,14 +85,14 @@ class ScenarioError(ProblemsError):
 class Component:
     """One component of a scenario: its ``name``, its ``fmu`` file, the ``parameters``, fmpy's
     ``model_description`` of the FMU with its ``variables`` by name, and the FMU's
-    ``timing_rules`` (master.timing)."""
+    ``timing_rules`` (master.timing_rules)."""
 
     name: str
     fmu: Path
     parameters: Dict[str, object]                 # start values the scenario sets
     model_description: object = None
     variables: Dict[str, object] = field(default_factory=dict)
-    timing_rules: List[timing.Rule] = field(default_factory=list)
+    timing_rules: List[timing_rules.Rule] = field(default_factory=list)
     derived: Dict[str, int] = field(default_factory=dict)  # timing parameters the master sets
     isolated: bool = False  # runs in a worker process of its own (master.isolate)
 
@@ -314,7 +314,7 @@ def _read_fmu(comp: Component, ref: str) -> Optional[str]:
             return f"{ref!r} is an FMI {version} FMU, the master runs FMI 2.0 only"
         md = read_model_description(str(fmu), validate=False)
         with zipfile.ZipFile(fmu) as zf, zf.open("modelDescription.xml") as f:
-            comp.timing_rules = timing.read_rules(f)
+            comp.timing_rules = timing_rules.read_rules(f)
     except Exception as exc:  # fmpy, zipfile and lxml raise several types for broken archives
         return f"cannot read the modelDescription.xml of {ref!r}: {type(exc).__name__}: {exc}"
     if md.coSimulation is None:
@@ -493,7 +493,7 @@ def _timing(components: Dict[str, Component], order: List[str], connections, alg
                                 f"{rule.parameter!r}, not an Integer parameter of the FMU")
             else:
                 rules.setdefault(name, []).append(rule)
-    values, trouble = timing.derive(rules, order, connections, algorithm)
+    values, trouble = timing_rules.derive(rules, order, connections, algorithm)
     problems.extend(f"order: {line}" for line in trouble)
     notes = []
     for (name, param), value in values.items():

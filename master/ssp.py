@@ -15,7 +15,7 @@ standardise for a fixed-step master goes into annotations that other tools ignor
 - ``org.gptc.master`` on the default experiment: the step, the algorithm, the Gauss-Seidel
   order, the recorded variables, and which start values are derived timing parameters.
 
-The timing parameters (master/timing.py) in the parameter sets are derived for a Jacobi master,
+The timing parameters (master/timing_rules.py) in the parameter sets are derived for a Jacobi master,
 the stepping of OMSimulator, fmpy.ssp and most SSP tools (``--timing-for gauss-seidel`` writes
 the scenario's order instead); ``master/run.py`` drops the derived ones on reading and derives
 them again for its own algorithm, so the package runs there as the scenario does.

@@ -25,7 +25,7 @@ import traceback
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
-from . import continuous, discrete, grid, report
+from . import continuous, discrete, grid, tables
 
 #: relative cost of one step of the aircraft loop against the chain's (measured: 234 / 28 us)
 AIRCRAFT_COST = 8.0
@@ -218,9 +218,9 @@ def write_report(rows: List[dict], out: Path) -> Dict[str, Path]:
     out.mkdir(parents=True, exist_ok=True)
     runs = [r for r in rows if r.get("task") == "run"]
     prefixes = [r for r in rows if r.get("task") == "prefix"]
-    entries = report.boundaries(runs)
-    paths = {"json": report.write_json(entries, prefixes, out / "global_domain.json"),
-             "heatmap": report.heatmap(runs, out / "global_domain.png")}
+    entries = tables.boundaries(runs)
+    paths = {"json": tables.write_json(entries, prefixes, out / "global_domain.json"),
+             "heatmap": tables.heatmap(runs, out / "global_domain.png")}
     paths["table"] = out / "table.md"
-    paths["table"].write_text(report.readme_markdown(paths["json"]) + "\n")
+    paths["table"].write_text(tables.readme_markdown(paths["json"]) + "\n")
     return paths

@@ -59,7 +59,7 @@ from master.results import Result
 HOSTS = ("libcosim", "ecos", "ecos-proxy", "container", "container-jacobi", "fmpy-container",
          "fmpy-ssp", "omsimulator", "omsimulator-variable")
 #: How each host steps; the scenario is loaded with it, so that the blocks' timing parameters
-#: (master/timing.py) are derived for that stepping (None: the scenario's own Gauss-Seidel order)
+#: (master/timing_rules.py) are derived for that stepping (None: the scenario's own Gauss-Seidel order)
 HOST_ALGORITHM = {"libcosim": "jacobi", "ecos": "jacobi", "ecos-proxy": "jacobi",
                   "container": None, "container-jacobi": "jacobi", "fmpy-container": "jacobi",
                   "fmpy-ssp": "jacobi", "omsimulator": "jacobi",

@@ -1,4 +1,4 @@
-"""Sampled-data timing (gptc.timing, master.timing): the prediction over a computation delay and
+"""Sampled-data timing (gptc.timing, master.timing_rules): the prediction over a computation delay and
 the observer's input delay against independent computations, the steps the master derives for
 every stepping of the Sec. 4.1 and 4.2 loops (counted by hand here), and the closed loop under
 Jacobi and under every Gauss-Seidel order."""
@@ -81,7 +81,7 @@ def test_delays_are_small_non_negative_integers(bad):
         DelayCompensator(bad)
 
 
-# -- master.timing: the steps derived from the stepping, counted by hand ------------------------
+# -- master.timing_rules: the steps derived from the stepping, counted by hand ------------------------
 
 def _derived(sc):
     return {(c.name, p): v for c in sc.components.values() for p, v in c.derived.items()}

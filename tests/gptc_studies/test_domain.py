@@ -13,7 +13,7 @@ import pytest
 from master import cosim, scenario
 
 from gptc_studies import global_study
-from gptc_studies.domain import continuous, discrete, grid, report, study
+from gptc_studies.domain import continuous, discrete, grid, study, tables
 from runs import GPTC
 
 H = 1e-3
@@ -151,14 +151,14 @@ def _rows(outcomes, name="kick x2", h=1e-3, eps=1e-6, timing="step"):
     (["late"] + ["envelope"] * 5, None, 0.1, None, True, "none; 0.1 late"),
 ])
 def test_boundaries(outcomes, largest_ok, smallest_failed, domain, monotone, cell):
-    (e,) = report.boundaries(_rows(outcomes))
+    (e,) = tables.boundaries(_rows(outcomes))
     assert (e["largest_ok"], e["smallest_failed"], e["domain"], e["monotone"]) == \
         (largest_ok, smallest_failed, domain, monotone)
-    assert cell in report.markdown_table([e], "chain")
+    assert cell in tables.markdown_table([e], "chain")
 
 
 def test_continuous_rows_have_no_timing_and_h_zero():
-    (e,) = report.boundaries(_rows(["ok"] * 6, h=grid.CONTINUOUS, timing="none"))
+    (e,) = tables.boundaries(_rows(["ok"] * 6, h=grid.CONTINUOUS, timing="none"))
     assert e["h"] == 0.0 and e["continuous"] and e["timing"] == "none"
 
 
@@ -209,7 +209,7 @@ def test_the_guarantee_report_reads_the_json(small_study):
 def test_report_only_from_saved_rows(small_study, tmp_path):
     out = small_study[0]
     proc = subprocess.run([*GPTC, "global", "--domain",
-                           "--report-only", str(out / "rows.json"), "--out", str(tmp_path)],
+                           "--report-only", str(out / "rows.json"), "--output-dir", str(tmp_path)],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert "| perturbation (sizes) | timing | eps |" in proc.stdout
@@ -222,7 +222,7 @@ def test_help_shows_the_docstring_and_every_default():
     assert proc.returncode == 0
     assert "Domain (--domain)." in proc.stdout and "Exit status:" in proc.stdout
     options = proc.stdout.split("options:")[1]
-    for opt in ("--t0", "--out", "--domain", "--workers", "--report-only", "--docs", "--readme"):
+    for opt in ("--t0", "--output-dir", "--domain", "--workers", "--report-only", "--docs", "--readme"):
         assert opt in options
     assert options.count("(default") == 7
 

@@ -3,7 +3,7 @@ over their full horizons (10 s, 20 s), compared with our master and checked agai
 claims.
 
 Hosts (each run in a subprocess by ``gptc hosts``, which derives the blocks' timing
-parameters for the host's stepping, master/timing.py):
+parameters for the host's stepping, master/timing_rules.py):
 
 - an FMU container of fmu-manipulation-toolbox simulated by fmpy.  In sequential mode it steps
   the FMUs one after the other in the configured order with the outputs just computed, i.e.

@@ -124,7 +124,7 @@ def test_cases_grid_times_seeded_draws(built_fmus):
 def test_sweep_on_cluster_matches_in_process_runs(tmp_path, cluster, reference, capsys):
     path = write_sweep(tmp_path)
     out = tmp_path / "out"
-    rc = sweep_mod.main([str(path), "--scheduler", cluster.scheduler.address, "--out", str(out),
+    rc = sweep_mod.main([str(path), "--scheduler", cluster.scheduler.address, "--output-dir", str(out),
                          "--no-progress", *TIMEOUT_ARGS])
     assert rc == 1  # one case failed, the table is written all the same
     rows = sweep_mod.read_table(out / "table.csv")
@@ -180,7 +180,7 @@ def test_dead_worker_recorded_then_rerun_failed(tmp_path, cluster, reference, ca
     rc = sweep_mod.main([str(path), "--rerun-failed", str(table), "--scheduler",
                          cluster.scheduler.address, "--no-progress", *TIMEOUT_ARGS])
     assert rc == 1  # case 3 fails again
-    after = sweep_mod.read_table(table)  # default --out: the table's folder
+    after = sweep_mod.read_table(table)  # default --output-dir: the table's folder
     assert [r["case"] for r in after] == [0, 1, 2, 3]
     assert after[0] == before[0] and after[2] == before[2]  # kept as they were
     check_against_reference(after[1], reference[1])
@@ -209,7 +209,7 @@ def test_default_local_cluster(tmp_path, built_fmus, monkeypatch):
     (tmp_path / "tmp").mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     out = tmp_path / "out"
-    rc = sweep_mod.main([str(write_sweep(tmp_path, data)), "--workers", "2", "--out", str(out),
+    rc = sweep_mod.main([str(write_sweep(tmp_path, data)), "--workers", "2", "--output-dir", str(out),
                          "--no-progress", *TIMEOUT_ARGS])
     assert rc == 0
     rows = sweep_mod.read_table(out / "table.csv")
@@ -275,7 +275,7 @@ BAD = [
 @pytest.mark.parametrize("data,expected", BAD, ids=[e.split(":")[0] for _, e in BAD])
 def test_invalid_sweep_files(tmp_path, built_fmus, capsys, data, expected):
     path = write_sweep(tmp_path, data)
-    assert sweep_mod.main([str(path), "--out", str(tmp_path / "out")]) == 2
+    assert sweep_mod.main([str(path), "--output-dir", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     assert err[0].startswith(f"error: {path}: ") and expected in err[0], err[0]
@@ -333,13 +333,13 @@ def test_other_build_of_a_module_is_refused_in_process_and_runs_isolated(tmp_pat
 
 
 def test_more_invalid_command_lines_and_files(tmp_path, built_fmus, capsys):
-    """Each one line, exit 2, nothing run: --out that is a file, a 5000-digit integer, a step
+    """Each one line, exit 2, nothing run: --output-dir that is a file, a 5000-digit integer, a step
     timeout with --in-process."""
     good = write_sweep(tmp_path)
     (tmp_path / "afile").write_text("not a folder\n")
-    assert sweep_mod.main([str(good), "--out", str(tmp_path / "afile")]) == 2
+    assert sweep_mod.main([str(good), "--output-dir", str(tmp_path / "afile")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and f"--out: {tmp_path / 'afile'} is a file, not a folder" in err[0]
+    assert len(err) == 1 and f"--output-dir: {tmp_path / 'afile'} is a file, not a folder" in err[0]
     huge = tmp_path / "huge.json"
     huge.write_text(json.dumps(SWEEP).replace('"seed": 7', '"seed": ' + "7" * 5000))
     assert sweep_mod.main([str(huge)]) == 2
@@ -392,7 +392,7 @@ def test_a_tampered_rerun_table_is_one_line(tmp_path, built_fmus, capsys, tamper
     else:
         table.write_text("\n".join(lines) + "\n")
     out = tmp_path / "out"
-    rc = sweep_mod.main([str(write_sweep(tmp_path)), "--rerun-failed", str(table), "--out",
+    rc = sweep_mod.main([str(write_sweep(tmp_path)), "--rerun-failed", str(table), "--output-dir",
                          str(out), "--no-progress"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1, err
@@ -420,7 +420,7 @@ def test_a_crashing_fmu_fails_its_cases_and_the_workers_go_on(tmp_path, cluster,
     out = tmp_path / "out"
     pids_before = set(cluster.run(os.getpid).values())
     rc = sweep_mod.main([str(_faulty_sweep(tmp_path, "segv")), "--scheduler",
-                         cluster.scheduler.address, "--out", str(out), "--no-progress",
+                         cluster.scheduler.address, "--output-dir", str(out), "--no-progress",
                          *TIMEOUT_ARGS])
     assert rc == 1
     rows = sweep_mod.read_table(out / "table.csv")
@@ -437,7 +437,7 @@ def test_a_crashing_fmu_fails_its_cases_and_the_workers_go_on(tmp_path, cluster,
 def test_a_hanging_fmu_fails_its_case_after_the_step_timeout(tmp_path, cluster, capsys):
     out = tmp_path / "out"
     rc = sweep_mod.main([str(_faulty_sweep(tmp_path, "hang")), "--scheduler",
-                         cluster.scheduler.address, "--out", str(out), "--no-progress",
+                         cluster.scheduler.address, "--output-dir", str(out), "--no-progress",
                          "--step-timeout", "2", *TIMEOUT_ARGS])
     assert rc == 1
     rows = sweep_mod.read_table(out / "table.csv")
@@ -453,7 +453,7 @@ def test_an_unreachable_scheduler_is_named_and_exits_1(tmp_path, capsys):
     path = write_sweep(tmp_path)
     out = tmp_path / "out"
     rc = sweep_mod.main([str(path), "--scheduler", "tcp://127.0.0.1:1", "--worker-timeout", "2",
-                         "--out", str(out), "--no-progress"])
+                         "--output-dir", str(out), "--no-progress"])
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 1
     assert len(err) == 1 and err[0].startswith(

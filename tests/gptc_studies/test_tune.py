@@ -91,7 +91,7 @@ def test_tiny_tuning_run_on_the_cluster_writes_table_plot_and_a_runnable_scenari
     target = tmp_path / "sc" / "tuned.json"
     code = tcli.main([str(SCENARIOS / "sec41_case_a.json"), "--limits", "u=2000",
                       "--space", "T=2:3", "--budget", "3", "--batch", "3", "--workers", "1",
-                      "--after", "0.3", "--out-dir", str(out),
+                      "--after", "0.3", "--output-dir", str(out),
                       "--write-scenario", str(target), "--worker-timeout", "600"])
     captured = capsys.readouterr()
     printed = captured.out
@@ -151,7 +151,7 @@ def test_impossible_limit_is_reported_with_the_constraint_and_by_how_much(
     out = tmp_path / "tune"
     code = tcli.main([str(SCENARIOS / "sec41_case_a.json"), "--limits", "u=1",
                       "--space", "T=2:3", "--budget", "2", "--batch", "2", "--workers", "1",
-                      "--after", "0.3", "--no-progress", "--out-dir", str(out),
+                      "--after", "0.3", "--no-progress", "--output-dir", str(out),
                       "--worker-timeout", "600"])
     printed = capsys.readouterr().out
     assert code == 1
@@ -167,7 +167,7 @@ def test_an_unreachable_scheduler_is_named_and_exits_1(built_fmus, tmp_path, cap
     out = tmp_path / "tune"
     code = tcli.main([str(SCENARIOS / "sec41_case_a.json"), "--limits", "u=2000", "--no-progress",
                       "--scheduler", "tcp://127.0.0.1:1", "--worker-timeout", "2",
-                      "--out-dir", str(out)])
+                      "--output-dir", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1
     assert len(err) == 1 and "--scheduler: cannot connect to tcp://127.0.0.1:1" in err[0], err

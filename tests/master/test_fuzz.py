@@ -439,7 +439,7 @@ def test_malformed_sweep_files_fail_cleanly(workdir, capsys, built_fmus, monkeyp
         path.write_text(text)
         shutil.rmtree(out, ignore_errors=True)
         capsys.readouterr()
-        code = sweep_mod.main([str(path), "--out", str(out), "--no-progress"])
+        code = sweep_mod.main([str(path), "--output-dir", str(out), "--no-progress"])
         captured = capsys.readouterr()
         event(f"sweep: exit status {code}")
         assert code in (0, 2), captured.err

@@ -166,7 +166,7 @@ def test_a_stopped_sweep_writes_the_table_of_the_cases_done(tmp_path, built_fmus
     private = tmp_path / "tmp"
     private.mkdir()
     proc = subprocess.Popen([*GPTC, "sweep", str(path),
-                             "--workers", "1", "--out", str(out), "--worker-timeout", "600"],
+                             "--workers", "1", "--output-dir", str(out), "--worker-timeout", "600"],
                             stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                             env={**os.environ, "TMPDIR": str(private)})
     try:
