@@ -1,4 +1,4 @@
-"""Build the native C chain plant FMU:  python cplant_fmu/build_cplant.py [--dest DIR]
+"""Build the native C chain plant FMU (``gptc build`` calls :func:`build`).
 
 Compiles ``cplant_fmu/cchainplant.c`` (with ``fmu_front/crc32.h``, the checksum of serialised
 states it shares with the front library) against the standard FMI 2.0 headers that fmpy ships
@@ -15,13 +15,11 @@ the environment overrides the compiler (default ``gcc``, else ``cc``).
 
 from __future__ import annotations
 
-import argparse
 import re
-import sys
 import tempfile
 import zipfile
 from pathlib import Path
-from typing import List, Optional, Sequence
+from typing import Sequence
 
 HERE = Path(__file__).resolve().parent
 
@@ -78,19 +76,3 @@ def build(dest: Path, extra_flags: Sequence[str] = ()) -> Path:
                 z.writestr(info, path.read_bytes())
         replace_atomically(partial, fmu)
     return fmu
-
-
-def main(argv: Optional[List[str]] = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--dest", type=Path, default=ROOT / "fmus", help="output folder")
-    args = parser.parse_args(argv)
-    try:
-        print(f"built {build(args.dest)}")
-    except BuildError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,4 +1,4 @@
-"""The front library of the project's Python FMUs (linux64):  python fmu_front/build_front.py FMU...
+"""The front library of the project's Python FMUs (linux64), built into them by ``gptc build``.
 
 pythonfmu's FmuBuilder packs a slave script with pythonfmu's own prebuilt binaries.  Those are
 not fit for a host's process: they crash it on legal calls (a resource location with '%', a
@@ -242,24 +242,3 @@ def _member(name: str, like: Optional[zipfile.ZipInfo], mode: int = 0o755) -> zi
     info.compress_type = zipfile.ZIP_DEFLATED
     info.external_attr = mode << 16
     return info
-
-
-def main(argv: Optional[List[str]] = None) -> int:
-    import argparse
-
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("fmus", nargs="+", type=Path, help="FMUs built by pythonfmu")
-    args = parser.parse_args(argv)
-    try:
-        with tempfile.TemporaryDirectory(prefix="fmu_front_") as tmp:
-            front = compile_library(Path(tmp) / "front.so")
-            for fmu in args.fmus:
-                print(f"wrapped {wrap(fmu, front)}")
-    except BuildError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 1
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

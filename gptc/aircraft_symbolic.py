@@ -1,5 +1,5 @@
 """Symbolic derivation of the feedback linearisation (eq. 7) and code generation, once, at build
-time (``python -m gptc.aircraft_symbolic`` or ``gptc build``).
+time (by ``gptc build``).
 
 The model is not written again here: :meth:`gptc.aircraft.Aircraft.rhs` is evaluated on sympy
 symbols (states, servo commands, moments and vehicle parameters), giving the vector field f.
@@ -137,6 +137,3 @@ def load():
     module = importlib.import_module(name)
     return importlib.reload(module)
 
-
-if __name__ == "__main__":
-    print(f"wrote {generate()}")

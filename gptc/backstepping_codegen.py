@@ -114,6 +114,3 @@ def ensure() -> Path:
         importlib.reload(importlib.import_module(f"{__package__}._backstepping_generated"))
     return TARGET
 
-
-if __name__ == "__main__":
-    print(f"wrote {generate()}")

@@ -22,11 +22,11 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 
 from master import cli, cosim, progress, scenario
-from gptc_studies.metrics import TrackingMetrics, tracking_metrics
+from gptc_studies.metrics import TrackingMetrics, perturbation_time, tracking_metrics
 
 VARIANTS = {"GPT (proposed)": "GPTController.fmu", "FAPTC": "FAPTCController.fmu",
             "NATCC": "NATCCController.fmu"}
@@ -37,17 +37,6 @@ def controllers_of(data: dict) -> List[str]:
     """The components of the scenario dict ``data`` that run GPTController.fmu."""
     return [name for name, c in data["components"].items()
             if Path(c["fmu"]).name == VARIANTS["GPT (proposed)"]]
-
-
-def perturbation_time(data: dict) -> Optional[float]:
-    """t0 of a late perturbation in the plant's parameters of the scenario dict ``data`` (a
-    kick at kick_time, an unmatched pulse at du_pulse_start), if any."""
-    p = data["components"].get("plant", {}).get("parameters", {})
-    if any(v for k, v in p.items() if k.startswith("kick_") and k != "kick_time"):
-        return float(p.get("kick_time", 0.0))
-    if p.get("du_eq") and p.get("du_pulse_amp"):
-        return float(p.get("du_pulse_start", 0.0))
-    return None
 
 
 def variant(data: dict, fmu_name: str, base: Path) -> tuple[dict, Dict[str, List[str]]]:

@@ -74,3 +74,14 @@ def tracking_metrics(result: Result, controller: str, T: float, rhoT: float,
         max_abs_u=float(np.max(np.abs(u))), max_abs_u_cmd=float(np.max(np.abs(u_cmd))),
         tv_u_after_T=float(np.sum(np.abs(np.diff(u[late])))) if late.sum() > 1 else 0.0,
         iae=float(np.trapezoid(np.abs(d), t)), reconvergence=reconv)
+
+
+def perturbation_time(data: dict) -> Optional[float]:
+    """t0 of a late perturbation in the plant's parameters of the scenario dict ``data`` (a
+    kick at kick_time, an unmatched pulse at du_pulse_start), if any."""
+    p = data["components"].get("plant", {}).get("parameters", {})
+    if any(v for k, v in p.items() if k.startswith("kick_") and k != "kick_time"):
+        return float(p.get("kick_time", 0.0))
+    if p.get("du_eq") and p.get("du_pulse_amp"):
+        return float(p.get("du_pulse_start", 0.0))
+    return None

@@ -96,8 +96,7 @@ def run_case(payload: dict) -> dict:
     none)}."""
     worker_setup()
     from master import cosim
-    from gptc_studies import compare
-    from gptc_studies.metrics import tracking_metrics
+    from gptc_studies.metrics import perturbation_time, tracking_metrics
 
     t_start = time.perf_counter()
     row: Dict[str, object] = {"case": payload["case"], "status": "failed", "error": "",
@@ -121,7 +120,7 @@ def run_case(payload: dict) -> dict:
         except (cosim.SimulationError, cosim.Interrupted) as exc:
             row["error"] = _one_line(exc)  # no metrics of a run cut short
         if result is not None:
-            t0 = compare.perturbation_time(data)
+            t0 = perturbation_time(data)
             for ch in payload["channels"]:
                 comp = sc.components[ch]
                 T, rhoT = float(comp.start("T")), float(comp.start("rhoT"))

@@ -10,7 +10,8 @@ import pytest
 from gptc.performance import EnvelopeViolation
 from master import cosim, scenario
 from gptc_studies import monolithic
-from gptc_studies.compare import VARIANTS, perturbation_time, variant
+from gptc_studies.compare import VARIANTS, variant
+from gptc_studies.metrics import perturbation_time
 from gptc_studies.metrics import stays_below, tracking_metrics
 from runs import SCENARIOS
 
