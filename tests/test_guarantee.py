@@ -1,22 +1,32 @@
 """The guarantee report (master/guarantee/): its sampling criteria against independent
 derivations, the verdicts of the paper's runs and of the four runs outside the conditions, the
-domain study condition, bad input, and run.py --guarantee."""
+domain study condition and the rule that decides whether a run is the loop the study measured,
+the condition lines (each names its quantity, channel or column, unit and source), issue 25's
+scenario and its stored report, bad input, and run.py --guarantee."""
 
+import copy
+import functools
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from gptc.laws import PTLaw
 from master import run as run_mod
-from master.guarantee import APPLIES_MET, DOES_NOT_APPLY, criteria, domain
+from master import scenario
+from master.guarantee import APPLIES_MET, DOES_NOT_APPLY, analyse, criteria, domain, markdown
 from master.guarantee import cli as gcli
 from master.guarantee.readme import run_variant
 
 from runs import SCENARIOS
 
 NO_STUDY = SCENARIOS / "no_such_domain_study.json"
+DATA = Path(__file__).resolve().parent / "data"
+USER = DATA / "guarantee_user_n2.json"         # issue 25: a user's n = 2, T = 2 s scenario
+USER_REPORT = DATA / "guarantee_user_n2.md"    # its report: python master/guarantee.py USER
+DOMAIN = "late perturbation inside the measured domain"
 
 
 # ------------------------------------------------------------------ criteria (no FMU)
@@ -124,7 +134,7 @@ def test_h_10ms_violates_the_sampling_criterion_near_zero_and_the_run_shows_it(b
     assert ctl.verdict == DOES_NOT_APPLY
     assert _violated(ctl) == ["sampling near zero"]
     cond = next(x for x in ctl.conditions if x.name == "sampling near zero")
-    assert cond.short.startswith("3.02")
+    assert cond.short.startswith("h (a + b eps^-alpha) = 0.01 s x 302 1/s = 3.02 (controller")
     assert not ctl.outcome_met
     assert ctl.achieved["t_tol"] is None or ctl.achieved["t_tol"] > 3.0
     assert ctl.achieved["residual_after_T"] > 1e-5
@@ -281,7 +291,8 @@ def test_run_py_guarantee_checks_the_report_files_before_the_run(built_fmus, tmp
 ])
 def test_limit_peaks_agree_with_a_direct_reading_of_each_kind(kind, column, first, value):
     """limit_peaks against the samples read by hand (h = 10 ms, limit 0.3): the peak, when it
-    is first exceeded and by what, and ``within`` false exactly when the peak is beyond."""
+    is first exceeded and by what, in which column, and ``within`` false exactly when the peak
+    is beyond."""
     from master.guarantee.analysis import limit_peaks
     from master.guarantee.limits import Limit
     from master.results import Result
@@ -291,3 +302,225 @@ def test_limit_peaks_agree_with_a_direct_reading_of_each_kind(kind, column, firs
     (p,) = limit_peaks(result, [Limit("q", kind, ("plant.q",), 0.3, "--limits")], 0.01)
     assert p["peak"] == pytest.approx(value) and p["within"] is False
     assert p["first_exceeded"] == pytest.approx(first) and p["at_first"] == pytest.approx(value)
+    assert p["first_column"] == p["peak_column"] == "plant.q" and p["beyond"] == ["plant.q"]
+
+
+# ------------------------------------------------------------------ same conditions as the study
+
+def _condition(channel, name):
+    return next(x for x in channel.conditions if x.name == name)
+
+
+def _write_study(tmp_path, entries):
+    path = tmp_path / "study.json"
+    path.write_text(json.dumps({"entries": entries}))
+    return path
+
+
+def _entry(kind, largest, smallest, timing="step", **more):
+    return {"plant": "chain", "perturbation": kind, "h": 1e-3, "eps": 1e-6, "timing": timing,
+            "t0": 5.0, "largest_ok": largest, "smallest_failed": smallest, **more}
+
+
+@functools.lru_cache(maxsize=None)
+def _user_report():
+    """Issue 25's scenario, run once, reported against docs/global_domain.json."""
+    return analyse(USER)
+
+
+def test_a_scenario_outside_the_studied_loop_gets_no_met_for_its_domain_claim(built_fmus,
+                                                                              tmp_path):
+    """Issue 25: n = 2, T = 2 s, T1 = 0.5 s, rho0 = 4, rhoT = 0.05, d = 0.5 + 2 sin 3t and a
+    matched pulse of 5 at t0 = 4 s, against a study whose chain matched-pulse entry at the same
+    h and eps reconverged up to 1e5.  That study was made on Sec. 4.1's n = 3, T = 3 s loop: the
+    domain claim is not 'met' but 'unknown', its line says "outside the measured domain: not
+    assessed" and names the differing conditions; the verdict rests on the run alone and its
+    line says the claim was not checked and why."""
+    study = _write_study(tmp_path, [_entry("matched pulse", 1e5, None)])
+    rep = analyse(USER, domain_path=study, result=_user_report().result)
+    ctl = rep.channel("controller")
+    dom = _condition(ctl, DOMAIN)
+    assert dom.status == "unknown"
+    assert "outside the measured domain: not assessed" in dom.short
+    assert "controller.n = 2 vs 3" in dom.short and "controller.T = 2 vs 3 s" in dom.short
+    for diff in ("controller.rho0 = 4 vs 5", "controller.rhoT = 0.05 vs 0.1",
+                 "observer.T1 = 0.5 vs 1 s", "plant.d_const = 0.5 vs 0 1/s3",
+                 "plant.d_sin_freq = 3 vs 1 rad/s"):
+        assert diff in dom.detail, dom.detail
+    assert ctl.verdict == APPLIES_MET and ctl.achieved["reconvergence"] < 2.0
+    assert f"not checked: {DOMAIN} (" in ctl.because and "not assessed" in ctl.because
+
+
+def test_the_users_report_is_the_stored_one_in_its_conditions_and_verdicts(built_fmus):
+    """The report of issue 25's scenario now, against tests/data/guarantee_user_n2.md (written
+    by ``python master/guarantee.py tests/data/guarantee_user_n2.json``): the same condition
+    rows, verdict row and verdict lines (the numbers are rounded to 3-4 digits)."""
+    def kept(text):
+        return [ln for ln in text.splitlines()
+                if ln.startswith(("| condition:", "| **verdict**", "- "))]
+    stored = kept(USER_REPORT.read_text())
+    assert len(stored) >= 10
+    assert kept(markdown(_user_report())) == stored
+
+
+@pytest.mark.parametrize("which", ["stored", "now"])
+def test_the_users_report_does_not_carry_the_study_over_and_says_why(built_fmus, which):
+    """What issue 25's report states (the stored tests/data/guarantee_user_n2.md, and the one
+    produced now): the domain row says "outside the measured domain: not assessed" for the
+    controller, naming n = 2 vs 3 and T = 2 vs 3 s, and no cell of it is "met"; each verdict
+    line gives the conditions it was established under (n = 2, T = 2 s, rho0, rhoT, h, tol; the
+    observer's T1 = 0.5 s)."""
+    text = USER_REPORT.read_text() if which == "stored" else markdown(_user_report())
+    row = next(ln for ln in text.splitlines() if ln.startswith(f"| condition: {DOMAIN}"))
+    cells = [c.strip() for c in row.split(" | ")[1:]]
+    assert cells[0].startswith("unknown: matched pulse of 5 1/s3 (plant.d_pulse_amp) at t0 = 4 s:"
+                               " outside the measured domain: not assessed")
+    assert "controller.n = 2 vs 3" in cells[0] and "controller.T = 2 vs 3 s" in cells[0]
+    assert not any(c.startswith("met") for c in cells)
+    verdicts = {ln.split(" (", 1)[0][2:]: ln for ln in text.splitlines() if ln.startswith("- ")}
+    for words in ("chain order n = 2, T = 2 s", "rho0 = 4 -> rhoT = 0.05", "h = 0.001 s",
+                  "tol = 1e-06", "): applies and is met: "):
+        assert words in verdicts["controller"]
+    assert "T1 = 0.5 s" in verdicts["observer"] and "h = 0.001 s" in verdicts["observer"]
+
+
+def _kick_scenario(edit=None):
+    """Sec. 4.1 (a) with x1 kicked by 0.05 at t0 = 5 s (scenarios/global_pulse_chain_kick.json),
+    after ``edit`` of its dict: (Scenario, its perturbation)."""
+    data = copy.deepcopy(json.loads((SCENARIOS / "global_pulse_chain_kick.json").read_text()))
+    if edit:
+        edit(data)
+    sc = scenario.from_dict(data, base=SCENARIOS)
+    return sc, domain.perturbation_of(data["components"]["plant"]["parameters"], "chain")
+
+
+def _set(comp, **values):
+    def edit(d):
+        d["components"][comp]["parameters"].update(values)
+    return edit
+
+
+def _experiment(**values):
+    def edit(d):
+        d["experiment"].update(values)
+    return edit
+
+
+@pytest.mark.parametrize("edit, status, words", [
+    (None, "met", ["inside the measured domain", "scenarios/sec41_case_a.json",
+                   "t0 = 5 s, timing step"]),
+    # ignored: the initial state (the study perturbs the settled loop), the stop time
+    (_set("plant", x1_0=3.0, x2_0=-1.0), "met", ["inside the measured domain"]),
+    (_set("observer", e_hat0=0.0), "met", ["inside the measured domain"]),
+    (_experiment(stop=20.0), "met", ["inside the measured domain"]),
+    # tolerated, named with the distance: t0 >= T
+    (_set("plant", kick_time=4.0), "met", ["extrapolated from the study's t0 = 5 s to 4 s "
+                                           "(distance 1 s; t0 >= T = 3 s in both)"]),
+    (_set("plant", kick_time=2.0), "unknown", ["not assessed", "t0 = 2 s < T = 3 s"]),
+    # equal, else not assessed
+    (_set("controller", T=2.0), "unknown", ["not assessed", "controller.T = 2 vs 3 s"]),
+    (_set("controller", rho0=4.0), "unknown", ["controller.rho0 = 4 vs 5"]),
+    (_set("controller", alpha=0.5), "unknown", ["controller.alpha = 0.5 vs 0.38"]),
+    (_set("observer", T1=0.5), "unknown", ["observer.T1 = 0.5 vs 1 s"]),
+    (_set("plant", substeps=20), "unknown", ["plant.substeps = 20 vs 10"]),
+    (_set("plant", d_sin_amp=2.0), "unknown", ["plant.d_sin_amp = 2 vs 1 1/s3"]),
+    (_set("plant", kick_x1=-0.05), "unknown", ["plant.kick_x1 = -0.05 vs 0.05"]),
+    (lambda d: d.update(algorithm="jacobi"), "unknown", ["algorithm jacobi vs gauss-seidel"]),
+    (_experiment(step=1e-4), "unknown", ["not assessed", "h = 0.0001 s, eps = 1e-06 not studied"]),
+])
+def test_the_domain_claim_is_judged_only_on_the_loop_the_study_measured(built_fmus, tmp_path,
+                                                                        edit, status, words):
+    """The rule of master/guarantee/studied.py on Sec. 4.1 (a) kicked by 0.05 at t0 = 5 s, with
+    a study entry for it (reconverged up to 0.08): the same loop is judged ("met"); a changed
+    initial state or stop time is ignored; another t0 >= T is judged and named with its
+    distance, one before T is not assessed; any other changed parameter, the algorithm or h
+    makes it "not assessed", naming the difference."""
+    entries, note = domain.load(_write_study(tmp_path, [_entry("kick x1", 0.08, 0.09)]))
+    sc, pert = _kick_scenario(edit)
+    a = domain.assess(entries, note, sc, "plant", "chain", pert, 1e-6, 3.0)
+    assert a.status == status, a.detail
+    for w in words:
+        assert w in a.short, a.short
+    assert ("not assessed" in a.short) == (status == "unknown")
+
+
+@pytest.mark.parametrize("size, status", [(0.4, "met"), (0.7, "unknown"), (1.5, "unknown"),
+                                          (5.0, "violated")])
+def test_a_size_between_a_failure_and_a_larger_success_is_not_met(size, status):
+    """An entry whose outcomes alternate (0.5 reconverged, 1.0 did not, 2.0 did, 4.0 did not):
+    'met' only up to the domain below every failure (0.5), 'violated' only above every size
+    that reconverged, 'unknown' between."""
+    entry = _entry("kick x2", 2.0, 1.0, domain=0.5)
+    pert = domain.Perturbation("kick x2", size, 5.0)
+    assert domain.check([entry], "study", "chain", pert, 1e-3, 1e-6)[0] == status
+
+
+def test_kicks_studied_at_another_timing_only_are_not_assessed():
+    """A co-simulation kicks at the start of the plant step ("step"); an entry measured with the
+    other timing ("sample") only does not decide it."""
+    status, text, entry = domain.check([_entry("kick x1", 0.08, 0.09, timing="sample")], "study",
+                                       "chain", domain.Perturbation("kick x1", 0.05, 5.0), 1e-3,
+                                       1e-6)
+    assert status == "unknown" and entry is None and "timing 'step'" in text
+
+
+# ------------------------------------------------------------------ condition lines
+
+#: per condition: what its line must say (beyond the channel's name): quantity, unit, source
+CHAIN_LINES = {
+    "initial error inside rho0": ["|Delta1(0)|/rho0 = 2 / 4 = 0.5", "x1 = plant.x1",
+                                  "the first sample"],
+    "sampling near zero": ["h (a + b eps^-alpha) = 0.001 s x 453 1/s", "design value",
+                           "c_2 = 1.000 (sampling criterion)"],
+    "sampling near the envelope": ["peak h k1 = ", " at t = ", "c_2 = 1.000 (sampling criterion)"],
+    "regularisation width": ["2 rhoT eps / pi = 3.18e-08", "design value", "tol = 1e-06"],
+    "observer faster than the controller": ["T1 = 0.5 s (observer)", "T = 2 s (controller)"],
+    "actuators within their limits": ["controller.u 139.9 at t = 0 s, the first sample beyond",
+                                      "(control limit u, --limits)"],
+    DOMAIN: ["matched pulse of 5 1/s3 (plant.d_pulse_amp) at t0 = 4 s"],
+    "sampling (observer)": ["e_tilde(0) = ", "c_1 = 2 (sampling criterion)"],
+    "observer sampling floor below tol": ["beta (h b1/(2 - h a1))^(1/alpha1) = ", "tol = 1e-06"],
+}
+
+
+def test_each_kind_of_condition_line_names_its_quantity_channel_unit_and_source(built_fmus):
+    """Issue 25's chain with a limit |u| <= 100 (its peak is 140): every kind of condition line
+    names the channel it is about (its column) and says what its number is (the quantity, the
+    unit, a sample / a peak / a design value / the criterion it is held against)."""
+    rep = analyse(USER, "u=100", result=_user_report().result)
+    seen = set()
+    for c in rep.channels:
+        for x in c.conditions:
+            if x.status == "n/a":
+                continue
+            seen.add(x.name)
+            assert c.name in x.short, (x.name, x.short)
+            for w in CHAIN_LINES[x.name]:
+                assert w in x.short, (x.name, x.short)
+    assert seen == set(CHAIN_LINES)
+
+
+def test_aircraft_condition_lines_name_the_axis_and_match_the_tables(built_fmus):
+    """Sec. 4.2 with a 20 deg servo limit (--limits, 1 s): the actuator line names the command
+    first beyond the limit (plant.dx_c, 28.49 deg at t = 0 s) and the peak as the actuator
+    table shows it (row, value, time: 47.42 deg at 0.005 s); each channel's initial-error line
+    names its axis (plant.alpha, .beta, .bank) in deg, the regularisation width in deg.  The
+    line names every command beyond the limit: the rows the table marks "no"."""
+    rep = run_variant("sec42_aircraft", _experiment(stop=1.0), limits_text="delta=20deg",
+                      domain_path=NO_STUDY)
+    peak = max((a for a in rep.actuators if a.name.endswith("(command)")), key=lambda a: a.peak)
+    assert peak.name == "plant.dx_c (command)" and peak.display == "47.42 deg"
+    for c, axis in zip([c for c in rep.channels if c.kind == "controller"],
+                       ("alpha", "beta", "bank")):
+        act = _condition(c, "actuators within their limits")
+        assert act.status == "violated"
+        assert act.short.startswith("plant.dx_c (command) 28.49 deg at t = 0 s, the first sample "
+                                    "beyond")
+        assert f"peak {peak.name} {peak.display} at t = {peak.at:.4g} s" in act.short
+        assert "needs <= 20 deg (servo command limit delta, --limits)" in act.short
+        named = {peak.name} | set(act.short.split("also beyond: ")[1].split("; ")[0].split(", "))
+        assert named == {a.name for a in rep.actuators if a.within is False}
+        init = _condition(c, "initial error inside rho0").short
+        assert f"({c.name}: x1 = plant.{axis} at the first sample)" in init
+        assert " deg / 5 deg = " in init
+        assert "1.91e-07 deg" in _condition(c, "regularisation width").short

@@ -4,9 +4,11 @@ under which the promise holds checked on the run, and a verdict.
 
 Modules: :mod:`.criteria` (the sampling criteria and their derivation), :mod:`.channels` (what a
 scenario's channels and actuators are), :mod:`.limits` (actuator limits: scenario and
-``--limits``), :mod:`.domain` (the global-claim domain study), :mod:`.analysis` (the report),
-:mod:`.render` (Markdown, JSON, figure), :mod:`.readme` (the README section),
-:mod:`.cli` (``python master/guarantee.py``, ``run.py --guarantee``).
+``--limits``), :mod:`.domain` (the global-claim domain study), :mod:`.studied` (whether a run
+is the loop that study measured), :mod:`.analysis` (the report), :mod:`.wording` (units, the
+actuator line, the conditions of a verdict), :mod:`.render` (Markdown, JSON, figure),
+:mod:`.readme` (the README section), :mod:`.cli` (``python master/guarantee.py``, ``run.py
+--guarantee``).
 """
 
 from .analysis import (APPLIES_MET, APPLIES_VIOLATED, DOES_NOT_APPLY, NOT_ASSESSED, ChannelReport,

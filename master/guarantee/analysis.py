@@ -27,11 +27,24 @@ Conditions (each met / violated / unknown / n/a, with its number and bound):
 5. actuators within their limits (saturation never acts): the plant's limit warnings and every
    limit of the scenario or of ``--limits`` (the theory assumes unbounded inputs);
 6. observer faster than the controller: T1 < T (the bound presumes d_hat = d);
-7. a late perturbation inside the domain the global-claim study measured (docs/global_domain.json).
+7. a late perturbation inside the domain the global-claim study measured (docs/global_domain.json),
+   judged only when the run is the loop the study measured (:mod:`master.guarantee.studied`:
+   the same components, parameters but the initial state, connections, h, eps, kick timing;
+   t0 >= T, another t0 named with its distance); otherwise "outside the measured domain: not
+   assessed" (unknown) with every difference ("controller.n = 2 vs 3").
+
+Each condition's line (``Condition.short``, the tables' cells) names its quantity, the channel or
+actuator column it is about, its unit and where the number comes from (a sample, a peak over the
+run, a design value, the sampling criterion, the study), e.g. "plant.dx_c (command) 28.49 deg at
+t = 0 s, the first sample beyond; peak plant.dx_c (command) 47.42 deg at t = 0.005 s; needs <= 20
+deg (servo command limit delta, --limits)": the peak as the actuator table shows it.
 
 Verdict per channel: "applies and is met" (no condition violated, outcome met); "applies and is
 violated (a bug)" (no condition violated, outcome not met); "does not apply" (a condition
-violated: named, earliest onset first, whatever the outcome).  Unknown conditions are listed.
+violated: named, earliest onset first, whatever the outcome).  Unknown conditions are listed
+with their lines, a domain condition that is met (a study's verdict carried over) too.  Every
+verdict states the conditions it was established under (``ChannelReport.under``: the law and
+envelope, the plant, the observer, h, tol).
 """
 
 from __future__ import annotations
@@ -57,6 +70,7 @@ from . import criteria, domain
 from .channels import (Actuators, Channel, ObserverChannel, actuators, controllers, observers,
                        plant_of, record_list)
 from .limits import Limit, merge, parse_limits, scenario_limits
+from .wording import chain_unit, limit_line, under_controller, under_observer
 
 MET, VIOLATED, UNKNOWN, NA = "met", "violated", "unknown", "n/a"
 APPLIES_MET = "applies and is met"
@@ -64,6 +78,7 @@ APPLIES_VIOLATED = "applies and is violated (a bug)"
 DOES_NOT_APPLY = "does not apply"
 NOT_ASSESSED = "not assessed (the run gave no samples)"
 DEFAULT_TOL = 1e-6
+DOMAIN = "late perturbation inside the measured domain"  # the condition a study decides
 PERTURBATION_WINDOW = 0.2  # s after t0 in which the largest V_n is taken
 
 
@@ -94,6 +109,7 @@ class ChannelReport:
     verdict: str = ""                           # APPLIES_MET, ..., set by _verdict
     because: str = ""                           # the verdict's reasons
     sampled: bool = True                        # False: the run gave no sample of the channel
+    under: str = ""                             # the conditions the verdict was established under
 
 
 @dataclass
@@ -294,8 +310,10 @@ def limit_series(kind: str, v: np.ndarray, t: np.ndarray, h: float):
 
 
 def limit_peaks(result, limits: List[Limit], h: float) -> List[dict]:
-    """For each limit: the run's peak over its columns, when, and whether it stays within
-    (else the first time beyond it and the value then).
+    """For each limit: the run's peak over its columns, when and in which column
+    (``peak_column``), and whether it stays within (else the first time beyond it, the value
+    then and its column, ``first_column``, the earliest column first on a tie; ``beyond``, every
+    column that goes beyond it).
 
     Parameters: result, the run; limits, the limits; h, the communication step."""
     out = []
@@ -303,7 +321,8 @@ def limit_peaks(result, limits: List[Limit], h: float) -> List[dict]:
         return out
     t = result.column("time")
     for lim in limits:
-        best, at, first, at_first = 0.0, None, None, None
+        best, at, first, at_first, col_peak, col_first = 0.0, None, None, None, None, None
+        beyond = []
         for col in lim.variables:
             v = _column(result, col)
             if v is None or v.size < 2:
@@ -311,12 +330,15 @@ def limit_peaks(result, limits: List[Limit], h: float) -> List[dict]:
             vals, times = limit_series(lim.kind, v, t, h)
             k = int(np.argmax(vals))
             if vals[k] > best:
-                best, at = float(vals[k]), float(times[k])
+                best, at, col_peak = float(vals[k]), float(times[k]), col
             over = np.nonzero(vals > lim.value * (1 + 1e-12))[0]
+            if over.size:
+                beyond.append(col)
             if over.size and (first is None or times[over[0]] < first):
-                first, at_first = float(times[over[0]]), float(vals[over[0]])
-        out.append({"limit": lim, "peak": best, "at": at, "within": first is None,
-                    "first_exceeded": first, "at_first": at_first})
+                first, at_first, col_first = float(times[over[0]]), float(vals[over[0]]), col
+        out.append({"limit": lim, "peak": best, "at": at, "peak_column": col_peak,
+                    "within": first is None, "first_exceeded": first, "at_first": at_first,
+                    "first_column": col_first, "beyond": beyond})
     return out
 
 
@@ -363,13 +385,17 @@ def analyse(path: Path, limits_text: Optional[str] = None, tol: float = DEFAULT_
                     (p["limit"].kind == "deflection_rate") == row.name.endswith(" rate")):
                 row.limit = p["limit"].display() + f" ({p['limit'].source})"
                 row.within = p["within"]
-    shared = _shared_conditions(rep, peaks, warnings, pert, entries, note, plant_kind, chans)
+    shared = _shared_conditions(rep, peaks, warnings, pert, entries, note, plant_kind, chans,
+                                sc, plant)
     obs_by_name = {o.name: o for o in obs}
     for ch in chans:
         rep.channels.append(_controller(ch, rep, result, sc, shared, pert,
                                         obs_by_name.get(ch.observer)))
+        rep.channels[-1].under = under_controller(ch, sc, plant, obs_by_name.get(ch.observer),
+                                                  h, tol)
     for o in obs:
         rep.channels.append(_observer(o, rep, result, sc))
+        rep.channels[-1].under = under_observer(o, h, tol)
     for c in rep.channels:
         _verdict(c)
     return rep
@@ -384,7 +410,7 @@ def needed_columns(path: Path) -> List[str]:
     return ["time"] + [f"{c}.{v}" for c, v in sc.record]
 
 
-def _shared_conditions(rep, peaks, warnings, pert, entries, note, plant_kind, chans):
+def _shared_conditions(rep, peaks, warnings, pert, entries, note, plant_kind, chans, sc, plant):
     """Conditions common to every channel: actuators, late perturbation domain."""
     out = []
     active = [w for w in warnings if "limit active" in w]
@@ -397,29 +423,31 @@ def _shared_conditions(rep, peaks, warnings, pert, entries, note, plant_kind, ch
                                                                if _warning_time(w) is not None]
                     or [None], key=lambda v: math.inf if v is None else v)
         ordered = sorted(exceeded, key=lambda p: p["first_exceeded"])
-        first = [f"{p['limit'].name} {p['limit'].display(p['at_first'])} at t = "
-                 f"{p['first_exceeded']:.4g} s" for p in ordered]
-        peaks_text = [f"{p['limit'].name} peak {p['limit'].display(p['peak'])} at t = "
-                      f"{p['at']:.4g} s" for p in ordered]
-        acted = [w.split(": ", 1)[-1] for w in active]
+        acted = [f"{plant} {w.split(': ', 1)[-1]} (the plant's warning)" for w in active]
         bound = ", ".join(f"{p['limit'].name} <= {p['limit'].display()}" for p in peaks) or \
             "the plant's limits"
         bad = bool(exceeded or active)
-        short = (first[0] if first else acted[0]) if bad else "all peaks within"
+        lines = [limit_line(p) for p in (ordered if bad else peaks)] + acted
+        if bad:
+            short = lines[0] + (f" (and {len(lines) - 1} more: see the JSON)"
+                                if len(lines) > 1 else "")
+        else:
+            short = "; ".join(lines)
         out.append(Condition("actuators within their limits", VIOLATED if bad else MET,
-                             "; ".join(first + peaks_text + acted) or "all peaks within", bound,
+                             "; ".join(lines), bound,
                              "saturation acts: the loop is no longer the one Theorem 2 is about"
-                             if bad else "", onset, short + (f", needs {bound}" if bad else "")))
+                             if bad else "", onset, short))
     if pert is None:
-        out.append(Condition("late perturbation inside the measured domain", NA,
+        out.append(Condition(DOMAIN, NA,
                              "no late perturbation", "-"))
     else:
         eps = chans[0].params["eps"] if chans else 0.0
-        status, text, _ = domain.check(entries, note, plant_kind, pert, rep.h, eps)
-        out.append(Condition("late perturbation inside the measured domain", status,
+        T = max((c.params["T"] for c in chans), default=0.0)
+        a = domain.assess(entries, note, sc, plant, plant_kind, pert, eps, T)
+        out.append(Condition(DOMAIN, a.status,
                              f"{pert.kind} of {pert.size:g} at t0 = {pert.t0:g} s",
-                             "study boundaries", text, pert.t0 if status == VIOLATED else None,
-                             text.split(" (")[0] if entries is not None else note))
+                             "study boundaries", a.detail,
+                             pert.t0 if a.status == VIOLATED else None, a.short))
     return out
 
 
@@ -441,6 +469,8 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
     achieved: Dict[str, Optional[float]] = {}
     conds: List[Condition] = []
     t0_run = sc.start
+    cu = chain_unit(ch, sc)
+    x1_name = ".".join(ch.states[0]) if ch.states and ch.states[0] else "x1"
     e0 = _errors_at(ch, ctl, result, 0, t0_run) if result is not None else None
     d = _column(result, f"{ch.name}.delta1")
     rows_ok = d is not None and d.size > 1
@@ -452,7 +482,8 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
     # 1. initial error
     delta0 = float(d[0]) if rows_ok else None
     if delta0 is None and e0 is None:
-        conds.append(Condition("initial error inside rho0", UNKNOWN, "-", "< 1", "no sample"))
+        conds.append(Condition("initial error inside rho0", UNKNOWN, "-", "< 1", "no sample",
+                               short=f"|Delta1(0)|/rho0 ({ch.name}): no sample, needs < 1"))
     else:
         scale = P["unit_scale"]
         if delta0 is None:
@@ -464,8 +495,11 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
         ratio = abs(delta0) / P["rho0"]
         conds.append(Condition("initial error inside rho0", MET if ratio < 1 else VIOLATED,
                                f"|Delta1(0)|/rho0 = {ratio:.3g}", "< 1",
-                               f"Delta1(0) = {delta0:.4g}, rho0 = {P['rho0']:g}",
-                               None if ratio < 1 else t0_run, f"{ratio:.3g}, needs < 1"))
+                               f"Delta1(0) = {delta0:.4g}{cu}, rho0 = {P['rho0']:g}{cu}",
+                               None if ratio < 1 else t0_run,
+                               f"|Delta1(0)|/rho0 = {abs(delta0):.4g}{cu} / {P['rho0']:g}{cu} = "
+                               f"{ratio:.3g} ({ch.name}: x1 = {x1_name} at the first sample), "
+                               "needs < 1 (Theorem 2's domain)"))
     if e0 is not None:
         v0 = 0.5 * sum(e * e for e in e0)
         theory["V0"] = v0
@@ -475,7 +509,10 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
     conds.append(Condition("sampling near zero", MET if h * w0 < cn else VIOLATED,
                            f"h (a + b eps^-alpha) = {_fmt(h * w0)}", f"< c_{ch.n} = {cn:.3f}",
                            f"slope of the regularised law at 0: {_fmt(w0)} 1/s, h = {h:g} s",
-                           None if h * w0 < cn else t0_run, f"{_fmt(h * w0)}, needs < {cn:.3f}"))
+                           None if h * w0 < cn else t0_run,
+                           f"h (a + b eps^-alpha) = {h:g} s x {_fmt(w0, '1/s')} = "
+                           f"{_fmt(h * w0)} ({ch.name}: the law's slope at e = 0, a design "
+                           f"value), needs < c_{ch.n} = {cn:.3f} (sampling criterion)"))
     if rows_ok:
         inside = np.abs(d) < rho
         k1 = np.full(d.shape, np.inf)
@@ -490,30 +527,37 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
                 f"; first beyond at t = {t[over[0]]:.4g} s (|Delta1|/rho = "
                 f"{abs(d[over[0]]) / rho[over[0]]:.3g})" if over.size else ""),
             float(t[over[0]]) if over.size else None,
-            f"{_fmt(h * float(k1[k]))}, needs < {cn:.3f}" + (f" (from t = {t[over[0]]:.4g} s)"
-                                                      if over.size else "")))
+            f"peak h k1 = {_fmt(h * float(k1[k]))} at t = {t[k]:.4g} s ({ch.name}: the gain of "
+            f"the tan transform, eq. 21, at |Delta1|/rho = {abs(d[k]) / rho[k]:.3g}), needs < "
+            f"c_{ch.n} = {cn:.3f} (sampling criterion)"
+            + (f" (from t = {t[over[0]]:.4g} s)" if over.size else "")))
     else:
         conds.append(Condition("sampling near the envelope", UNKNOWN, "-", f"< c_{ch.n}",
-                               "no sample recorded"))
+                               "no sample recorded", short=f"peak h k1 ({ch.name}): no sample "
+                               f"recorded, needs < c_{ch.n} = {cn:.3f} (sampling criterion)"))
     # 4. regularisation width
     floor = 2 * rhoT * P["eps"] / math.pi
     if P["eps"] <= 0.0:
         conds.append(Condition("regularisation width", VIOLATED, "eps = 0", "eps > 0",
                                "the derivatives of sig(e)^(1-alpha) in eqs. 26-34 are unbounded "
-                               "at e = 0", t0_run, "eps = 0"))
+                               "at e = 0", t0_run,
+                               f"eps = 0 ({ch.name}: the law is not regularised), needs eps > 0"))
     else:
         conds.append(Condition("regularisation width", MET if floor <= tol else VIOLATED,
                                f"2 rhoT eps / pi = {floor:.3g}", f"<= tol = {tol:g}",
                                f"eps = {P['eps']:g}: below |Delta1| ~ {floor:.3g} the law is "
                                "linear (exponential decay)", None if floor <= tol else t0_run,
-                               f"{floor:.3g}, needs <= {tol:g}"))
+                               f"2 rhoT eps / pi = {floor:.3g}{cu} ({ch.name}: the width of the "
+                               f"law's linear region, a design value), needs <= tol = "
+                               f"{tol:g}{cu}"))
     # 5, 7 shared; 6. observer speed
     if obs is not None:
         T1 = obs.params["T1"]
         conds.append(Condition("observer faster than the controller", MET if T1 < T else
                                VIOLATED, f"T1 = {T1:g} s", f"< T = {T:g} s",
                                f"observer {obs.name}", None if T1 < T else t0_run,
-                               f"T1 = {T1:g} s, needs < {T:g} s"))
+                               f"T1 = {T1:g} s ({obs.name}) vs T = {T:g} s ({ch.name}), "
+                               "needs T1 < T"))
     else:
         conds.append(Condition("observer faster than the controller", NA, "no observer", "-"))
     conds += copy.deepcopy(shared)
@@ -604,7 +648,9 @@ def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelRe
     theory["floor"] = floor
     met, outcome = True, []
     if et is None or et.size < 2:
-        conds.append(Condition("sampling (observer)", UNKNOWN, "-", "< c_1 = 2", "no sample"))
+        conds.append(Condition("sampling (observer)", UNKNOWN, "-", "< c_1 = 2", "no sample",
+                               short=f"h (a1 + c1 (1 + alpha1) |e_tilde(0)|^alpha1) ({o.name}): "
+                               "no sample, needs < c_1 = 2 (sampling criterion)"))
         return ChannelReport(o.name, "observer", theory, achieved, conds, False,
                              "no sample recorded: " + (rep.failure or "empty result"),
                              sampled=False)
@@ -617,13 +663,18 @@ def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelRe
                            f"h (a1 + c1 (1 + alpha1) |e_tilde(0)|^alpha1) = {h * slope:.3g}",
                            "< c_1 = 2", f"e_tilde(0) = {e0:.4g}; near zero a 2-cycle of "
                            f"amplitude (h b1/2)^(1/alpha1) = {floor:.3g}",
-                           None if h * slope < 2.0 else float(t[0]), f"{h * slope:.3g}, needs < 2"))
+                           None if h * slope < 2.0 else float(t[0]),
+                           f"h (a1 + c1 (1 + alpha1) |e_tilde(0)|^alpha1) = {h * slope:.3g} "
+                           f"({o.name}: the law's largest slope from e_tilde(0) = {e0:.4g}), "
+                           "needs < c_1 = 2 (sampling criterion)"))
     fl_bad = P["beta"] * floor > tol
     conds.append(Condition("observer sampling floor below tol", VIOLATED if fl_bad else MET,
                            f"beta (h b1/(2 - h a1))^(1/alpha1) = {P['beta'] * floor:.3g}",
                            f"<= tol = {tol:g}", "the 2-cycle forward Euler of eq. 12 ends in",
                            float(t[0]) if fl_bad else None,
-                           f"{P['beta'] * floor:.3g}, needs <= {tol:g}"))
+                           f"beta (h b1/(2 - h a1))^(1/alpha1) = {P['beta'] * floor:.3g} "
+                           f"({o.name}: the amplitude of beta e_tilde's 2-cycle, a design "
+                           f"value), needs <= tol = {tol:g}"))
     err = P["beta"] * np.abs(et)
     t_tol = stays_below(t, err, tol)
     t_floor = stays_below(t, np.abs(et), 2.0 * floor) if floor > 0 else None
@@ -643,18 +694,21 @@ def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelRe
 def _verdict(c: ChannelReport) -> None:
     bad = sorted((x for x in c.conditions if x.status == VIOLATED),
                  key=lambda x: math.inf if x.onset is None else x.onset)
-    unknown = [x.name for x in c.conditions if x.status == UNKNOWN]
+    unknown = [f"{x.name} ({x.short or x.detail})" for x in c.conditions if x.status == UNKNOWN]
+    relies = "".join(f"; {x.name}: {x.short}" for x in c.conditions
+                     if x.name == DOMAIN and x.status == MET)  # a study's verdict carried over
     if not c.sampled:  # nothing to judge: the run failed before its first sample
         c.verdict, c.because = NOT_ASSESSED, c.outcome
     elif bad:
         c.verdict = DOES_NOT_APPLY
         c.because = "; ".join(f"{x.name} violated ({x.short or x.value}" + (
-            f", from t = {x.onset:.4g} s" if x.onset is not None and "from t" not in
-            (x.short or "") else "") + ")" for x in bad)
+            f", from t = {x.onset:.4g} s" if x.onset is not None and
+            f"t = {x.onset:.4g} s" not in (x.short or "") else "") + ")" for x in bad)
         c.because += "; outcome " + ("met anyway" if c.outcome_met else "not met: " + c.outcome)
     elif c.outcome_met:
         c.verdict = APPLIES_MET
-        c.because = c.outcome + (f"; not checked: {', '.join(unknown)}" if unknown else "")
+        c.because = c.outcome + relies + (f"; not checked: {', '.join(unknown)}"
+                                          if unknown else "")
     else:
         c.verdict = APPLIES_VIOLATED
-        c.because = c.outcome + (f"; unless: {', '.join(unknown)}" if unknown else "")
+        c.because = c.outcome + relies + (f"; unless: {', '.join(unknown)}" if unknown else "")

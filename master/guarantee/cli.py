@@ -8,7 +8,9 @@ For every controller and observer channel: the Lemma 1 time t_s(V0), 2T/pi and T
 the achieved settling, the envelope margin, the peaks of u and of every actuator against the
 limits, the conditions of the guarantee checked on the run (initial error, sampling near zero
 and near the envelope, regularisation width, saturation, observer speed, late perturbations
-against the domain study) and a verdict.  Writes DIR/guarantee.md, .json, .png (default
+against the domain study, which is "not assessed" for another loop than the one it measured),
+each line naming its channel or actuator, unit and source, and a verdict stating the conditions
+it was established under.  Writes DIR/guarantee.md, .json, .png (default
 out/guarantee/<scenario stem>).  The library is the package master/guarantee/.
 
 Exit status: 0 the report written; 1 some channel "applies and is violated" (a bug) or "not

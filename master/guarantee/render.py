@@ -59,7 +59,8 @@ def _esc(cell: str) -> str:
 
 def markdown(rep: GuaranteeReport, heading: Optional[str] = None) -> str:
     """The report as Markdown: one table with the channels side by side, the actuators table,
-    and the verdicts with the conditions that explain them.
+    and one verdict line per channel: the conditions it was established under (its law, the
+    plant, h, tol), the verdict and the conditions that explain it.
 
     Parameters: rep, the report; heading, an optional first line (e.g. "#### Sec. 4.1 (a)")."""
     chans = rep.channels
@@ -97,14 +98,12 @@ def markdown(rep: GuaranteeReport, heading: Optional[str] = None) -> str:
             lines.append(f"| {a.name} | {a.display} | {_t(a.at)} | {a.limit or '-'} | "
                          f"{'-' if a.within is None else ('yes' if a.within else '**no**')} |")
     lines += [""]
-    explained = [c for c in rep.channels if c.verdict != "applies and is met"]
-    for c in explained:
-        lines.append(f"- {c.name}: {c.verdict}: {c.because}")
+    for c in rep.channels:
+        lines.append(f"- {c.name} ({c.under}): {c.verdict}: {c.because}")
     if rep.failure:
         lines.append(f"- run stopped: {rep.failure.splitlines()[0][:300]}")
-    if not explained and not rep.failure:
-        lines.append(f"- every channel: applies and is met (h = {rep.h:g} s, tol = {rep.tol:g}; "
-                     f"{rep.domain_note})")
+    if rep.perturbation:
+        lines.append(f"- late perturbation judged against the {rep.domain_note}")
     return "\n".join(lines) + "\n"
 
 
