@@ -8,12 +8,14 @@ For every controller and observer channel: the Lemma 1 time t_s(V0), 2T/pi and T
 the achieved settling, the envelope margin, the peaks of u and of every actuator against the
 limits, the conditions of the guarantee checked on the run (initial error, sampling near zero
 and near the envelope, regularisation width, saturation, observer speed, late perturbations
-against the domain study) and a verdict.  Writes DIR/guarantee.md, .json, .png (default
+against the domain study, which is "not assessed" for another loop than the one it measured),
+each line naming its channel or actuator, unit and source, and a verdict stating the conditions
+it was established under.  Writes DIR/guarantee.md, .json, .png (default
 out/guarantee/<scenario stem>).  The library is the package gptc_studies/guarantee/.
 
 Exit status: 0 the report written; 1 some channel "applies and is violated" (a bug) or "not
 assessed" (the run gave no samples); 2 invalid input (scenario, --limits, --tol; one line per
-problem).  Also the call behind ``python master/run.py SCENARIO --guarantee``.
+problem).  Also the call behind ``gptc run SCENARIO --guarantee``.
 """
 
 from __future__ import annotations
@@ -45,7 +47,7 @@ def write_outputs(rep: GuaranteeReport, out: Path, stem: str = "guarantee") -> l
 
 
 def report_after_run(path: Path, result, output: Path) -> GuaranteeReport:
-    """``run.py --guarantee``: the report of the run just made, printed and written next to
+    """``gptc run --guarantee``: the report of the run just made, printed and written next to
     the result CSV (<output stem>.guarantee.md/.json/.png).  The run is used as it is when it
     recorded what the report needs, else the scenario is run again with those variables.
 
