@@ -4,16 +4,17 @@ under which the promise holds checked on the run, and a verdict.
 
 Modules: :mod:`.criteria` (the sampling criteria and their derivation), :mod:`.channels` (what a
 scenario's channels and actuators are), :mod:`.limits` (actuator limits: scenario and
-``--limits``), :mod:`.domain` (the global-claim domain study), :mod:`.studied` (whether a run
-is the loop that study measured), :mod:`.analysis` (the report), :mod:`.wording` (units, the
-actuator line, the conditions of a verdict), :mod:`.render` (Markdown, JSON, figure),
-:mod:`.readme` (the README section), :mod:`.cli` (``gptc guarantee``, ``run.py
---guarantee``).
+``--limits``), :mod:`.domain` (the global-claim domain study), :mod:`.studied` (whether a run is
+the loop that study measured), :mod:`.analysis` (the report of a Result: runs nothing),
+:mod:`.runner` (runs a scenario for its report), :mod:`.wording` (units, the actuator line, the
+conditions of a verdict), :mod:`.render` (Markdown, JSON, figure), :mod:`.readme` (the README
+section), :mod:`.cli` (``gptc guarantee``, ``gptc run --guarantee``).
 """
 
 from .analysis import (APPLIES_MET, APPLIES_VIOLATED, DOES_NOT_APPLY, NOT_ASSESSED, ChannelReport,
-                       Condition, GuaranteeReport, analyse)
+                       Condition, GuaranteeReport, report_of)
 from .render import figure, markdown, to_json
+from .runner import analyse
 
-__all__ = ["analyse", "markdown", "to_json", "figure", "GuaranteeReport", "ChannelReport",
-           "Condition", "APPLIES_MET", "APPLIES_VIOLATED", "DOES_NOT_APPLY", "NOT_ASSESSED"]
+__all__ = ["analyse", "report_of", "markdown", "to_json", "figure", "GuaranteeReport",
+           "ChannelReport", "Condition", "APPLIES_MET", "APPLIES_VIOLATED", "DOES_NOT_APPLY", "NOT_ASSESSED"]

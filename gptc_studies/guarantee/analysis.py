@@ -50,7 +50,6 @@ envelope, the plant, the observer, h, tol).
 from __future__ import annotations
 
 import copy
-import logging
 import math
 import re
 from dataclasses import asdict, dataclass, field
@@ -63,12 +62,10 @@ from gptc.backstepping import GPTController
 from gptc.laws import PTLaw, settling_time
 from gptc.observer import OBSERVER_LAW_NAMES, observer_law
 from gptc.performance import PerformanceFunction
-from master import cosim, scenario
 from gptc_studies.metrics import stays_below
 
 from . import criteria, domain
-from .channels import (Actuators, Channel, ObserverChannel, actuators, controllers, observers,
-                       plant_of, record_list)
+from .channels import Actuators, Channel, ObserverChannel
 from .limits import Limit, merge, parse_limits, scenario_limits
 from .wording import chain_unit, limit_line, under_controller, under_observer
 
@@ -159,60 +156,6 @@ class GuaranteeReport:
     def channel(self, name: str) -> ChannelReport:
         """The report of the channel (component) ``name``; StopIteration if none."""
         return next(c for c in self.channels if c.name == name)
-
-
-# --------------------------------------------------------------------------- running
-
-class _Warnings(logging.Handler):
-    """Collects the master's WARNING lines (FMU warnings: '[WARNING] plant t=0: dx: ...')."""
-
-    def __init__(self):
-        super().__init__(logging.WARNING)
-        self.lines: List[str] = []
-
-    def emit(self, record):
-        self.lines.append(record.getMessage())
-
-
-def load_data(path: Path) -> tuple[dict, Path]:
-    """(scenario dict, base folder) of a scenario JSON file, an .ssp or an .ssd; raises
-    ScenarioError.  Parameters: path, the scenario file."""
-    path = Path(path)
-    if path.suffix in (".ssp", ".ssd"):
-        from master import ssp
-
-        return ssp.load(path)
-    return copy.deepcopy(scenario.read_json(path)), path.parent
-
-
-def prepare(data: dict, base: Path, path: Optional[Path] = None):
-    """(scenario with the report's variables recorded, controller channels, observers,
-    actuators).  Parameters: data, base, path: the scenario dict, its FMU base folder and file."""
-    sc0 = scenario.from_dict(data, base=base, path=path)
-    chans, obs = controllers(sc0), observers(sc0)
-    act = actuators(sc0, plant_of(sc0, chans))
-    data2 = copy.deepcopy(data)
-    data2["record"] = record_list(sc0, chans, obs, act)
-    return scenario.from_dict(data2, base=base, path=path), chans, obs, act
-
-
-def simulate(sc) -> tuple[object, Optional[str], List[str]]:
-    """(result or partial result, failure message or None, FMU warnings) of one run.
-
-    Parameters: sc, the Scenario to run."""
-    logger = logging.getLogger("gptc.master")
-    handler, level = _Warnings(), logger.level
-    logger.addHandler(handler)
-    if logger.getEffectiveLevel() > logging.WARNING:
-        logger.setLevel(logging.WARNING)
-    try:
-        try:
-            return cosim.simulate(sc), None, handler.lines
-        except cosim.SimulationError as exc:
-            return exc.partial, str(exc), handler.lines
-    finally:
-        logger.removeHandler(handler)
-        logger.setLevel(level)
 
 
 _FAIL_AT = re.compile(r"at t = ([-+0-9.eE]+)")
@@ -342,29 +285,28 @@ def limit_peaks(result, limits: List[Limit], h: float) -> List[dict]:
     return out
 
 
-def analyse(path: Path, limits_text: Optional[str] = None, tol: float = DEFAULT_TOL,
-            domain_path: Path = domain.DEFAULT_PATH, data: Optional[dict] = None,
-            base: Optional[Path] = None, result=None) -> GuaranteeReport:
-    """Run the scenario (with what the report needs recorded) and build its report.
+def report_of(path: Path, data: dict, prepared, result, failure: Optional[str] = None,
+              warnings: Sequence[str] = (), limits_text: Optional[str] = None,
+              tol: float = DEFAULT_TOL, domain_path: Path = domain.DEFAULT_PATH
+              ) -> GuaranteeReport:
+    """The report of a run that has been made (module docstring): an analysis of its Result,
+    running nothing (gptc_studies.guarantee.runner runs the scenario and calls this).
 
-    Parameters: path, the scenario file (JSON, .ssp, .ssd); limits_text, a ``--limits``
-    value (see :mod:`gptc_studies.guarantee.limits`), added to the scenario's own limits; tol, the
-    settling tolerance on |Delta1| (chain units) and on beta |e_tilde|; domain_path, the
-    global-claim domain study; data, base: the scenario dict and FMU folder instead of reading
-    ``path``; result: an existing run of the scenario to analyse instead of running it (it
-    must have recorded the report's variables, see :func:`needed_columns`).
-    Raises ScenarioError (invalid scenario), LimitsError (invalid limits), ValueError (tol)."""
+    Parameters: path, the scenario file (named in the report); data, the scenario dict;
+    prepared, (scenario with the report's variables recorded, controller channels, observers,
+    actuators) from :func:`gptc_studies.guarantee.runner.prepare`; result, the run's Result
+    (or the partial Result of a failed run, or None if it reached no sample); failure, the
+    run's failure message (None: it ended well); warnings, the FMUs' warning lines of the run;
+    limits_text, a ``--limits`` value (see :mod:`gptc_studies.guarantee.limits`), added to the
+    scenario's own limits; tol, the settling tolerance on |Delta1| (chain units) and on beta
+    |e_tilde|; domain_path, the global-claim domain study.
+    Raises LimitsError (invalid limits), ValueError (tol)."""
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0.0):
         raise ValueError(f"--tol must be a finite number > 0, got {tol!r}")
     path = Path(path)
-    if data is None:
-        data, base = load_data(path)
-    sc, chans, obs, act = prepare(data, base, path)
+    sc, chans, obs, act = prepared
     limits = merge(scenario_limits(data, act), parse_limits(limits_text, act, chans))
-    warnings: List[str] = []
-    failure = None
-    if result is None:
-        result, failure, warnings = simulate(sc)
+    warnings = list(warnings)
     h = sc.step
     reached = float(result.column("time")[-1]) if result is not None else sc.start
     m = _FAIL_AT.search(failure or "")
@@ -399,15 +341,6 @@ def analyse(path: Path, limits_text: Optional[str] = None, tol: float = DEFAULT_
     for c in rep.channels:
         _verdict(c)
     return rep
-
-
-def needed_columns(path: Path) -> List[str]:
-    """The columns :func:`analyse` needs in a given result (gptc run --guarantee checks them).
-
-    Parameters: path, the scenario file."""
-    data, base = load_data(path)
-    sc, *_ = prepare(data, base, path)
-    return ["time"] + [f"{c}.{v}" for c, v in sc.record]
 
 
 def _shared_conditions(rep, peaks, warnings, pert, entries, note, plant_kind, chans, sc, plant):

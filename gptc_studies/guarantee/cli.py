@@ -28,8 +28,8 @@ from master import cli, outputs, scenario
 from master.errors import UsageError
 
 from . import domain
-from .analysis import (APPLIES_VIOLATED, DEFAULT_TOL, NOT_ASSESSED, GuaranteeReport, analyse,
-                       needed_columns)
+from .analysis import APPLIES_VIOLATED, DEFAULT_TOL, NOT_ASSESSED, GuaranteeReport
+from .runner import analyse, needed_columns
 from .limits import LimitsError
 from .render import figure, markdown, to_json
 

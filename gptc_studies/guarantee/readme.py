@@ -11,7 +11,8 @@ from pathlib import Path
 from typing import Callable, List, Optional, Tuple
 
 from . import domain
-from .analysis import GuaranteeReport, analyse, load_data
+from .analysis import GuaranteeReport
+from .runner import analyse, load_data
 from .render import markdown
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"

@@ -29,7 +29,7 @@ from pathlib import Path
 
 from master import cli, scenario
 from gptc_studies.sweep.cli import cluster_options
-from gptc_studies.guarantee.analysis import load_data
+from gptc_studies.guarantee.runner import load_data
 from gptc_studies.guarantee.channels import actuators, controllers, observers, plant_of
 from gptc_studies.guarantee.limits import LimitsError, merge, parse_limits, scenario_limits
 

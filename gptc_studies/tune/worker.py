@@ -51,7 +51,8 @@ def _run(payload: dict, row: dict) -> None:
     from gptc.laws import PTLaw
     from gptc_studies.guarantee import criteria
     from master import cosim
-    from gptc_studies.guarantee.analysis import limit_peaks, prepare
+    from gptc_studies.guarantee.analysis import limit_peaks
+    from gptc_studies.guarantee.runner import prepare
     from gptc_studies.metrics import stays_below
 
     sc, chans, _obs, act = prepare(payload["scenario"], Path(payload["base"]))

@@ -524,3 +524,28 @@ def test_aircraft_condition_lines_name_the_axis_and_match_the_tables(built_fmus)
         assert f"({c.name}: x1 = plant.{axis} at the first sample)" in init
         assert " deg / 5 deg = " in init
         assert "1.91e-07 deg" in _condition(c, "regularisation width").short
+
+
+def test_the_analysis_runs_nothing_and_gives_the_report_of_a_result_it_is_given(built_fmus):
+    """gptc_studies.guarantee.analysis imports no co-simulation (master.cosim) and builds the
+    report from a Result it is handed: the report of a run made here, outside it, equals the
+    one the runner makes by running the scenario itself, verdict for verdict."""
+    import ast
+    import inspect
+
+    from gptc_studies.guarantee import analysis, report_of, runner
+
+    tree = ast.parse(inspect.getsource(analysis))
+    names = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names} | {
+        f"{n.module}.{a.name}" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)
+        for a in n.names if n.module}
+    assert not any("cosim" in n for n in names), names
+    path = SCENARIOS / "sec41_case_a.json"
+    data, base = runner.load_data(path)
+    prepared = runner.prepare(data, base, path)
+    result, failure, warnings = runner.simulate(prepared[0])
+    given = report_of(path, data, prepared, result, failure, warnings, domain_path=NO_STUDY)
+    ran = analyse(path, domain_path=NO_STUDY)
+    assert [(c.name, c.verdict) for c in given.channels] == \
+        [(c.name, c.verdict) for c in ran.channels]
+    assert given.channel("controller").achieved == ran.channel("controller").achieved
