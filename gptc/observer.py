@@ -35,7 +35,7 @@ formula above, bit for bit.
 from __future__ import annotations
 
 import math
-from typing import Optional
+from typing import Optional, Tuple
 
 from .laws import PTLaw
 
@@ -82,9 +82,8 @@ class PTObserver:
         if not self.started:
             self.started = True
             self.xhat = x_n if self.xhat0 is None else float(self.xhat0)
+            self.d_hat, self.e_tilde = self.first_sample(x_n)
             self.e = x_n - self.xhat
-            self.e_tilde = self.e - self.e_hat0
-            self.d_hat = 0.0
             return self.d_hat
         self.pending_h += h
         self.pending_drive += h * (F + u)
@@ -98,6 +97,13 @@ class PTObserver:
         self.e_tilde += h * self.law(self.e_tilde)
         self.d_hat = (self.e - e_prev) / h + self.beta * (self.e - self.e_tilde)
         return self.d_hat
+
+    def first_sample(self, x_n: float) -> Tuple[float, float]:
+        """(d_hat, e_tilde) at the first sample x_n (what :meth:`update` sets there), without
+        updating: e = x_n - xhat_n(t0) (0 when xhat0 is None), e_tilde = e - e_hat0, d_hat = 0
+        (no increment seen yet)."""
+        xhat = x_n if self.xhat0 is None else float(self.xhat0)
+        return 0.0, (x_n - xhat) - self.e_hat0
 
     def state(self) -> dict:
         """The observer's memory (for the FMU state)."""

@@ -8,12 +8,25 @@ default since most third-party hosts step Jacobi; 2 under Jacobi with the aircra
 linearisation between controller and plant).  The law is then evaluated on the chain state
 predicted for t_k + delay_steps h (:class:`gptc.timing.DelayCompensator`); ``delta1`` and ``rho``
 report the sample itself.  The master derives the value from its stepping.
+
+At fmi2ExitInitializationMode the outputs that describe the sample at the start time are
+computed from the parameters and the inputs set: rho = rho(t0), delta1 = x1 - x1d, e1 (the
+law's transformed error of that sample, when it is defined); u and u_cmd report the control in
+flight before the first law evaluation (their start values, which the delay compensation
+assumes: what a Jacobi host applies over the first step).
+
+Units: the inputs x_i, x1d and its derivatives are in the plant's unit of x1 over s^(i-1) (the
+"plant units"); delta1, rho, rho0 and rhoT are in chain units (unit_scale times the plant's unit
+of x1: deg for the aircraft), u, F and d_hat in chain units / s^n, u_cmd in plant units / s^n.
+They depend on n and on what the block is connected to, so they declare no unit in
+modelDescription.xml (FMI 2.0 units are static); each description states it, and the paper's
+layer derives them (gptc_studies/units.py).  e1 is dimensionless.
 """
 
 from gptc.performance import PerformanceFunction
 from gptc.timing import DelayCompensator
 
-from .slave import GptcSlave, chain_unit
+from .slave import GptcSlave
 
 N_MAX = 5
 
@@ -30,8 +43,8 @@ class ChainControllerSlave(GptcSlave):
         self.int_parameter("n", 3, f"chain order (1..{N_MAX})")
         self.parameter("T", 3.0, "s", "predefined time T (of the law and of rho)")
         self.declare_gains()
-        self.parameter("rho0", 5.0, "1", "envelope rho(0) (eq. 16), > rhoT")
-        self.parameter("rhoT", 0.1, "1", "envelope rho(t >= T) (eq. 16), > 0")
+        self.parameter("rho0", 5.0, None, "envelope rho(0) (eq. 16), > rhoT; chain units")
+        self.parameter("rhoT", 0.1, None, "envelope rho(t >= T) (eq. 16), > 0; chain units")
         self.parameter("b", 100.0, "1", "plant input gain: u_cmd = u / (b * unit_scale)")
         self.parameter("unit_scale", 1.0, "1",
                        "chain units per plant unit (180/pi: plant in rad, chain in deg); "
@@ -40,18 +53,25 @@ class ChainControllerSlave(GptcSlave):
                            "steps between the sample and the step over which u acts (0: Gauss-"
                            "Seidel order observer, controller, plant; 1: Jacobi master)")
         for i in range(1, N_MAX + 1):
-            self.input(f"x{i}", 0.05 if i == 1 else 0.0, chain_unit(i),
-                       f"chain state x{i} (used when n >= {i})")
-        self.input("x1d", 0.0, "1", "reference x1d")
+            self.input(f"x{i}", 0.05 if i == 1 else 0.0, None,
+                       f"chain state x{i} (used when n >= {i}); plant units [x1]/s^{i - 1}",
+                       used_from=("n", i) if i > 1 else None)
+        self.input("x1d", 0.0, None, "reference x1d; plant units [x1] (default 0: regulation)",
+                   optional=True)
         for k in range(1, N_MAX + 1):
-            self.input(f"x1d_d{k}", 0.0, chain_unit(k + 1),
-                       f"reference derivative d^{k}x1d/dt^{k} (used when n >= {k})")
-        self.input("F", 0.0, "1/s3", "known dynamics F1 (x_n' = F1 + u1 + d)")
-        self.input("d_hat", 0.0, "1/s3", "disturbance estimate d_hat")
-        self.output("u", 0.0, "1/s3", "control u1 (chain input, chain units)")
-        self.output("u_cmd", 0.0, "1/s3", "plant input u1 / (b * unit_scale), in plant units")
-        self.output("delta1", 0.0, "1", "tracking error Delta1 = x1 - x1d (eq. 18), chain units")
-        self.output("rho", 5.0, "1", "envelope rho(t) at the sample time (eq. 16)")
+            self.input(f"x1d_d{k}", 0.0, None,
+                       f"reference derivative d^{k}x1d/dt^{k} (used when n >= {k}); plant units "
+                       f"[x1]/s^{k} (default 0: a constant reference)",
+                       used_from=("n", k), optional=True)
+        self.input("F", 0.0, None, "known dynamics F1 (x_n' = F1 + u1 + d); chain units/s^n "
+                                   "(default 0: none)", optional=True)
+        self.input("d_hat", 0.0, None, "disturbance estimate d_hat; chain units/s^n")
+        self.output("u", 0.0, None, "control u1 (chain input); chain units/s^n")
+        self.output("u_cmd", 0.0, None,
+                    "plant input u1 / (b * unit_scale); plant units [x1]/s^n")
+        self.output("delta1", 0.0, None,
+                    "tracking error Delta1 = x1 - x1d (eq. 18); chain units")
+        self.output("rho", 5.0, None, "envelope rho(t) at the sample time (eq. 16); chain units")
         self.output("e1", 0.0, "1", "transformed error e1 = tan(pi Delta1 / (2 rho)) (eq. 19)")
         self.model = None
 
@@ -75,6 +95,22 @@ class ChainControllerSlave(GptcSlave):
         self.compensator = DelayCompensator(self.delay_steps, initial=self.u)
         self.states = [f"x{i}" for i in range(1, self.n + 1)]
         self.refs = ["x1d"] + [f"x1d_d{k}" for k in range(1, self.n + 1)]
+        self._initial_sample()
+
+    def _initial_sample(self) -> None:
+        """The outputs of the sample at the start time (module docstring): rho(t0), delta1 and,
+        when the law is defined there (the error inside the envelope, finite inputs), e1."""
+        k = self.unit_scale
+        self.rho = self.model.envelope(self.t0)
+        try:
+            self.finite_inputs(*self.states, *self.refs, "F", "d_hat")
+            self.delta1 = k * (self.x1 - self.x1d)
+            result = self.model.control(self.t0, [k * getattr(self, v) for v in self.states],
+                                        [k * getattr(self, v) for v in self.refs], self.F,
+                                        self.d_hat)
+        except (ArithmeticError, ValueError):  # reported by the first step
+            return
+        self.e1 = result.errors[0]
 
     def internal_state(self):
         return {"in_flight": self.compensator.state()}

@@ -1,7 +1,13 @@
 """Base class of the project's pythonfmu slaves.
 
 Adds what pythonfmu 0.7 leaves out of modelDescription.xml:
-- a ``unit`` on every Real variable and the matching ``<UnitDefinitions>``;
+- a ``unit`` on every Real variable whose unit the block knows statically, and the matching
+  ``<UnitDefinitions>``; a variable whose unit depends on a parameter or on what the block is
+  connected to (a chain quantity of order n, a controller's chain units) declares none and
+  states its unit in its description (README, Modelling choices: units);
+- which inputs the block uses (VendorAnnotations tool :data:`INPUTS_TOOL`, read by
+  master/inputs.py): an input used only for some values of an Integer parameter, or one whose
+  start value is a default the block is meant to run with;
 - ``initial="exact"`` start values on outputs (so ``fmpy validate`` accepts the FMU);
 - ``dependencies=""`` on every output in ``<ModelStructure>``: the outputs change only in
   fmi2DoStep (and at fmi2ExitInitializationMode), never in response to fmi2SetReal, so no output
@@ -39,6 +45,12 @@ _isfinite = math.isfinite
 #: ``<Delay kind="input" parameter=P input=I sample=S/>`` (P = steps between reading input I
 #: and the step it acts over on S's source); master/timing.py derives P from its stepping.
 TIMING_TOOL = "org.gptc.timing"
+
+#: VendorAnnotations tool under which a block declares how it uses its inputs: in its one
+#: ``<Inputs>`` element, each ``<Input name=I parameter=P minimum=K/>`` (input I is used only when the Integer parameter P
+#: is >= K) or ``<Input name=I optional="true"/>`` (I's start value is a default the block runs
+#: with, e.g. a constant reference); an input not named is used and needs a value.
+INPUTS_TOOL = "org.gptc.inputs"
 
 # FMI 2.0 BaseUnit exponents (kg, m, s, A, K, mol, cd, rad) of every unit the FMUs use.
 _UNITS: Dict[str, Dict[str, int]] = {
@@ -181,10 +193,11 @@ def chain_unit(i: int) -> str:
 
 class UnitReal(Real):
     """A pythonfmu Real that writes its unit into the XML: ``name`` and the other keywords are
-    pythonfmu's Real's, ``unit`` one of the units in the table above (those the FMUs use)."""
+    pythonfmu's Real's, ``unit`` one of the units in the table above (those the FMUs use), or
+    None: no unit declared (it depends on the parameters or the connections)."""
 
-    def __init__(self, name: str, unit: str, **kwargs):
-        if unit not in _UNITS:
+    def __init__(self, name: str, unit: Optional[str], **kwargs):
+        if unit is not None and unit not in _UNITS:
             raise ValueError(f"unit {unit!r} of {name} is not in the unit table")
         super().__init__(name, **kwargs)
         self.unit = unit
@@ -192,7 +205,8 @@ class UnitReal(Real):
     def to_xml(self) -> Element:
         """pythonfmu's ScalarVariable element, with the unit on its Real."""
         node = super().to_xml()
-        node.find("Real").set("unit", self.unit)
+        if self.unit is not None:
+            node.find("Real").set("unit", self.unit)
         return node
 
 
@@ -399,9 +413,9 @@ class GptcSlave(Fmi2Slave):
         self.log(f"{type(exc).__name__}: {exc}", Fmi2Status.error)
 
     # -- declaration helpers ------------------------------------------------------------
-    def parameter(self, name: str, start: float, unit: str, description: str) -> None:
+    def parameter(self, name: str, start: float, unit: Optional[str], description: str) -> None:
         """Register the fixed Real parameter ``name`` (an attribute) with its ``start`` value,
-        ``unit`` and ``description``."""
+        ``unit`` (None: none declared) and ``description``."""
         setattr(self, name, float(start))
         self.register_variable(UnitReal(
             name, unit, start=float(start), description=description,
@@ -417,18 +431,30 @@ class GptcSlave(Fmi2Slave):
             causality=Fmi2Causality.parameter, variability=Fmi2Variability.fixed,
             initial=Fmi2Initial.exact))
 
-    def input(self, name: str, start: float, unit: str, description: str) -> None:
+    def input(self, name: str, start: float, unit: Optional[str], description: str,
+              used_from: Optional[tuple] = None, optional: bool = False) -> None:
         """Register the continuous Real input ``name`` (an attribute) with its ``start`` value,
-        ``unit`` and ``description``."""
+        ``unit`` (None: none declared) and ``description``; ``used_from``: (P, K) when the
+        block uses the input only if its Integer parameter P is >= K (None: always);
+        ``optional``: its start value is a default the block runs with (both written under
+        :data:`INPUTS_TOOL`)."""
+        if used_from is not None or optional:
+            rule = {"name": name}
+            if used_from is not None:
+                rule.update(parameter=used_from[0], minimum=str(int(used_from[1])))
+            if optional:
+                rule["optional"] = "true"
+            self.input_rules = getattr(self, "input_rules", []) + [rule]
         setattr(self, name, float(start))
         self.register_variable(UnitReal(
             name, unit, start=float(start), description=description,
             causality=Fmi2Causality.input, variability=Fmi2Variability.continuous))
 
-    def output(self, name: str, start: float, unit: str, description: str,
+    def output(self, name: str, start: float, unit: Optional[str], description: str,
                getter: Optional[Callable[[], float]] = None) -> None:
         """Register the continuous Real output ``name`` with its exact ``start`` value, ``unit``
-        and ``description``; ``getter``: the function that reads it (None: the attribute)."""
+        (None: none declared) and ``description``; ``getter``: the function that reads it (None:
+        the attribute)."""
         if getter is None:
             setattr(self, name, float(start))
         self.register_variable(UnitReal(
@@ -450,7 +476,8 @@ class GptcSlave(Fmi2Slave):
         """pythonfmu's modelDescription.xml (``model_options`` passed on) with the additions of
         the module docstring: units, output dependencies and the timing annotations."""
         root = super().to_xml(model_options)
-        used = sorted({v.unit for v in self.vars.values() if isinstance(v, UnitReal)})
+        used = sorted({v.unit for v in self.vars.values()
+                       if isinstance(v, UnitReal) and v.unit is not None})
         units = Element("UnitDefinitions")
         for name in used:
             unit = SubElement(units, "Unit", {"name": name})
@@ -461,10 +488,17 @@ class GptcSlave(Fmi2Slave):
         if outputs is not None:
             for unknown in outputs:
                 unknown.set("dependencies", "")
-        if self.timing:
+        input_rules = getattr(self, "input_rules", [])
+        if self.timing or input_rules:
             annotations = Element("VendorAnnotations")
-            tool = SubElement(annotations, "Tool", {"name": TIMING_TOOL})
-            for rule in self.timing:
-                SubElement(tool, "Delay", rule)
+            if self.timing:
+                tool = SubElement(annotations, "Tool", {"name": TIMING_TOOL})
+                for rule in self.timing:
+                    SubElement(tool, "Delay", rule)
+            if input_rules:  # (the schema allows a Tool one child element: a list of them)
+                tool = SubElement(SubElement(annotations, "Tool", {"name": INPUTS_TOOL}),
+                                  "Inputs")
+                for rule in input_rules:
+                    SubElement(tool, "Input", rule)
             root.insert(list(root).index(root.find("ModelVariables")), annotations)
         return root

@@ -1,8 +1,11 @@
 """Tracking metrics of a run, per controller component (channel), from the controller's own
 outputs delta1 (Delta1 = x1 - x1d in chain units) and rho (the envelope), recorded by the master.
 
-Row k + 1 of a result holds what the controller computed from the sample at t_k, so the metrics
-use the time t_k = t_(k+1) - h for delta1, rho and u.
+Times are those of the result rows (the convention of every report, master/run.py's summary
+included: the communication point at which the master read the value).  Row k + 1 holds what
+the controller computed from the sample at t_k, so a time here is one step h after the sample
+it describes.  Row 0 (the outputs after initialisation) is left out: there u is the control in
+flight before the first law evaluation, not one the law computed.
 """
 
 from __future__ import annotations
@@ -51,10 +54,8 @@ def tracking_metrics(result: Result, controller: str, T: float, rhoT: float,
                      t0: Optional[float] = None) -> TrackingMetrics:
     """Metrics of one controller component of the ``result``; T: its predefined time (s); rhoT:
     its envelope from T on; t0: time of a late perturbation (global scenarios)."""
-    rows = slice(1, None)  # row 0 holds start values, not a sample
+    rows = slice(1, None)  # row 0: before the first law evaluation (module docstring)
     t = result.column("time")[rows]
-    h = t[1] - t[0] if len(t) > 1 else 0.0
-    t = t - h
     d = result.column(f"{controller}.delta1")[rows]
     rho = result.column(f"{controller}.rho")[rows]
     u = result.column(f"{controller}.u")[rows]

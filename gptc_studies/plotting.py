@@ -212,12 +212,13 @@ def _finish_row(row, t, series, zoom: float, log: bool, T: float, T1: Optional[f
 
 
 def plot_chain_loop(result: Result, path: str | Path, envelope: Optional[PerformanceFunction],
-                    title: str = "", T1: Optional[float] = None) -> Path:
+                    title: str = "", T1: Optional[float] = None, n: int = 3) -> Path:
     """Write :func:`chain_figure` as a PNG.
 
     result: the run; path: the PNG file; envelope: rho(t) or None; title: the figure title;
-    T1: the observer's predefined time (default: not marked)."""
-    return _save(chain_figure(result, envelope, title, T1=T1), path, dpi=100)
+    T1: the observer's predefined time (default: not marked); n: the chain order, for the
+    units (default 3)."""
+    return _save(chain_figure(result, envelope, title, T1=T1, n=n), path, dpi=100)
 
 
 def aircraft_figure(result: Result, envelope: Optional[PerformanceFunction], commands: dict,

@@ -55,6 +55,13 @@ class PaperRun(master_run.Extension):
 
             report_after_run(args.scenario, result, output)
 
+    def units(self, sc, result) -> Dict[str, str]:
+        """The declared units and those of the chain quantities, derived from n and the
+        connections (gptc_studies/units.py).  sc: the scenario; result: the Result."""
+        from gptc_studies import units
+
+        return units.units(sc, result)
+
     def plot(self, sc, result, path: Path, title: str) -> None:
         """The loop plot of the chain or the aircraft (module docstring).  sc: the scenario;
         result: the Result; path: the image file; title: the plot title."""
@@ -66,7 +73,9 @@ class PaperRun(master_run.Extension):
             plotting.plot_aircraft_loop(result, path, envelope_of(sc, "ctl_alpha"), commands,
                                         title=title)
         else:
-            plotting.plot_chain_loop(result, path, envelope_of(sc), title=title)
+            comp = sc.components.get("controller")
+            n = int(comp.start("n")) if comp is not None and "n" in comp.variables else 3
+            plotting.plot_chain_loop(result, path, envelope_of(sc), title=title, n=n)
 
 
 def add_arguments(parser) -> None:

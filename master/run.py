@@ -6,8 +6,11 @@ paper's additions: the loop plots and ``--guarantee``, gptc_studies/run.py).
 SCENARIO is a scenario JSON file, an SSP 1.0 package (.ssp) or a SystemStructure.ssd next to its
 FMUs (see gptc ssp).  The result goes to --output, by default out/<scenario stem>.csv under
 the current folder (the line "wrote ..." at the end says where).  Every run prints a summary:
-the max |value| of each recorded variable, its unit (from the FMU's modelDescription) and when
-it occurred.
+the max |value| of each recorded variable, its unit (from the FMU's modelDescription; "-" when
+the FMU declares none) and when it occurred: the time of the result row it is in, i.e. the
+communication point at which the master read it (the first such row if the peak repeats).  Row
+0 holds the outputs after fmi2ExitInitializationMode, row k + 1 those after the step that ended
+at t_(k+1) (a sampled block's output there is what it held over that step).
 
 --plot draws every recorded variable against time, one panel per component, labelled with its
 unit.
@@ -51,7 +54,7 @@ import logging
 import math
 import sys
 from pathlib import Path
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Tuple
 
 if __package__ in (None, ""):  # run as a script: make the project importable
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -183,10 +186,15 @@ class Extension:
         """Called after the result is written.  args: the parsed arguments; sc: the scenario;
         result: the run's Result; output: the result file."""
 
+    def units(self, sc, result) -> Dict[str, str]:
+        """{column: unit} of the summary and the plot ("" where unknown).  sc: the scenario;
+        result: the Result.  This default: the units the FMUs declare (:func:`units_of`)."""
+        return units_of(result, sc)
+
     def plot(self, sc, result, path: Path, title: str) -> None:
         """Draw the run into ``path``.  sc: the scenario; result: the Result; title: the plot
         title (the scenario's description, shortened)."""
-        plot_result(result, path, units_of(result, sc), title)
+        plot_result(result, path, self.units(sc, result), title)
 
 
 def execute(args, extension: Optional[Extension] = None) -> int:
@@ -300,7 +308,7 @@ class _Run:
             return 128 + getattr(exc, "signum", 2)
         code = self.write_result(result)
         if code == 0:
-            print_summary(result, sc)
+            print_summary(result, sc, self.extension.units(sc, result))
             self.extension.after(args, sc, result, self.output)
             code = self.plot(sc, result)
         if self.stop.signum:  # a signal while the files were written: they are complete
@@ -391,17 +399,32 @@ def units_of(result, sc) -> Dict[str, str]:
     return units
 
 
-def print_summary(result, sc=None) -> None:
-    """Max |value| of every recorded variable, its unit and when it occurred.
+SUMMARY_TIME = ("at t: the time of the result row (the communication point at which the "
+                "master read the value)")
 
-    result: the run's Result; sc: its scenario (for the units; None: no unit column)."""
-    units = units_of(result, sc) if sc is not None else {}
+
+def peak(result, column: str) -> Tuple[float, float]:
+    """(max |value|, time) of a recorded ``column`` of ``result``: the time of the result row
+    the peak is in, the first such row if it repeats (the summary's convention,
+    :data:`SUMMARY_TIME`)."""
+    col = result.column(column)
+    k = int(abs(col).argmax())
+    return float(abs(col[k])), float(result.data[k, 0])
+
+
+def print_summary(result, sc=None, units: Optional[Dict[str, str]] = None) -> None:
+    """Max |value| of every recorded variable, its unit and when it occurred (:func:`peak`).
+
+    result: the run's Result; sc: its scenario (for the units the FMUs declare; None: no
+    units); units: {column: unit} to print instead (default: :func:`units_of`); a column
+    without a unit shows "-"."""
+    if units is None:
+        units = units_of(result, sc) if sc is not None else {}
+    print(f"# {SUMMARY_TIME}; unit \"-\": none declared")
     print(f"{'variable':<28} {'max |value|':>14} {'unit':<8} {'at t / s':>9}")
-    for i, name in enumerate(result.names[1:], start=1):
-        col = result.data[:, i]
-        k = int(abs(col).argmax())
-        print(f"{name:<28} {abs(col[k]):14.6g} {units.get(name, ''):<8} "
-              f"{result.data[k, 0]:9.4g}")
+    for name in result.names[1:]:
+        value, t = peak(result, name)
+        print(f"{name:<28} {value:14.6g} {units.get(name) or '-':<8} {t:9.4g}")
 
 
 def plot_result(result, path: Path, units: Dict[str, str], title: str = "") -> None:

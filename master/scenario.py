@@ -50,7 +50,7 @@ import jsonschema
 from fmpy import platform as FMI_PLATFORM
 from fmpy import read_model_description, sharedLibraryExtension
 
-from . import archive, fmu_modules, timing
+from . import archive, fmu_modules, inputs, timing
 from .errors import ProblemsError
 
 SCHEMA_PATH = Path(__file__).with_name("scenario.schema.json")
@@ -85,7 +85,7 @@ class ScenarioError(ProblemsError):
 class Component:
     """One component of a scenario: its ``name``, its ``fmu`` file, the ``parameters``, fmpy's
     ``model_description`` of the FMU with its ``variables`` by name, and the FMU's
-    ``timing_rules`` (master.timing)."""
+    ``timing_rules`` (master.timing) and ``input_rules`` (master.inputs)."""
 
     name: str
     fmu: Path
@@ -93,6 +93,7 @@ class Component:
     model_description: object = None
     variables: Dict[str, object] = field(default_factory=dict)
     timing_rules: List[timing.Rule] = field(default_factory=list)
+    input_rules: Dict[str, inputs.InputRule] = field(default_factory=dict)  # master.inputs
     derived: Dict[str, int] = field(default_factory=dict)  # timing parameters the master sets
     isolated: bool = False  # runs in a worker process of its own (master.isolate)
 
@@ -315,6 +316,8 @@ def _read_fmu(comp: Component, ref: str) -> Optional[str]:
         md = read_model_description(str(fmu), validate=False)
         with zipfile.ZipFile(fmu) as zf, zf.open("modelDescription.xml") as f:
             comp.timing_rules = timing.read_rules(f)
+        with zipfile.ZipFile(fmu) as zf, zf.open("modelDescription.xml") as f:
+            comp.input_rules = inputs.read_rules(f)
     except Exception as exc:  # fmpy, zipfile and lxml raise several types for broken archives
         return f"cannot read the modelDescription.xml of {ref!r}: {type(exc).__name__}: {exc}"
     if md.coSimulation is None:
@@ -446,6 +449,8 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None,
 
     algorithm = data.get("algorithm", "gauss-seidel")
     notes = [] if problems else _timing(components, order, connections, algorithm, problems)
+    if not problems:
+        notes += inputs.unset({n: components[n] for n in order}, connections)
 
     size = (n_steps + 1) * (1 + len(record)) * 8
     if n_steps and size > MAX_RESULT_BYTES:

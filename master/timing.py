@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import heapq
 from dataclasses import dataclass
-from typing import Dict, Iterable, List, Optional, Sequence, Tuple
+from typing import Dict, Iterable, Iterator, List, Optional, Sequence, Tuple
 from xml.etree import ElementTree
 
 TOOL = "org.gptc.timing"
@@ -56,21 +56,28 @@ class Rule:
     input: str = ""
 
 
-def read_rules(md_file) -> List[Rule]:
-    """The timing rules of a modelDescription.xml (``md_file``, a binary file object), read up
-    to ModelVariables only; raises ValueError for a malformed rule."""
-    rules: List[Rule] = []
+def vendor_elements(md_file, tool: str, tag: str) -> Iterator[ElementTree.Element]:
+    """The elements ``tag`` inside the VendorAnnotations Tool named ``tool`` of a
+    modelDescription.xml (``md_file``, a binary file object), read up to ModelVariables only."""
     inside = False
     for event, el in ElementTree.iterparse(md_file, events=("start", "end")):
         if event == "start" and el.tag == "ModelVariables":
             break
         if el.tag == "Tool":
-            inside = event == "start" and el.get("name") == TOOL
-        elif inside and event == "end" and el.tag == "Delay":
-            kind = el.get("kind")
-            if kind not in KINDS or any(not el.get(a) for a in KINDS[kind]):
-                raise ValueError(f"malformed {TOOL} rule {dict(el.attrib)!r}")
-            rules.append(Rule(kind=kind, **{a: el.get(a) for a in KINDS[kind]}))
+            inside = event == "start" and el.get("name") == tool
+        elif inside and event == "end" and el.tag == tag:
+            yield el
+
+
+def read_rules(md_file) -> List[Rule]:
+    """The timing rules of a modelDescription.xml (``md_file``, a binary file object), read up
+    to ModelVariables only; raises ValueError for a malformed rule."""
+    rules: List[Rule] = []
+    for el in vendor_elements(md_file, TOOL, "Delay"):
+        kind = el.get("kind")
+        if kind not in KINDS or any(not el.get(a) for a in KINDS[kind]):
+            raise ValueError(f"malformed {TOOL} rule {dict(el.attrib)!r}")
+        rules.append(Rule(kind=kind, **{a: el.get(a) for a in KINDS[kind]}))
     return rules
 
 

@@ -11,7 +11,17 @@ The elapsed interval a step processes is [t_(k-1), t_k], whose length is the ste
 previous fmi2DoStep (not the one of this call, which is the interval the new estimate is held
 over): so any step pattern a host uses is right, a last step of a few ulp to land on the stop
 time included (gptc.observer: an interval that short joins the next one).
+
+At fmi2ExitInitializationMode the outputs are those of the first sample, from the parameters:
+d_hat = 0 and e_tilde = -e_hat0 (gptc.observer.PTObserver.first_sample: e = 0 there).
+
+Units: x_n is in the plant's unit of the chain's highest state ([x1]/s^(n-1)), e_hat0 and
+e_tilde in chain units (unit_scale times that), F, u and d_hat in chain units / s^n: they depend
+on the chain and the plant the observer is connected to, so they declare no unit (FMI 2.0 units
+are static; the paper's layer derives them from the source of x_n, gptc_studies/units.py).
 """
+
+import math
 
 from pythonfmu import DefaultExperiment
 
@@ -33,18 +43,23 @@ class PTObserver(GptcSlave):
         self.parameter("q1", 1.0, "1", "gain q1 of u_pt1 (> 0)")
         self.parameter("mu1", 1.0, "1", "gain mu1 of u_pt1 (> 0)")
         self.parameter("beta", 1.0, "1/s", "gain beta of the auxiliary system (eq. 9, > 0)")
-        self.parameter("e_hat0", 1.0, "1/s2",
-                       "initial e_hat (eq. 11): the first estimates are off by beta*e_hat0")
+        self.parameter("e_hat0", 1.0, None,
+                       "initial e_hat (eq. 11): the first estimates are off by beta*e_hat0; "
+                       "chain units [x_n]")
         self.parameter("unit_scale", 1.0, "1",
                        "chain units per plant unit of x_n (180/pi: x_n in rad/s2, chain in deg)")
         self.int_parameter("u_delay", 1,
                            "steps between reading F, u and the step they act over (0: Gauss-"
                            "Seidel order observer, controller, plant; 1: Jacobi master)")
-        self.input("x_n", 0.0, "1/s2", "measured highest chain state x_n, in plant units")
-        self.input("F", 0.0, "1/s3", "known dynamics F1 (acting u_delay steps after it is read)")
-        self.input("u", 0.0, "1/s3", "chain input u1 (acting u_delay steps after it is read)")
-        self.output("d_hat", 0.0, "1/s3", "disturbance estimate d_hat (eq. 10)")
-        self.output("e_tilde", 0.0, "1/s2", "observer error e_tilde = e - e_hat (eq. 12)")
+        self.input("x_n", 0.0, None, "measured highest chain state x_n, in plant units")
+        self.input("F", 0.0, None, "known dynamics F1 (acting u_delay steps after it is read); "
+                                   "chain units [x_n]/s (default 0: none)", optional=True)
+        self.input("u", 0.0, None, "chain input u1 (acting u_delay steps after it is read); "
+                                   "chain units [x_n]/s")
+        self.output("d_hat", 0.0, None, "disturbance estimate d_hat (eq. 10); chain units "
+                                        "[x_n]/s")
+        self.output("e_tilde", 0.0, None, "observer error e_tilde = e - e_hat (eq. 12); chain "
+                                          "units [x_n]")
         self.model = None
 
     def initialize(self):
@@ -54,6 +69,8 @@ class PTObserver(GptcSlave):
         self.model = ObserverModel(law, self.beta, e_hat0=self.e_hat0)
         self.acted = InputDelay(self.u_delay)
         self.elapsed = None  # the length of the interval the next step closes (module docstring)
+        if math.isfinite(self.x_n):  # the first sample's (module docstring)
+            self.d_hat, self.e_tilde = self.model.first_sample(self.unit_scale * self.x_n)
 
     def internal_state(self):
         return {"model": self.model.state(), "acted": self.acted.state(), "elapsed": self.elapsed}

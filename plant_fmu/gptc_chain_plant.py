@@ -2,7 +2,13 @@
 
 A thin pythonfmu adapter over :class:`gptc.chain.ChainPlant` and :class:`gptc.disturbance.Disturbance`.
 The input u is held over each communication step and integrated with fixed-step RK4.
-Outputs x1..x5 (x_i for i > n stay 0) and d(t) at the communication point.
+Outputs x1..x5 (x_i for i > n stay 0) and d(t) at the communication point; at
+fmi2ExitInitializationMode x_i = x_i_0 and d(t0).
+
+Units: x1 is dimensionless, x_i in 1/s^(i-1) (declared).  u, d and the disturbance's amplitudes
+are in 1/s^n and the unmatched disturbance d_u of equation i in 1/s^i: they depend on the
+parameters n and du_eq, so they declare no unit (FMI 2.0 units are static; README, Modelling
+choices).
 """
 
 from pythonfmu import DefaultExperiment
@@ -15,23 +21,23 @@ from gptc_fmi.slave import GptcSlave, chain_unit
 N_MAX = 5
 _DISTURBANCE = (
     # name, start, unit, description
-    ("const", 0.0, "1/s3", "constant term of d"),
-    ("sin_amp", 1.0, "1/s3", "amplitude A_s of A_s sin(w_s t + phi_s)"),
+    ("const", 0.0, None, "constant term of d"),
+    ("sin_amp", 1.0, None, "amplitude A_s of A_s sin(w_s t + phi_s)"),
     ("sin_freq", 1.0, "rad/s", "angular frequency w_s of the sine term"),
     ("sin_phase", 0.0, "rad", "phase phi_s of the sine term"),
-    ("cos_amp", 0.0, "1/s3", "amplitude A_c of A_c cos(w_c t + phi_c)"),
+    ("cos_amp", 0.0, None, "amplitude A_c of A_c cos(w_c t + phi_c)"),
     ("cos_freq", 1.0, "rad/s", "angular frequency w_c of the cosine term"),
     ("cos_phase", 0.0, "rad", "phase phi_c of the cosine term"),
-    ("pulse_amp", 0.0, "1/s3", "height of the rectangular pulse"),
+    ("pulse_amp", 0.0, None, "height of the rectangular pulse"),
     ("pulse_start", 0.0, "s", "start time of the rectangular pulse"),
     ("pulse_width", 0.0, "s", "duration of the rectangular pulse"),
 )
 
 _UNMATCHED = (
-    ("const", 0.0, "1/s", "constant term of d_u"),
-    ("sin_amp", 0.0, "1/s", "amplitude of a sine term of d_u"),
+    ("const", 0.0, None, "constant term of d_u"),
+    ("sin_amp", 0.0, None, "amplitude of a sine term of d_u"),
     ("sin_freq", 1.0, "rad/s", "angular frequency of the sine term of d_u"),
-    ("pulse_amp", 0.0, "1/s", "height of a rectangular pulse of d_u"),
+    ("pulse_amp", 0.0, None, "height of a rectangular pulse of d_u"),
     ("pulse_start", 0.0, "s", "start time of the pulse of d_u"),
     ("pulse_width", 0.0, "s", "duration of the pulse of d_u"),
 )
@@ -50,19 +56,22 @@ class ChainPlant(GptcSlave):
         for i in range(1, N_MAX + 1):
             self.parameter(f"x{i}_0", x0[i - 1], chain_unit(i), f"initial value of x{i}")
         for name, start, unit, text in _DISTURBANCE:
-            self.parameter(f"d_{name}", start, unit, f"disturbance: {text}")
+            self.parameter(f"d_{name}", start, unit, f"disturbance: {text}"
+                           + ("; unit 1/s^n" if unit is None else ""))
         self.int_parameter("du_eq", 0, "equation i of the unmatched disturbance x_i' = x_(i+1) + "
                                        "d_u (0 = off)")
         for name, start, unit, text in _UNMATCHED:
-            self.parameter(f"du_{name}", start, unit, f"unmatched disturbance: {text}")
+            self.parameter(f"du_{name}", start, unit, f"unmatched disturbance: {text}"
+                           + ("; unit 1/s^du_eq" if unit is None else ""))
         self.parameter("kick_time", 0.0, "s", "time of the state jump x <- x + kick (if any)")
         for i in range(1, N_MAX + 1):
             self.parameter(f"kick_x{i}", 0.0, chain_unit(i), f"jump of x{i} at kick_time")
-        self.input("u", 0.0, "1/s3", "plant input u (x_n' = b*u + d), held over the step")
+        self.input("u", 0.0, None, "plant input u (x_n' = b*u + d), held over the step; "
+                                   "unit 1/s^n")
         for i in range(1, N_MAX + 1):
             self.output(f"x{i}", x0[i - 1], chain_unit(i),
                         f"chain state x{i} = d^{i - 1}x1/dt^{i - 1} (0 when i > n)")
-        self.output("d", 0.0, "1/s3", "disturbance d(t) acting on x_n' (truth)")
+        self.output("d", 0.0, None, "disturbance d(t) acting on x_n' (truth); unit 1/s^n")
         self.model = None
 
     def initialize(self):

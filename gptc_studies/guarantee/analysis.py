@@ -17,6 +17,10 @@ the peak |u|; for the observer the time from which beta |e_tilde| = |dbar - d_ha
 eq. 15, dbar the step average of d) stays below tol, and the time it reaches its sampling-limited
 error (:func:`gptc_studies.guarantee.criteria.observer_floor`).
 
+Times are those of the result rows (the convention of master/run.py's summary: the
+communication point at which the master read the value; a controller's output there was computed
+from the sample one step h earlier).
+
 Conditions (each met / violated / unknown / n/a, with its number and bound):
 
 1. initial error inside the envelope: |Delta1(0)| / rho0 < 1 (Theorem 2's domain);
@@ -255,14 +259,14 @@ def _actuator_rows(result, act: Actuators, h: float, chans: Sequence[Channel]
     for ch in chans:
         u = _column(result, f"{ch.name}.u")
         if u is not None:
-            p, at = peak(u[1:], t[1:] - h)
+            p, at = peak(u, t)
             rows.append(ActuatorRow(f"{ch.name}.u", p, at, display=f"{p:.4g}"))
     if act.plant:
         for s in act.servos:
             c = _column(result, f"{act.plant}.{s}_c")
             d = _column(result, f"{act.plant}.{s}")
             if c is not None:
-                p, at = peak(c[1:], t[1:] - h)
+                p, at = peak(c, t)
                 rows.append(ActuatorRow(f"{act.plant}.{s}_c (command)", p, at,
                                         display=f"{p * deg:.4g} deg"))
             if d is not None:
@@ -282,14 +286,11 @@ def _actuator_rows(result, act: Actuators, h: float, chans: Sequence[Channel]
 
 def limit_series(kind: str, v: np.ndarray, t: np.ndarray, h: float):
     """(|values|, times) of a limited column ``v`` of a limit of ``kind``, on the run's times
-    ``t`` and step h: a servo rate from the differences of the deflections (the step ending at
-    t_(k+1)); a command or control from the second row on, at the start t_k of the step it is
-    held over (the first row is its start value); anything else (body rates, deflections) at
-    every sample."""
+    ``t`` and step h, each at the time of its result row (master/run.py's convention): a servo
+    rate from the differences of the deflections (at the row ending the step), anything else
+    (commands, controls, body rates, deflections) at every row."""
     if kind == "deflection_rate":
         return np.abs(np.diff(v)) / h, t[1:]
-    if kind in ("deflection", "control"):
-        return np.abs(v[1:]), t[1:] - h
     return np.abs(v), t
 
 
@@ -445,7 +446,7 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
     d = _column(result, f"{ch.name}.delta1")
     rows_ok = d is not None and d.size > 1
     if rows_ok:
-        t = result.column("time")[1:] - h
+        t = result.column("time")[1:]
         d = d[1:]
         rho = result.column(f"{ch.name}.rho")[1:]
         u = result.column(f"{ch.name}.u")[1:]
@@ -608,7 +609,7 @@ def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelRe
         return ChannelReport(o.name, "observer", theory, achieved, conds, False,
                              "no sample recorded: " + (rep.failure or "empty result"),
                              sampled=False)
-    t = result.column("time")[1:] - h
+    t = result.column("time")[1:]
     et = et[1:]
     e0 = float(et[0])
     theory["lemma1"] = settling_time(law, e0) if e0 != 0.0 else 0.0

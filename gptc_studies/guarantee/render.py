@@ -158,7 +158,7 @@ def figure(rep: GuaranteeReport, path: Path) -> Path:
     ax.set_title("settling: bounds against the run", fontsize=9)
     r = rep.result
     if r is not None:
-        t = r.column("time")[1:] - rep.h
+        t = r.column("time")[1:]
         for c in rep.channels:
             if c.kind != "controller" or f"{c.name}.delta1" not in r.names:
                 continue

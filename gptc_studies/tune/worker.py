@@ -74,7 +74,7 @@ def _run(payload: dict, row: dict) -> None:
     for ch in chans:
         d = result.column(f"{ch.name}.delta1")[1:]
         rho = result.column(f"{ch.name}.rho")[1:]
-        tt = t[1:] - h
+        tt = t[1:]
         ratio = max(ratio, float(np.max(np.abs(d) / rho)))
         s = stays_below(tt, d, tol) if not failure else None
         settle = None if (s is None or settle is None) else max(settle, s)

@@ -57,8 +57,10 @@ def test_model_description_is_complete(built_fmus, name):
     for i, sv in enumerate(root.iter("ScalarVariable"), start=1):
         assert sv.get("description"), sv.get("name")
         real = sv.find("Real")
-        if real is not None:
+        if real is not None and real.get("unit") is not None:
             assert real.get("unit") in units, sv.get("name")
+        elif real is not None:  # a unit that depends on the parameters: the text states it
+            assert "unit" in sv.get("description"), sv.get("name")
         if sv.get("causality") == "output":
             outputs.add(str(i))
             assert sv.get("initial") == "exact" and sv[0].get("start") is not None

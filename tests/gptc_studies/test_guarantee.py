@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gptc.laws import PTLaw
-from master import run as run_mod
+from gptc_studies import run as run_mod
 from gptc_studies.guarantee import APPLIES_MET, DOES_NOT_APPLY, criteria, domain
 from gptc_studies.guarantee import cli as gcli
 from gptc_studies.guarantee.readme import run_variant
@@ -273,9 +273,9 @@ def test_run_py_guarantee_checks_the_report_files_before_the_run(built_fmus, tmp
 @pytest.mark.parametrize("kind, column, first, value", [
     # a body rate is a sample at t: the peak at t = 0 is beyond the limit, so not within
     ("body_rate", [0.5, 0.1, 0.05, 0.0], 0.0, 0.5),
-    # a command is computed at t_k and held over [t_k, t_(k+1)]: row k + 1 at t_k; row 0 is
-    # its start value
-    ("deflection", [0.9, 0.1, 0.5, 0.0], 0.01, 0.5),
+    # a command, like every value, at the time of its result row (master/run.py's summary
+    # convention), although computed from the sample one step earlier
+    ("deflection", [0.0, 0.1, 0.5, 0.0], 0.02, 0.5),
     # a servo rate: the difference over the step ending at t_(k+1)
     ("deflection_rate", [0.0, 0.0, 0.004, 0.004], 0.02, 0.4),
 ])

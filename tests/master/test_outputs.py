@@ -230,7 +230,8 @@ def test_the_summary_has_the_units_of_the_fmus(tmp_path, capsys, built_fmus):
     assert header.split() == ["variable", "max", "|value|", "unit", "at", "t", "/", "s"]
     rows = {ln.split()[0]: ln.split() for ln in lines[lines.index(header) + 1:]}
     assert rows["plant.x1"][2] == "1" and rows["plant.x2"][2] == "1/s"
-    assert rows["plant.x3"][2] == "1/s2" and rows["controller.u"][2] == "1/s3"
+    # u's unit is 1/s^n: n is a parameter, so the FMU declares none (never a wrong one)
+    assert rows["plant.x3"][2] == "1/s2" and rows["controller.u"][2] == "-"
     data = json.loads((SCENARIOS / "sec42_aircraft.json").read_text())
     data["experiment"]["stop"] = 0.002
     data["record"] = ["plant.alpha", "plant.wx", "ctl_alpha.delta1"]
@@ -240,7 +241,8 @@ def test_the_summary_has_the_units_of_the_fmus(tmp_path, capsys, built_fmus):
     assert code == 0
     units = {ln.split()[0]: ln.split()[2] for ln in printed.splitlines()
              if ln.startswith(("plant.", "ctl_"))}
-    assert units == {"plant.alpha": "rad", "plant.wx": "rad/s", "ctl_alpha.delta1": "1"}
+    # delta1 is in the chain's units (deg here): the generic master shows none declared
+    assert units == {"plant.alpha": "rad", "plant.wx": "rad/s", "ctl_alpha.delta1": "-"}
 
 
 @pytest.mark.parametrize("command, module", [
