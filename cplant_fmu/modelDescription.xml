@@ -64,10 +64,10 @@
 		<ScalarVariable name="x5_0" valueReference="7" description="initial value of x5" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0" unit="1/s4"/>
 		</ScalarVariable>
-		<ScalarVariable name="d_const" valueReference="8" description="disturbance: constant term of d; unit 1/s^n (depends on the parameters: none declared)" causality="parameter" variability="fixed" initial="exact">
+		<ScalarVariable name="d_const" valueReference="8" description="disturbance: constant term of d; unit 1/s^n" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0"/>
 		</ScalarVariable>
-		<ScalarVariable name="d_sin_amp" valueReference="9" description="disturbance: amplitude A_s of A_s sin(w_s t + phi_s); unit 1/s^n (depends on the parameters: none declared)" causality="parameter" variability="fixed" initial="exact">
+		<ScalarVariable name="d_sin_amp" valueReference="9" description="disturbance: amplitude A_s of A_s sin(w_s t + phi_s); unit 1/s^n" causality="parameter" variability="fixed" initial="exact">
 			<Real start="1"/>
 		</ScalarVariable>
 		<ScalarVariable name="d_sin_freq" valueReference="10" description="disturbance: angular frequency w_s of the sine term" causality="parameter" variability="fixed" initial="exact">
@@ -76,7 +76,7 @@
 		<ScalarVariable name="d_sin_phase" valueReference="11" description="disturbance: phase phi_s of the sine term" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0" unit="rad"/>
 		</ScalarVariable>
-		<ScalarVariable name="d_cos_amp" valueReference="12" description="disturbance: amplitude A_c of A_c cos(w_c t + phi_c); unit 1/s^n (depends on the parameters: none declared)" causality="parameter" variability="fixed" initial="exact">
+		<ScalarVariable name="d_cos_amp" valueReference="12" description="disturbance: amplitude A_c of A_c cos(w_c t + phi_c); unit 1/s^n" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0"/>
 		</ScalarVariable>
 		<ScalarVariable name="d_cos_freq" valueReference="13" description="disturbance: angular frequency w_c of the cosine term" causality="parameter" variability="fixed" initial="exact">
@@ -85,7 +85,7 @@
 		<ScalarVariable name="d_cos_phase" valueReference="14" description="disturbance: phase phi_c of the cosine term" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0" unit="rad"/>
 		</ScalarVariable>
-		<ScalarVariable name="d_pulse_amp" valueReference="15" description="disturbance: height of the rectangular pulse; unit 1/s^n (depends on the parameters: none declared)" causality="parameter" variability="fixed" initial="exact">
+		<ScalarVariable name="d_pulse_amp" valueReference="15" description="disturbance: height of the rectangular pulse; unit 1/s^n" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0"/>
 		</ScalarVariable>
 		<ScalarVariable name="d_pulse_start" valueReference="16" description="disturbance: start time of the rectangular pulse" causality="parameter" variability="fixed" initial="exact">
@@ -97,16 +97,16 @@
 		<ScalarVariable name="du_eq" valueReference="18" description="equation i of the unmatched disturbance x_i' = x_(i+1) + d_u (0 = off)" causality="parameter" variability="fixed" initial="exact">
 			<Integer start="0"/>
 		</ScalarVariable>
-		<ScalarVariable name="du_const" valueReference="19" description="unmatched disturbance: constant term of d_u; unit 1/s^du_eq (depends on the parameters: none declared)" causality="parameter" variability="fixed" initial="exact">
+		<ScalarVariable name="du_const" valueReference="19" description="unmatched disturbance: constant term of d_u; unit 1/s^du_eq" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0"/>
 		</ScalarVariable>
-		<ScalarVariable name="du_sin_amp" valueReference="20" description="unmatched disturbance: amplitude of a sine term of d_u; unit 1/s^du_eq (depends on the parameters: none declared)" causality="parameter" variability="fixed" initial="exact">
+		<ScalarVariable name="du_sin_amp" valueReference="20" description="unmatched disturbance: amplitude of a sine term of d_u; unit 1/s^du_eq" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0"/>
 		</ScalarVariable>
 		<ScalarVariable name="du_sin_freq" valueReference="21" description="unmatched disturbance: angular frequency of the sine term of d_u" causality="parameter" variability="fixed" initial="exact">
 			<Real start="1" unit="rad/s"/>
 		</ScalarVariable>
-		<ScalarVariable name="du_pulse_amp" valueReference="22" description="unmatched disturbance: height of a rectangular pulse of d_u; unit 1/s^du_eq (depends on the parameters: none declared)" causality="parameter" variability="fixed" initial="exact">
+		<ScalarVariable name="du_pulse_amp" valueReference="22" description="unmatched disturbance: height of a rectangular pulse of d_u; unit 1/s^du_eq" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0"/>
 		</ScalarVariable>
 		<ScalarVariable name="du_pulse_start" valueReference="23" description="unmatched disturbance: start time of the pulse of d_u" causality="parameter" variability="fixed" initial="exact">
@@ -133,7 +133,7 @@
 		<ScalarVariable name="kick_x5" valueReference="30" description="jump of x5 at kick_time" causality="parameter" variability="fixed" initial="exact">
 			<Real start="0" unit="1/s4"/>
 		</ScalarVariable>
-		<ScalarVariable name="u" valueReference="31" description="plant input u (x_n' = b*u + d), held over the step; unit 1/s^n (depends on the parameters: none declared)" causality="input" variability="continuous">
+		<ScalarVariable name="u" valueReference="31" description="plant input u (x_n' = b*u + d), held over the step; unit 1/s^n" causality="input" variability="continuous">
 			<Real start="0"/>
 		</ScalarVariable>
 		<ScalarVariable name="x1" valueReference="32" description="chain state x1 = d^0x1/dt^0 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
@@ -151,7 +151,7 @@
 		<ScalarVariable name="x5" valueReference="36" description="chain state x5 = d^4x1/dt^4 (0 when i &gt; n)" causality="output" variability="continuous" initial="exact">
 			<Real start="0" unit="1/s4"/>
 		</ScalarVariable>
-		<ScalarVariable name="d" valueReference="37" description="disturbance d(t) acting on x_n' (truth); unit 1/s^n (depends on the parameters: none declared)" causality="output" variability="continuous" initial="exact">
+		<ScalarVariable name="d" valueReference="37" description="disturbance d(t) acting on x_n' (truth); unit 1/s^n" causality="output" variability="continuous" initial="exact">
 			<Real start="0"/>
 		</ScalarVariable>
 	</ModelVariables>

@@ -115,6 +115,20 @@ class DelayCompensator:
             result = replace(result, delta1=x[0] - ref[0], rho=law.envelope(t))
         return result
 
+    @staticmethod
+    def first_sample(law, t: float, x: Sequence[float], ref: Sequence[float], F: float,
+                     d_hat: float) -> dict:
+        """What a block reports for the sample at its start time t before any step (the FMU at
+        fmi2ExitInitializationMode): rho(t), delta1 = x1 - x1d and, when ``law`` is defined
+        there (inside the envelope), e1 of the law on the sample; no control is pushed.  law, x,
+        ref, F, d_hat: as in :meth:`control`."""
+        out = {"rho": law.envelope(t), "delta1": x[0] - ref[0]}
+        try:
+            out["e1"] = law.control(t, x, ref, F, d_hat).errors[0]
+        except (ArithmeticError, ValueError):  # (reported by the first step)
+            pass
+        return out
+
     def state(self) -> List[float]:
         """The controls in flight, oldest first (for the FMU state)."""
         return list(self.in_flight)

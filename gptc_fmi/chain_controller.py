@@ -104,13 +104,12 @@ class ChainControllerSlave(GptcSlave):
         self.rho = self.model.envelope(self.t0)
         try:
             self.finite_inputs(*self.states, *self.refs, "F", "d_hat")
-            self.delta1 = k * (self.x1 - self.x1d)
-            result = self.model.control(self.t0, [k * getattr(self, v) for v in self.states],
-                                        [k * getattr(self, v) for v in self.refs], self.F,
-                                        self.d_hat)
-        except (ArithmeticError, ValueError):  # reported by the first step
+        except ValueError:  # reported by the first step
             return
-        self.e1 = result.errors[0]
+        for name, value in DelayCompensator.first_sample(
+                self.model, self.t0, [k * getattr(self, v) for v in self.states],
+                [k * getattr(self, v) for v in self.refs], self.F, self.d_hat).items():
+            setattr(self, name, value)
 
     def internal_state(self):
         return {"in_flight": self.compensator.state()}

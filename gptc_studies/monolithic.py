@@ -145,6 +145,12 @@ class _Controller:
         return {"u": r.u, "u_cmd": r.u / (self.b * self.k), "delta1": r.delta1, "rho": r.rho,
                 "e1": r.errors[0]}
 
+    def first_sample(self, t, states, d_hat):
+        """The outputs the FMU reports for the sample at the start time t (the plant's
+        ``states`` there, ``d_hat`` the observer's first output), before any step."""
+        x = [self.k * s for s in states[:self.n]]
+        return DelayCompensator.first_sample(self.law, t, x, self.ref, self.F, d_hat)
+
     def state(self):
         return self.delay.state()
 
@@ -166,6 +172,12 @@ class _Observer:
         F, u = self.acted((self.F, u))
         d_hat = self.model.update(self.k * x_n, F, u, h)
         return {"d_hat": d_hat, "e_tilde": self.model.e_tilde}
+
+    def first_sample(self, x_n):
+        """The outputs the FMU reports for the first sample x_n (plant units), before any
+        step."""
+        d_hat, e_tilde = self.model.first_sample(self.k * x_n)
+        return {"d_hat": d_hat, "e_tilde": e_tilde}
 
     def state(self):
         return {**{k: getattr(self.model, k) for k in _OBSERVER_STATE},
@@ -286,6 +298,17 @@ class ChainLoop(_Loop):
         self.out = {("observer", k): Ob[k] for k in ("d_hat", "e_tilde")}
         self.out.update({("controller", k): C[k] for k in ("u", "u_cmd", "delta1", "rho", "e1")})
         self._plant_outputs(self.t)
+        self._first_sample()
+
+    def _first_sample(self):
+        """The observer's and the controller's outputs at the start (the FMUs' at
+        fmi2ExitInitializationMode), from the plant's there."""
+        out = self.out
+        out.update({("observer", k): v for k, v in
+                    self.observer.first_sample(out[("plant", f"x{self.n}")]).items()})
+        out.update({("controller", k): v for k, v in self.controller.first_sample(
+            self.t, [out[("plant", f"x{i}")] for i in range(1, self.n + 1)],
+            out[("observer", "d_hat")]).items()})
 
     def _plant_outputs(self, t):
         out, x = self.out, self.plant.x
@@ -387,6 +410,14 @@ class AircraftLoop(_Loop):
             out[("fl", f"F_{ch}")] = FL[f"F_{ch}"]
         out.update({("fl", f"{s}_c"): FL[f"{s}_c"] for s in SERVOS})
         self._plant_outputs(self.t)
+        for ch in CHANNELS:  # the FMUs' outputs at fmi2ExitInitializationMode
+            states = [out[("plant", ch)], out[("plant", f"{ch}_d1")], out[("plant", f"{ch}_d2")]]
+            obs = self.observers[ch].first_sample(states[2])
+            out[(f"obs_{ch}", "d_hat")] = obs["d_hat"]
+            if (f"obs_{ch}", "e_tilde") in out:
+                out[(f"obs_{ch}", "e_tilde")] = obs["e_tilde"]
+            out.update({(f"ctl_{ch}", k): v for k, v in self.controllers[ch].first_sample(
+                self.t, states, obs["d_hat"]).items()})
 
     def _plant_outputs(self, t):
         out, x = self.out, self.x
