@@ -131,3 +131,11 @@ def units(sc, result) -> Dict[str, str]:
     declared = units_of(result, sc)
     derived = chain_units(sc)
     return {name: declared[name] or derived.get(name, "") for name in declared}
+
+
+def unit_of(sc, comp: str, var: str) -> str:
+    """The unit of one variable for a report: the unit its FMU declares, else its chain unit
+    (:func:`chain_units`); "" if neither or dimensionless ("1").  sc: the scenario; comp, var:
+    the component and the variable."""
+    unit = _declared(sc, comp, var) or chain_units(sc).get(f"{comp}.{var}", "")
+    return "" if unit == "1" else unit

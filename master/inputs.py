@@ -20,7 +20,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Dict, Iterable, List, Optional, Tuple
 
-from .timing import vendor_elements
+from .timing_rules import vendor_elements
 
 TOOL = "org.gptc.inputs"
 

@@ -38,6 +38,8 @@ from typing import List, Optional
 
 from master.scenario import Scenario
 
+from gptc_studies import units
+
 from . import studied
 
 DEFAULT_PATH = Path(__file__).resolve().parents[2] / "docs" / "global_domain.json"
@@ -226,7 +228,8 @@ def assess(entries: Optional[List[dict]], note: str, run: Scenario, plant: Optio
     component; plant_kind, "chain" or "aircraft"; pert, its perturbation; eps, its controllers'
     regularisation width; T, their predefined time (the largest, s)."""
     var = run.components[plant].variables.get(pert.parameter) if plant else None
-    unit = "" if var is None or var.unit in (None, "", "1") else f" {var.unit}"
+    unit = "" if var is None else units.unit_of(run, plant, pert.parameter)
+    unit = f" {unit}" if unit else ""
     signed = float(run.components[plant].start(pert.parameter)) if var is not None else pert.size
     what = (f"{pert.kind} of {signed:g}{unit}"
             + (f" ({plant}.{pert.parameter})" if pert.parameter else "")

@@ -33,8 +33,10 @@ from collections import defaultdict
 from typing import Dict, List, Tuple
 
 from master import scenario
-from gptc_studies.domain import grid
 from master.scenario import Scenario
+
+from gptc_studies import units
+from gptc_studies.domain import grid
 
 SAME = 1e-9  # relative: two numbers are the same condition
 #: components listed first in the differences (the laws), then the rest in Gauss-Seidel order
@@ -105,6 +107,11 @@ def _pairs(run: Scenario, study: Scenario) -> Tuple[Dict[str, str], List[str]]:
     return pairs, problems
 
 
+def _unit(sc: Scenario, comp: str, var: str) -> str:
+    unit = units.unit_of(sc, comp, var)
+    return f" {unit}" if unit else ""
+
+
 def _parameters(run: Scenario, study: Scenario, pairs: Dict[str, str]) -> List[str]:
     out = []
     order = sorted(pairs, key=lambda n: (_FIRST.index(run.components[n].fmu.name)
@@ -117,8 +124,9 @@ def _parameters(run: Scenario, study: Scenario, pairs: Dict[str, str]) -> List[s
                 continue
             a, b = mine.start(var), theirs.start(var)
             if not same(a, b):
-                unit = "" if v.unit in (None, "", "1") else f" {v.unit}"
-                out.append(f"{name}.{var} = {_show(a)} vs {_show(b)}{unit}")
+                ua, ub = _unit(run, name, var), _unit(study, pairs[name], var)
+                out.append(f"{name}.{var} = {_show(a)} vs {_show(b)}{ua}" if ua == ub else
+                           f"{name}.{var} = {_show(a)}{ua} vs {_show(b)}{ub}")
     return out
 
 

@@ -344,7 +344,7 @@ def test_a_scenario_outside_the_studied_loop_gets_no_met_for_its_domain_claim(bu
     assert "outside the measured domain: not assessed" in dom.short
     assert "controller.n = 2 vs 3" in dom.short and "controller.T = 2 vs 3 s" in dom.short
     for diff in ("controller.rho0 = 4 vs 5", "controller.rhoT = 0.05 vs 0.1",
-                 "observer.T1 = 0.5 vs 1 s", "plant.d_const = 0.5 vs 0 1/s3",
+                 "observer.T1 = 0.5 vs 1 s", "plant.d_const = 0.5 1/s2 vs 0 1/s3",
                  "plant.d_sin_freq = 3 vs 1 rad/s"):
         assert diff in dom.detail, dom.detail
     assert ctl.verdict == APPLIES_MET and ctl.achieved["reconvergence"] < 2.0
@@ -373,7 +373,7 @@ def test_the_users_report_does_not_carry_the_study_over_and_says_why(built_fmus,
     text = USER_REPORT.read_text() if which == "stored" else markdown(_user_report())
     row = next(ln for ln in text.splitlines() if ln.startswith(f"| condition: {DOMAIN}"))
     cells = [c.strip() for c in row.split(" | ")[1:]]
-    assert cells[0].startswith("unknown: matched pulse of 5 1/s3 (plant.d_pulse_amp) at t0 = 4 s:"
+    assert cells[0].startswith("unknown: matched pulse of 5 1/s2 (plant.d_pulse_amp) at t0 = 4 s:"
                                " outside the measured domain: not assessed")
     assert "controller.n = 2 vs 3" in cells[0] and "controller.T = 2 vs 3 s" in cells[0]
     assert not any(c.startswith("met") for c in cells)
@@ -475,9 +475,9 @@ CHAIN_LINES = {
     "sampling near the envelope": ["peak h k1 = ", " at t = ", "c_2 = 1.000 (sampling criterion)"],
     "regularisation width": ["2 rhoT eps / pi = 3.18e-08", "design value", "tol = 1e-06"],
     "observer faster than the controller": ["T1 = 0.5 s (observer)", "T = 2 s (controller)"],
-    "actuators within their limits": ["controller.u 139.9 at t = 0 s, the first sample beyond",
+    "actuators within their limits": ["controller.u 139.9 at t = 0.001 s, the first sample beyond",
                                       "(control limit u, --limits)"],
-    DOMAIN: ["matched pulse of 5 1/s3 (plant.d_pulse_amp) at t0 = 4 s"],
+    DOMAIN: ["matched pulse of 5 1/s2 (plant.d_pulse_amp) at t0 = 4 s"],
     "sampling (observer)": ["e_tilde(0) = ", "c_1 = 2 (sampling criterion)"],
     "observer sampling floor below tol": ["beta (h b1/(2 - h a1))^(1/alpha1) = ", "tol = 1e-06"],
 }
@@ -502,8 +502,9 @@ def test_each_kind_of_condition_line_names_its_quantity_channel_unit_and_source(
 
 def test_aircraft_condition_lines_name_the_axis_and_match_the_tables(built_fmus):
     """Sec. 4.2 with a 20 deg servo limit (--limits, 1 s): the actuator line names the command
-    first beyond the limit (plant.dx_c, 28.49 deg at t = 0 s) and the peak as the actuator
-    table shows it (row, value, time: 47.42 deg at 0.005 s); each channel's initial-error line
+    first beyond the limit (plant.dx_c, 28.49 deg in the row of t = 0.001 s, computed from the
+    first sample) and the peak as the actuator table shows it (row, value, time: 47.42 deg at
+    0.006 s); each channel's initial-error line
     names its axis (plant.alpha, .beta, .bank) in deg, the regularisation width in deg.  The
     line names every command beyond the limit: the rows the table marks "no"."""
     rep = run_variant("sec42_aircraft", _experiment(stop=1.0), limits_text="delta=20deg",
@@ -514,7 +515,7 @@ def test_aircraft_condition_lines_name_the_axis_and_match_the_tables(built_fmus)
                        ("alpha", "beta", "bank")):
         act = _condition(c, "actuators within their limits")
         assert act.status == "violated"
-        assert act.short.startswith("plant.dx_c (command) 28.49 deg at t = 0 s, the first sample "
+        assert act.short.startswith("plant.dx_c (command) 28.49 deg at t = 0.001 s, the first sample "
                                     "beyond")
         assert f"peak {peak.name} {peak.display} at t = {peak.at:.4g} s" in act.short
         assert "needs <= 20 deg (servo command limit delta, --limits)" in act.short

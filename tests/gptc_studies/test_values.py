@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from gptc_studies import run as gptc_run
-from gptc_studies.guarantee.analysis import analyse
+from gptc_studies.guarantee import analyse
 from master import cosim, run as master_run, scenario
 
 ROOT = Path(__file__).resolve().parents[2]
