@@ -1,4 +1,4 @@
-"""Build the project's FMUs from source into fmus/:  gptc build [--dest DIR] [--force]
+"""Build the project's FMUs from source into fmus/:  ``gptc build [--dest DIR] [--force]``
 
 First the aircraft's feedback linearisation is derived symbolically into
 ``gptc/_aircraft_generated.py`` and the controller's jet arithmetic is compiled into

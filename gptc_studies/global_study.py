@@ -2,7 +2,7 @@
 within T) under late perturbations:
 
     gptc global [SCENARIO] [--t0 5] [--output-dir out/global]
-    gptc global --domain [--workers 2] [--output-dir out/domain] [--docs] [--readme]
+    gptc global --domain [--workers 2] [--output-dir out/domain] [--docs]
     gptc global --domain --report-only out/domain/rows.json [--docs]
 
 Comparison (default).  After the first convergence, at t0 > T, the plant of SCENARIO (a Sec. 4.1
@@ -23,9 +23,9 @@ runs of the monolithic reference (bit-identical to the co-simulation) on a local
 (gptc_studies.sweep), each continued from a state saved just before t0 = 5 s; a few hours of CPU.
 Writes OUT/rows.json (every run), OUT/table.md (a table per plant and the (h, eps) trade-off,
 printed), OUT/global_domain.json (the boundaries) and OUT/global_domain.png (the heat map);
---docs also copies the last two to docs/, --readme (with --docs) then writes the tables into
-README.md between its markers <!-- report:global_domain --> and <!-- /report:global_domain -->
-(gptc report's section "global_domain", which reads docs/global_domain.json).
+--docs also copies the last two to docs/ and writes the tables into docs/global-domain.md
+between its markers <!-- report:global_domain --> and <!-- /report:global_domain --> (gptc
+report's section "global_domain", rendered from docs/global_domain.json).
 
 Exit status: 0 done, 1 some run of the domain study failed (not: a perturbation that did not
 reconverge, which is a result), 2 invalid options.
@@ -116,6 +116,8 @@ def markdown(rows: list) -> str:
 def domain(args) -> int:
     """The --domain study (or its report from --report-only rows); prints the tables.  args:
     the parsed command line; returns the exit status (1 when a run failed)."""
+    from gptc_studies import markers
+    from gptc_studies.domain import report as domain_report
     from gptc_studies.domain import study as domain_study
 
     out = args.output_dir or Path("out") / "domain"
@@ -139,11 +141,9 @@ def domain(args) -> int:
         shutil.copy2(paths["json"], ROOT / "docs" / "global_domain.json")
         shutil.copy2(paths["heatmap"], ROOT / "docs" / "global_domain.png")
         print("wrote docs/global_domain.json, docs/global_domain.png")
-    if args.readme:  # (the README's section reads docs/global_domain.json: --docs first)
-        from gptc_studies import report as readme_report
-
-        readme_report.update(["global_domain"])
-        print("wrote the table into README.md")
+        pages = markers.write({"global_domain": domain_report.docs_markdown(
+            ROOT / "docs" / "global_domain.json")})
+        print(f"wrote the tables into {pages['global_domain']}")
     return 1 if failed else 0
 
 
@@ -167,10 +167,7 @@ def add_arguments(parser) -> None:
                         "instead of running (default: run)")
     parser.add_argument("--docs", action="store_true",
                         help="--domain: copy global_domain.json and global_domain.png to docs/ "
-                        "(default: off)")
-    parser.add_argument("--readme", action="store_true",
-                        help="--domain --docs: write the tables into README.md between its "
-                        "report:global_domain markers (default: off)")
+                        "and write the tables into docs/global-domain.md (default: off)")
 
 
 def execute(args) -> int:
@@ -178,11 +175,8 @@ def execute(args) -> int:
     Returns the exit status."""
     if args.workers < 0:
         raise UsageError(f"--workers: expected 0 or more, got {args.workers}")
-    if not args.domain and (args.report_only or args.docs or args.readme):
-        raise UsageError("--report-only, --docs and --readme go with --domain")
-    if args.readme and not args.docs:
-        raise UsageError("--readme goes with --docs (the README's tables are read from "
-                     "docs/global_domain.json)")
+    if not args.domain and (args.report_only or args.docs):
+        raise UsageError("--report-only and --docs go with --domain")
     if args.domain:
         return domain(args)
     out = args.output_dir or Path("out") / "global"

@@ -1,35 +1,48 @@
-"""Write the measured figures into the README:  gptc report [SECTION ...] [--check]
+"""Write the measured figures into the documentation pages:  ``gptc report [SECTION ...] [--check]``
 
-Every table of measured figures in the README sits between two markers,
+Every table of measured figures in the pages of docs/ (the MkDocs site) sits between two
+markers,
 
     <!-- report:NAME -->
     ... (generated: do not edit by hand) ...
     <!-- /report:NAME -->
 
-and is produced by the section NAME of this module: it runs what it needs (co-simulations,
-comparisons, a benchmark) and returns the Markdown.  This command replaces the text between the
-markers with a fresh computation (all sections, or the ones named) and leaves the rest of the
-README as it is.  With --check it writes nothing and exits 1 when a section differs.
-tests/gptc_studies/test_report.py checks that the README equals a fresh computation of every cheap section.
+in exactly one page (gptc_studies/markers.py finds it), and is produced by the section NAME of
+this module: it runs what it needs (co-simulations, comparisons, a benchmark) and returns the
+Markdown.  This command replaces the text between the markers with a fresh computation (all
+sections, or the ones named) and leaves the rest of each page as it is.
 
-Sections (name, cheap or not, what it runs; times on an idle core here):
+With --check it writes nothing: it compares every deterministic section with its page and
+exits 1 when one differs, 0 when all agree; a timing section (speed) is measured and printed,
+never compared (a timing differs from run to run).  tests/gptc_studies/test_report.py checks
+that the pages equal a fresh computation of every cheap section.
 
-    speed          no     benchmarks/bench_cosim_vs_monolithic.py (Sec. 4.1, best of 3), ~6 s
-    sec41          yes    Sec. 4.1 cases (a) and (b): co-simulation + monolithic reference, ~5 s
-    sec42          yes    the aircraft of Sec. 4.2: co-simulation + monolithic reference, ~13 s
-    comparison     yes    gptc compare on Sec. 4.1 case (a), ~6 s
-    comparison_more no    gptc compare on case (b) and on the aircraft's first 6 s, ~25 s
-    sensitivity    no     gptc sensitivity (48 runs), ~15 s
+Sections (name, page, cheap or not, what it runs; times on an idle core here):
+
+    speed           speed.md          no     timing: benchmarks/bench_cosim_vs_monolithic.py
+                                             (Sec. 4.1, best of 3), ~6 s
+    sec41           sec41.md          yes    Sec. 4.1 cases (a) and (b): co-simulation +
+                                             monolithic reference, ~5 s
+    sec42           aircraft.md       yes    the aircraft of Sec. 4.2: co-simulation +
+                                             monolithic reference, ~13 s
+    comparison      comparison.md     yes    gptc compare on Sec. 4.1 case (a), ~6 s
+    comparison_more comparison.md     no     gptc compare on case (b) and on the aircraft's
+                                             first 6 s, ~25 s
+    global_domain   global-domain.md  no     docs/global_domain.json as tables (the study
+                                             itself: gptc global --domain, hours)
+    sensitivity     sensitivity.md    no     gptc sensitivity (48 runs), ~15 s
+    guarantee       guarantee.md      no     gptc guarantee on Sec. 4.1 (a), (b), 4.2 and four
+                                             runs outside the conditions, ~20 s
 
 "Cheap" means deterministic (no timings: the runs are bit-reproducible) and quick enough for the
-test suite.  All sections: about 70 s here.  --figures also redraws the README's images
+test suite.  All sections: about 90 s here.  --figures also redraws the pages' images
 (docs/sec41_case_a.png, sec42_aircraft.png, compare_sec41_case_a.png, sensitivity_T.png) from
 the runs the sections made (~6 s more, the comparison's plot; 27 s alone: --figures-only does
 only that).
 
 Adding a section: write a function that returns the Markdown (in its own module if it is long),
-register it below with ``@section(NAME, cheap=..., summary=...)``, put the two markers into the
-README and run this command.
+register it below with ``@section(NAME, cheap=..., summary=...)``, put the two markers into a
+page of docs/ and run this command.
 """
 
 from __future__ import annotations
@@ -50,73 +63,48 @@ from typing import Callable, Dict, List, Optional
 
 import numpy as np
 
+from gptc_studies import markers
 from master import cli, progress
 from master.errors import UsageError
 
 ROOT = Path(__file__).resolve().parent.parent
-README = ROOT / "README.md"
 SCENARIOS = ROOT / "scenarios"
 DEG = 180.0 / math.pi
 
 
 @dataclass(frozen=True)
 class Section:
-    """One generated part of the README.
+    """One generated block of the documentation pages.
 
     name: the marker name; render: returns the Markdown (without the markers); cheap: whether
-    tests/gptc_studies/test_report.py recomputes it (deterministic and quick); summary: one line for --list."""
+    tests/gptc_studies/test_report.py recomputes it (deterministic and quick); summary: one line
+    for --list; timing: whether it is a measurement of time (reported by --check, never
+    compared)."""
     name: str
     render: Callable[[], str]
     cheap: bool
     summary: str
+    timing: bool = False
 
 
 SECTIONS: Dict[str, Section] = {}
 
 
-def section(name: str, cheap: bool, summary: str):
+def section(name: str, cheap: bool, summary: str, timing: bool = False):
     """Decorator registering a function () -> Markdown as the section ``name``.
 
-    name: the marker name (letters, digits, _); cheap: see :class:`Section`; summary: one
-    line describing what it runs."""
+    name: the marker name (letters, digits, _); cheap, timing: see :class:`Section`; summary:
+    one line describing what it runs."""
     if not re.fullmatch(r"\w+", name):
         raise ValueError(f"section name {name!r}: letters, digits and _ only")
 
     def register(fn: Callable[[], str]) -> Callable[[], str]:
         if name in SECTIONS:
             raise ValueError(f"section {name!r} registered twice")
-        SECTIONS[name] = Section(name, fn, cheap, summary)
+        SECTIONS[name] = Section(name, fn, cheap, summary, timing)
         return fn
 
     return register
-
-
-# ---- markers ------------------------------------------------------------------------------
-
-def _pattern(name: str) -> re.Pattern:
-    return re.compile(rf"(<!-- report:{name} -->\n)(.*?)(<!-- /report:{name} -->)", re.S)
-
-
-def extract(text: str, name: str) -> str:
-    """The Markdown between the markers of section ``name`` in ``text`` (without the blank
-    lines around it).  Raises KeyError when the markers are missing or appear more than once.
-
-    text: the README's text; name: the section name."""
-    found = _pattern(name).findall(text)
-    if len(found) != 1:
-        raise KeyError(f"README: expected one '<!-- report:{name} -->' ... "
-                       f"'<!-- /report:{name} -->' block, found {len(found)}")
-    return found[0][1].strip("\n")
-
-
-def replace(text: str, name: str, markdown: str) -> str:
-    """``text`` with the block of section ``name`` replaced by ``markdown``, set off from the
-    markers by blank lines (so that a table ends before the closing marker).
-
-    text: the README's text; name: the section name; markdown: the new content."""
-    extract(text, name)  # exactly one block
-    body = "\n" + markdown.strip("\n") + "\n\n"
-    return _pattern(name).sub(lambda m: m.group(1) + body + m.group(3), text)
 
 
 def render(name: str) -> str:
@@ -124,32 +112,32 @@ def render(name: str) -> str:
     return SECTIONS[name].render().strip("\n")
 
 
-def update(names: List[str], readme: Path = README, check: bool = False) -> List[str]:
-    """Recompute the sections ``names`` and write them into ``readme`` (atomically, only when
-    something changed; nothing with check=True).  Returns the names whose text differed.
+def update(names: List[str], docs: Path = markers.DOCS, check: bool = False) -> List[str]:
+    """Recompute the sections ``names`` and write them into their pages under ``docs``
+    (atomically, only what changed; nothing with check=True, where a timing section is printed
+    and not compared).  Returns the names whose text differed (timings excluded under check).
 
-    names: section names; readme: the Markdown file; check: compare only."""
-    text = readme.read_text()
-    for name in names:  # every marker present before anything runs
-        extract(text, name)
+    names: section names; docs: the documentation folder; check: compare only."""
+    pages = {name: markers.page_of(name, docs) for name in names}  # every block, before a run
+    fresh: Dict[str, str] = {}
     changed = []
     bar = progress.bar(len(names), "report", unit="section", leave=False)
     for name in names:
         bar.set_description(f"report: {name}")
-        fresh = render(name)
-        if extract(text, name) != fresh:
-            changed.append(name)
-            text = replace(text, name, fresh)
+        fresh[name] = render(name)
+        old = markers.extract(pages[name].read_text(), name)
+        if check and SECTIONS[name].timing:
+            progress.write(f"{name} ({pages[name].name}): a timing, reported, not compared; "
+                           f"measured now:\n{fresh[name]}")
+        else:
+            if old != fresh[name]:
+                changed.append(name)
+            progress.write(f"{name} ({pages[name].name}): "
+                           f"{'differs' if name in changed else 'unchanged'}")
         bar.update()
-        progress.write(f"{name}: {'differs' if name in changed else 'unchanged'}")
     bar.close()
-    if changed and not check:
-        current = readme.read_text()  # edited meanwhile outside the markers? keep those edits
-        for name in changed:
-            current = replace(current, name, extract(text, name))
-        tmp = readme.with_name(readme.name + ".tmp")
-        tmp.write_text(current)
-        os.replace(tmp, readme)
+    if not check:
+        markers.write({name: fresh[name] for name in names}, docs)
     return changed
 
 
@@ -226,11 +214,12 @@ def _envelope(sc, controller: str):
 
 # ---- sections -----------------------------------------------------------------------------
 
-@section("speed", cheap=False,
-         summary="benchmarks/bench_cosim_vs_monolithic.py on Sec. 4.1 (a), best of 3, ~6 s")
+@section("speed", cheap=False, timing=True,
+         summary="timing: benchmarks/bench_cosim_vs_monolithic.py on Sec. 4.1 (a), best of 3, "
+                 "~6 s")
 def speed() -> str:
-    """The benchmark line near the top: co-simulation against the monolithic loop, measured now
-    by the benchmark script in a fresh process, with the machine and its load."""
+    """The benchmark paragraph of the Speed page: co-simulation against the monolithic loop,
+    measured now by the benchmark script in a fresh process, with the machine and its load."""
     load = os.getloadavg()[0]
     proc = subprocess.run([sys.executable, str(ROOT / "benchmarks" /
                                                "bench_cosim_vs_monolithic.py")],
@@ -242,7 +231,7 @@ def speed() -> str:
             f"{datetime.date.today().isoformat()}; best of 3 side by side): co-simulation "
             f"{float(got['co-simulation']):.2f} s, monolithic loop "
             f"{float(got['monolithic']):.2f} s, ratio {float(got['ratio']):.2f}.  Timings move "
-            f"by +-30 % on this shared machine: the spread of several runs is in \"Speed\".")
+            f"by +-30 % on this shared machine: the spread of several runs is in the table above.")
     return _wrap(text)
 
 
@@ -477,23 +466,23 @@ def global_domain() -> str:
     """The domain of the global claim, from the boundaries the study wrote (gptc_studies/domain)."""
     from gptc_studies.domain import report as domain_report
 
-    return domain_report.readme_markdown(ROOT / "docs" / "global_domain.json")
+    return domain_report.docs_markdown(ROOT / "docs" / "global_domain.json")
 
 
 @section("guarantee", cheap=False,
          summary="gptc guarantee on Sec. 4.1 (a), (b), 4.2 and four runs outside the "
                  "conditions, ~20 s")
 def guarantee() -> str:
-    """The guarantee report's README section (gptc_studies/guarantee/readme.py)."""
-    from gptc_studies.guarantee.readme import readme_section
+    """The guarantee report's tables (gptc_studies/guarantee/paper_runs.py)."""
+    from gptc_studies.guarantee.paper_runs import docs_section
 
-    return readme_section(ROOT / "docs" / "global_domain.json")
+    return docs_section(ROOT / "docs" / "global_domain.json")
 
 
 # ---- figures ------------------------------------------------------------------------------
 
 def figures(docs: Path = ROOT / "docs") -> List[Path]:
-    """Redraw the README's images from fresh runs: docs/sec41_case_a.png, sec42_aircraft.png,
+    """Redraw the pages' images from fresh runs: docs/sec41_case_a.png, sec42_aircraft.png,
     compare_sec41_case_a.png, sensitivity_T.png.  Returns their paths.
 
     docs: the folder of the images (default: docs/ of the project)."""
@@ -529,24 +518,29 @@ def add_arguments(parser) -> None:
     parser.add_argument("--cheap", action="store_true",
                         help="only the cheap sections (default: off, all sections)")
     parser.add_argument("--check", action="store_true",
-                        help="write nothing; exit 1 if a section differs from the README "
-                             "(default: off, the README is updated)")
+                        help="write nothing; exit 1 if a deterministic section differs from "
+                             "its page, report the timings without comparing them (default: "
+                             "off, the pages are updated)")
     parser.add_argument("--figures", action="store_true",
-                        help="also redraw the README's images in docs/ (default: off)")
+                        help="also redraw the pages' images in docs/ (default: off)")
     parser.add_argument("--figures-only", action="store_true",
                         help="only redraw the images, no tables (default: off)")
-    parser.add_argument("--readme", type=Path, default=README, metavar="FILE",
-                        help="the Markdown file with the markers (default: README.md of the "
-                             "project)")
+    parser.add_argument("--output-dir", type=Path, default=markers.DOCS, metavar="DIR",
+                        help="the documentation folder whose pages hold the markers (default: "
+                             "docs/ of the project)")
     parser.add_argument("--list", action="store_true",
-                        help="list the sections and exit (default: off)")
+                        help="list the sections and their pages, and exit (default: off)")
 
 
 def execute(args) -> int:
     """Command line: see the module docstring.  args: the parsed arguments."""
     if args.list:
         for s in SECTIONS.values():
-            print(f"{s.name:<16} {'cheap' if s.cheap else '     '}  {s.summary}")
+            try:
+                page = markers.page_of(s.name, args.output_dir).name
+            except KeyError:
+                page = "(no page)"
+            print(f"{s.name:<16} {page:<17} {'cheap' if s.cheap else '     '}  {s.summary}")
         return 0
     unknown = [n for n in args.sections if n not in SECTIONS]
     if unknown:
@@ -557,13 +551,19 @@ def execute(args) -> int:
         return 0
     names = args.sections or [n for n, s in SECTIONS.items() if s.cheap or not args.cheap]
     try:
-        changed = update(names, args.readme, check=args.check)
+        changed = update(names, args.output_dir, check=args.check)
     except KeyError as exc:
         print(f"error: {exc.args[0]}", file=sys.stderr)
         return 2
-    verb = "differ" if args.check else "updated"
-    print(f"{args.readme}: {len(changed)} of {len(names)} section(s) {verb}"
-          + (f": {', '.join(changed)}" if changed else ""))
+    if args.check:
+        compared = [n for n in names if not SECTIONS[n].timing]
+        print(f"{args.output_dir}: {len(changed)} of {len(compared)} deterministic section(s) "
+              f"differ" + (f": {', '.join(changed)}" if changed else "")
+              + (f"; {len(names) - len(compared)} timing(s) reported, not compared"
+                 if len(compared) < len(names) else ""))
+    else:
+        print(f"{args.output_dir}: {len(changed)} of {len(names)} section(s) updated"
+              + (f": {', '.join(changed)}" if changed else ""))
     if args.figures and not args.check:
         for path in figures():
             print(f"wrote {path}")

@@ -1,4 +1,4 @@
-"""Run a co-simulation of the paper's blocks:  gptc run SCENARIO [--output FILE.csv] [--plot FILE.png] [--guarantee]
+"""Run a co-simulation of the paper's blocks:  ``gptc run SCENARIO [--output FILE.csv] [--plot FILE.png] [--guarantee]``
 
 The generic master's run (master/run.py: its options, files, exit statuses and summary, all as
 described there) with the paper's additions:

@@ -1,4 +1,4 @@
-"""Run a co-simulation:  python master/run.py SCENARIO [--output FILE.csv] [--plot FILE.png]
+"""Run a co-simulation:  ``python master/run.py SCENARIO [--output FILE.csv] [--plot FILE.png]``
 
 The generic FMI 2.0 master's command (anyone's FMUs; ``gptc run`` is this command with the
 paper's additions: the loop plots and ``--guarantee``, gptc_studies/run.py).

@@ -1,7 +1,7 @@
 """The grid of the domain study: plants, kinds of late perturbation and their sizes, steps h,
 regularisation widths eps, kick timings, and the scenario of one (plant, h, eps).
 
-Each perturbation acts once, at t0 = :data:`T0` = 5 s (> T = 3 s, the README's choice: the
+Each perturbation acts once, at t0 = :data:`T0` = 5 s (> T = 3 s, the scenarios' choice: the
 error has settled, rho = rhoT), on the Sec. 4.1 chain (case a, Table 1) or the Sec. 4.2
 aircraft (scenarios/sec42_aircraft.json, Table 3):
 

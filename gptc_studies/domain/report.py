@@ -20,7 +20,7 @@ from typing import Dict, Iterable, List, Optional, Tuple
 
 from . import grid
 
-#: the boundaries file the README's tables are rendered from
+#: the boundaries file the tables of docs/global-domain.md are rendered from
 DEFAULT_JSON = grid.ROOT / "docs" / "global_domain.json"
 SHORT = {"envelope": "env.", "late": "late", "failed": "fail"}
 
@@ -192,10 +192,10 @@ def tradeoff_table(trade: List[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def readme_markdown(path: Path = DEFAULT_JSON) -> str:
-    """The README's section of the domain study, from the boundaries file alone (so that a
-    report command can render it without running the study): a table per plant, then the
-    (h, eps) trade-off.
+def docs_markdown(path: Path = DEFAULT_JSON) -> str:
+    """The tables of docs/global-domain.md (the section "global_domain" of gptc report), from
+    the boundaries file alone (so that a report command can render them without running the
+    study): a table per plant, then the (h, eps) trade-off.
 
     path: docs/global_domain.json or another file written by :func:`write_json`."""
     data = json.loads(Path(path).read_text())

@@ -222,5 +222,5 @@ def write_report(rows: List[dict], out: Path) -> Dict[str, Path]:
     paths = {"json": report.write_json(entries, prefixes, out / "global_domain.json"),
              "heatmap": report.heatmap(runs, out / "global_domain.png")}
     paths["table"] = out / "table.md"
-    paths["table"].write_text(report.readme_markdown(paths["json"]) + "\n")
+    paths["table"].write_text(report.docs_markdown(paths["json"]) + "\n")
     return paths

@@ -5,7 +5,7 @@ under which the promise holds checked on the run, and a verdict.
 Modules: :mod:`.criteria` (the sampling criteria and their derivation), :mod:`.channels` (what a
 scenario's channels and actuators are), :mod:`.limits` (actuator limits: scenario and
 ``--limits``), :mod:`.domain` (the global-claim domain study), :mod:`.analysis` (the report),
-:mod:`.render` (Markdown, JSON, figure), :mod:`.readme` (the README section),
+:mod:`.render` (Markdown, JSON, figure), :mod:`.paper_runs` (the tables of docs/guarantee.md),
 :mod:`.cli` (``gptc guarantee``, ``run.py --guarantee``).
 """
 

@@ -2,7 +2,7 @@
 
     gptc guarantee SCENARIO [--limits NAME=VALUE,...] [--tol 1e-6]
                                [--domain docs/global_domain.json] [--output-dir DIR]
-    gptc guarantee --readme        # the README section (Sec. 4.1 (a), (b), 4.2)
+    gptc guarantee --docs          # the tables of docs/guarantee.md (Sec. 4.1 (a), (b), 4.2)
 
 For every controller and observer channel: the Lemma 1 time t_s(V0), 2T/pi and T (T1) against
 the achieved settling, the envelope margin, the peaks of u and of every actuator against the
@@ -66,7 +66,7 @@ def add_arguments(parser) -> None:
     """The command line's arguments (see the module docstring), added to ``parser``."""
     parser.add_argument("scenario", type=Path, nargs="?",
                         help="scenario JSON, .ssp or .ssd (default: none; required unless "
-                             "--readme)")
+                             "--docs)")
     parser.add_argument("--limits", help="actuator limits NAME=VALUE[,...] (e.g. delta=20deg,"
                         "delta_rate=300deg/s,wx=60deg/s,u:ctl_bank=5000), added to the "
                         "scenario's delta_max / delta_rate_max (default: those alone)")
@@ -77,23 +77,27 @@ def add_arguments(parser) -> None:
                         help="global-claim domain study (default docs/global_domain.json)")
     parser.add_argument("--output-dir", type=Path, metavar="DIR",
                         help="output folder (default out/guarantee/<scenario stem>)")
-    parser.add_argument("--readme", action="store_true",
-                        help="print the README section (Sec. 4.1 (a), (b), Sec. 4.2 and the "
-                        "verdict cases) instead of one report (default: off)")
+    parser.add_argument("--docs", action="store_true",
+                        help="write the tables of docs/guarantee.md (Sec. 4.1 (a), (b), Sec. 4.2 "
+                        "and the verdict cases) between its report:guarantee markers instead "
+                        "of one report (default: off)")
 
 
 def execute(args) -> int:
     """``gptc guarantee SCENARIO [--limits L] [--tol TOL] [--domain FILE]
-    [--output-dir DIR] [--readme]``.  Exit 0 report written, 1 some channel "applies and is
+    [--output-dir DIR] [--docs]``.  Exit 0 report written, 1 some channel "applies and is
     violated" (a bug), 2 invalid input (scenario, --limits, --tol; one line per problem).
     args: the parsed arguments."""
-    if args.readme:
-        from .readme import readme_section
+    if args.docs:
+        from gptc_studies import markers
 
-        print(readme_section(domain_path=args.domain), end="")
+        from .paper_runs import docs_section
+
+        pages = markers.write({"guarantee": docs_section(domain_path=args.domain)})
+        print(f"wrote the tables into {pages['guarantee']}")
         return 0
     if args.scenario is None:
-        raise UsageError("the scenario is required (or --readme)")
+        raise UsageError("the scenario is required (or --docs)")
     if not (math.isfinite(args.tol) and args.tol > 0):
         print(f"error: --tol: expected a finite number > 0, got {args.tol:g}", file=sys.stderr)
         return 2

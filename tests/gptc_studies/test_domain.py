@@ -222,9 +222,9 @@ def test_help_shows_the_docstring_and_every_default():
     assert proc.returncode == 0
     assert "Domain (--domain)." in proc.stdout and "Exit status:" in proc.stdout
     options = proc.stdout.split("options:")[1]
-    for opt in ("--t0", "--out", "--domain", "--workers", "--report-only", "--docs", "--readme"):
+    for opt in ("--t0", "--out", "--domain", "--workers", "--report-only", "--docs"):
         assert opt in options
-    assert options.count("(default") == 7
+    assert options.count("(default") == 6
 
 
 def test_comparison_prints_one_table():

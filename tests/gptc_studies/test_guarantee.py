@@ -12,7 +12,7 @@ from gptc.laws import PTLaw
 from master import run as run_mod
 from gptc_studies.guarantee import APPLIES_MET, DOES_NOT_APPLY, criteria, domain
 from gptc_studies.guarantee import cli as gcli
-from gptc_studies.guarantee.readme import run_variant
+from gptc_studies.guarantee.paper_runs import run_variant
 
 from runs import SCENARIOS
 

@@ -1,7 +1,7 @@
-"""The README's "Guarantee report" tables (``gptc guarantee --readme``): the reports
-of Sec. 4.1 (a), (b) and Sec. 4.2, and the verdicts of the runs that leave the guarantee's
-conditions (h = 10 ms, a 20 deg servo limit, a late kick of x1 to 0.9 rhoT).  A function so that
-gptc report can register it as a README section."""
+"""The tables of the guarantee report's page (docs/guarantee.md, ``gptc guarantee --docs``):
+the reports of Sec. 4.1 (a), (b) and Sec. 4.2, and the verdicts of the runs that leave the
+guarantee's conditions (h = 10 ms, a 20 deg servo limit, a late kick of x1 to 0.9 rhoT).  A
+function so that gptc report can register it as the section "guarantee"."""
 
 from __future__ import annotations
 
@@ -82,8 +82,8 @@ def verdict_table(reports: List[Tuple[str, GuaranteeReport]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def readme_section(domain_path: Path = domain.DEFAULT_PATH) -> str:
-    """The Markdown of the README section's generated part (about 20 s of runs).
+def docs_section(domain_path: Path = domain.DEFAULT_PATH) -> str:
+    """The Markdown of the page's generated block (about 20 s of runs).
 
     Parameters: domain_path, the global-claim domain study (docs/global_domain.json)."""
     parts = []
