@@ -222,5 +222,5 @@ def write_report(rows: List[dict], out: Path) -> Dict[str, Path]:
     paths = {"json": tables.write_json(entries, prefixes, out / "global_domain.json"),
              "heatmap": tables.heatmap(runs, out / "global_domain.png")}
     paths["table"] = out / "table.md"
-    paths["table"].write_text(tables.readme_markdown(paths["json"]) + "\n")
+    paths["table"].write_text(tables.docs_markdown(paths["json"]) + "\n")
     return paths

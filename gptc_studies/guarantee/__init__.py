@@ -7,8 +7,8 @@ scenario's channels and actuators are), :mod:`.limits` (actuator limits: scenari
 ``--limits``), :mod:`.domain` (the global-claim domain study), :mod:`.studied` (whether a run is
 the loop that study measured), :mod:`.analysis` (the report of a Result: runs nothing),
 :mod:`.runner` (runs a scenario for its report), :mod:`.wording` (units, the actuator line, the
-conditions of a verdict), :mod:`.render` (Markdown, JSON, figure), :mod:`.readme` (the README
-section), :mod:`.cli` (``gptc guarantee``, ``gptc run --guarantee``).
+conditions of a verdict), :mod:`.render` (Markdown, JSON, figure), :mod:`.paper_runs` (the
+tables of docs/guarantee.md), :mod:`.cli` (``gptc guarantee``, ``gptc run --guarantee``).
 """
 
 from .analysis import (APPLIES_MET, APPLIES_VIOLATED, DOES_NOT_APPLY, NOT_ASSESSED, ChannelReport,

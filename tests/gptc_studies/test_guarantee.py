@@ -18,7 +18,7 @@ from gptc_studies import run as run_mod
 from master import scenario
 from gptc_studies.guarantee import APPLIES_MET, DOES_NOT_APPLY, analyse, criteria, domain, markdown
 from gptc_studies.guarantee import cli as gcli
-from gptc_studies.guarantee.readme import run_variant
+from gptc_studies.guarantee.paper_runs import run_variant
 
 from runs import SCENARIOS
 
