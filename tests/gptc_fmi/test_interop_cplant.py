@@ -88,11 +88,13 @@ def test_only_the_fmi_functions_are_exported(cplant, tmp_path):
     assert {"fmi2DoStep", "fmi2GetFMUstate", "fmi2SerializeFMUstate"} <= symbols
 
 
-def test_build_command_line(tmp_path):
-    proc = subprocess.run([sys.executable, str(ROOT / "cplant_fmu" / "build_cplant.py"),
-                           "--dest", str(tmp_path)], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "CChainPlant.fmu").is_file()
+def test_the_c_plant_builds_into_any_folder(tmp_path):
+    """build_cplant.build (what ``gptc build`` calls for it) writes CChainPlant.fmu into the
+    folder it is given, an FMU fmpy reads as a co-simulation FMU."""
+    from fmpy import read_model_description
+
+    md = read_model_description(str(build_cplant.build(tmp_path / "elsewhere")))
+    assert md.modelName == "CChainPlant" and md.coSimulation is not None
 
 
 # -- in the master --------------------------------------------------------------------------------

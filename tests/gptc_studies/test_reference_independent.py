@@ -69,7 +69,8 @@ def import_closure(start):
         if name in seen:
             continue
         seen.add(name)
-        if name.split(".")[0] in ("master", "gptc", "gptc_fmi") and _module_file(name):
+        if name.split(".")[0] in ("master", "gptc", "gptc_fmi", "gptc_studies") and \
+                _module_file(name):
             todo.extend(_imports(name))
     return seen
 
