@@ -46,7 +46,7 @@ def build_parser(only: Optional[str] = None) -> argparse.ArgumentParser:
         sub = subs.add_parser(name, help=cli.summary(module.__doc__),
                               description=cli.plain(module.__doc__),
                               formatter_class=argparse.RawDescriptionHelpFormatter,
-                              parents=cli.parents_of(module))
+                              parents=cli.parents_of(module), allow_abbrev=False)
         module.add_arguments(sub)
         sub.set_defaults(_command=module, _parser=sub)
     return parser

@@ -45,7 +45,9 @@ def parser(doc: str, **kwargs) -> argparse.ArgumentParser:
     """An ArgumentParser whose description is the whole docstring ``doc`` (see :func:`plain`),
     printed with its line breaks.
 
-    doc: the module docstring; kwargs: passed on to argparse.ArgumentParser (e.g. ``prog``)."""
+    doc: the module docstring; kwargs: passed on to argparse.ArgumentParser (e.g. ``prog``);
+    abbreviated options are refused unless ``allow_abbrev=True`` is passed."""
+    kwargs.setdefault("allow_abbrev", False)  # --out is not silently --output-dir
     return argparse.ArgumentParser(description=plain(doc),
                                    formatter_class=argparse.RawDescriptionHelpFormatter,
                                    **kwargs)

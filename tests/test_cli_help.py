@@ -135,6 +135,16 @@ def test_one_option_name_per_concept():
                     assert action.metavar == "FILE", (command, action.metavar)
 
 
+def test_an_abbreviated_option_is_refused(capsys):
+    """``--out`` is not taken for ``--output-dir`` (nor ``--out`` for ``--output``): one name
+    per concept, spelt out."""
+    for argv in (["sweep", "s.json", "--out", "d"], ["run", "s.json", "--out", "r.csv"]):
+        with pytest.raises(SystemExit) as stop:
+            gptc_cli.main(argv)
+        assert stop.value.code == 2
+        assert "unrecognized arguments: --out" in capsys.readouterr().err, argv
+
+
 def test_plain_removes_the_markup():
     assert cli.plain("See :func:`master.run.main` and ``x = 1``.") == \
         "See master.run.main and x = 1."
