@@ -128,7 +128,10 @@ def load():
     name = f"{__package__}._aircraft_generated"
     try:
         module = importlib.import_module(name)
-        if module.SOURCE_DIGEST == source_digest():
+        # ours only if it is the file next to this one (not another tree's copy further along
+        # sys.path, e.g. through an editable install of another checkout)
+        ours = Path(getattr(module, "__file__", "") or "").resolve() == TARGET.resolve()
+        if ours and module.SOURCE_DIGEST == source_digest():
             return module
     except ImportError:
         pass

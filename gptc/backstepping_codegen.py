@@ -96,7 +96,10 @@ def _module():
         module = importlib.import_module(f"{__package__}._backstepping_generated")
     except ImportError:
         return None
-    return module if module.SOURCE_DIGEST == source_digest() else None
+    # ours only if it is the file next to this one (another tree's copy found further along
+    # sys.path, e.g. through an editable install of another checkout, is not)
+    ours = Path(getattr(module, "__file__", "") or "").resolve() == TARGET.resolve()
+    return module if ours and module.SOURCE_DIGEST == source_digest() else None
 
 
 def compiled(n: int):
