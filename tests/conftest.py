@@ -1,9 +1,21 @@
+import os
 from pathlib import Path
 
 import pytest
 
+import shared
+
 ROOT = Path(__file__).resolve().parent.parent
 from gptc_studies import build
+
+
+@pytest.fixture(scope="session", autouse=True)
+def shared_folder(tmp_path_factory):
+    """The folder where this session's processes share what they compute once (tests/shared.py):
+    under pytest-xdist the run's folder that holds every worker's basetemp, else the basetemp."""
+    base = tmp_path_factory.getbasetemp()
+    shared.BASE = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    return shared.BASE
 
 
 @pytest.fixture(scope="session")

@@ -12,6 +12,9 @@ fmi2Error).  ``guid`` builds the plant unchanged with another GUID in its modelD
 
 :func:`build_spin` builds a Python FMU (tests/data/gptc_spin_plant.py, with the project's front
 library) whose step never ends in Python code.
+
+:func:`shared` and :func:`shared_spin` are those FMUs built once per test session and shared by
+its processes (tests/shared.py); the tests only read them.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 from cplant_fmu import build_cplant
+import shared as _shared
 
 FAULTS = {
     "segv": "*(volatile int *)0 = 1;",
@@ -106,3 +110,16 @@ def build(dest: Path, fault: str, function: str = "fmi2DoStep", at: float = 0.5,
         info.external_attr = 0o755 << 16
         z.writestr(info, lib.read_bytes())
     return fmu
+
+
+def shared(fault: str, function: str = "fmi2DoStep", at: float = 0.5, name: str = None) -> Path:
+    """:func:`build` once per test session, in the session's shared folder (read-only for the
+    tests)."""
+    key = f"faulty_fmu:{fault}:{function}:{at!r}:{name}"
+    return _shared.folder(key, lambda dest: build(dest, fault, function, at, name)) / \
+        f"{name or f'cplant_{fault}_{function}'}.fmu"
+
+
+def shared_spin() -> Path:
+    """:func:`build_spin` once per test session, in the session's shared folder."""
+    return _shared.folder("spin_plant", build_spin) / "SpinPlant.fmu"

@@ -1,11 +1,16 @@
-"""Shared, cached co-simulation runs of the scenarios (each takes a few seconds)."""
+"""Shared, cached co-simulation runs of the scenarios (each takes a few seconds): computed once
+per test session, by whichever test process (pytest-xdist worker) asks first, and read by the
+others from the session's shared folder (tests/shared.py), bit for bit (float64 in .npy)."""
 
 import functools
 import json
 import sys
 from pathlib import Path
 
-from master import cosim, scenario
+import numpy as np
+
+import shared
+from master import cosim, results, scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
@@ -13,9 +18,35 @@ SCENARIOS = ROOT / "scenarios"
 GPTC = [sys.executable, "-m", "gptc_studies"]
 
 
+def _shared_result(key: str, compute) -> results.Result:
+    """compute() (a Result) once per session, shared by the test processes, bit for bit."""
+    def make(folder: Path) -> None:
+        r = compute()
+        np.save(folder / "data.npy", r.data)
+        (folder / "names.json").write_text(json.dumps(r.names))
+
+    folder = shared.folder(key, make)
+    return results.Result(json.loads((folder / "names.json").read_text()),
+                          np.load(folder / "data.npy"))
+
+
 @functools.lru_cache(maxsize=None)
-def cosim_run(name: str, **overrides):
-    return cosim.simulate(load(name, **overrides))
+def cosim_run(name: str, **overrides) -> results.Result:
+    """cosim.simulate of the scenario with the overrides (see load), once per session."""
+    return _shared_result("cosim_run:" + name + ":" + repr(sorted(overrides.items())),
+                          lambda: cosim.simulate(load(name, **overrides)))
+
+
+@functools.lru_cache(maxsize=None)
+def mono_run(name: str, **overrides) -> results.Result:
+    """The monolithic reference (gptc_studies.monolithic, no FMI) of the scenario with the
+    overrides (see load): the aircraft loop for sec42_aircraft, else the chain loop; once per
+    session."""
+    from gptc_studies import monolithic
+
+    loop = monolithic.run_aircraft_loop if name == "sec42_aircraft" else monolithic.run_chain_loop
+    return _shared_result("mono_run:" + name + ":" + repr(sorted(overrides.items())),
+                          lambda: loop(load(name, **overrides)))
 
 
 def load(name: str, algorithm: str = None, record: tuple = None, stop: float = None,

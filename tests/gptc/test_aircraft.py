@@ -13,9 +13,8 @@ from gptc.aircraft import Aircraft, AircraftParameters
 from gptc.disturbance import Disturbance
 from gptc.linearization import FeedbackLinearization, SingularLinearization, solve3
 from master import cosim
-from gptc_studies import monolithic
 from gptc_studies.plotting import lumped_disturbance
-from runs import cosim_run, load
+from runs import cosim_run, load, mono_run
 
 DEG = 180.0 / math.pi
 NOMINAL = AircraftParameters()
@@ -114,7 +113,7 @@ def run(request, built_fmus):
 
 def test_cosimulation_equals_monolithic_reference(run):
     algorithm, r = run
-    mono = monolithic.run_aircraft_loop(load("sec42_aircraft", algorithm=algorithm))
+    mono = mono_run("sec42_aircraft", algorithm=algorithm)
     assert mono.names == r.names
     assert np.max(np.abs(mono.data - r.data)) == 0.0  # bit-identical
 

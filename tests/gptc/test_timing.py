@@ -15,8 +15,7 @@ from gptc.chain import ChainPlant
 from gptc.disturbance import Disturbance
 from gptc.timing import DelayCompensator, InputDelay, chain_step, shift_reference
 from master import cosim, scenario
-from gptc_studies import monolithic
-from runs import SCENARIOS, cosim_run, load
+from runs import SCENARIOS, cosim_run, load, mono_run
 
 
 # -- gptc.timing ---------------------------------------------------------------------------------
@@ -185,7 +184,6 @@ def test_every_gauss_seidel_order_keeps_the_loop(built_fmus, order):
 
 @pytest.mark.parametrize("case", ["sec41_case_a", "sec42_aircraft"])
 def test_jacobi_cosimulation_equals_its_monolithic_reference(built_fmus, case):
-    loop = monolithic.run_aircraft_loop if case == "sec42_aircraft" else monolithic.run_chain_loop
-    co, mono = cosim_run(case, algorithm="jacobi"), loop(load(case, algorithm="jacobi"))
+    co, mono = cosim_run(case, algorithm="jacobi"), mono_run(case, algorithm="jacobi")
     assert co.names == mono.names
     assert np.max(np.abs(co.data - mono.data)) == 0.0

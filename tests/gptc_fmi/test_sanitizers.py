@@ -16,6 +16,7 @@ import pytest
 from fmpy import extract
 
 import boundary_fuzz as bf  # noqa: E402
+import shared
 
 from gptc_studies import build  # noqa: E402
 
@@ -69,9 +70,10 @@ def child_env() -> dict:
 
 @pytest.fixture(scope="module")
 def sanitized(tmp_path_factory, built_fmus):
-    """Every FMU with its binary built with the sanitizers, extracted: {name: Model}."""
+    """Every FMU with its binary built with the sanitizers (once per session, shared by the test
+    processes: tests/shared.py), extracted: {name: Model}."""
     root = tmp_path_factory.mktemp("sanitized")
-    fmus = build_sanitized(root)
+    fmus = shared.folder("sanitized_fmus", build_sanitized) / "fmus"
     return {p.stem: bf.Model.read(p.stem, Path(extract(str(p), str(root / "x" / p.stem))))
             for p in sorted(fmus.glob("*.fmu"))}
 

@@ -32,6 +32,7 @@ import shutil
 import stat
 import subprocess
 import sys
+import types
 import zipfile
 from pathlib import Path
 
@@ -41,6 +42,7 @@ import pytest
 from claims import aircraft_claims, chain_claims
 from master import cosim, results
 from runs import SCENARIOS, cosim_run
+import shared
 
 ROOT = Path(__file__).resolve().parents[2]
 HOSTS = ["-m", "gptc_studies", "hosts"]
@@ -102,15 +104,25 @@ def master_jacobi(built_fmus):
 
 
 @pytest.fixture(scope="module")
-def host_runs(built_fmus, tmp_path_factory):
-    """Each host's run of a scenario over its full horizon, made once: {(host, name): (proc,
-    result)}."""
+def host_runs(built_fmus):
+    """Each host's run of a scenario over its full horizon, made once per session and shared by
+    the test processes (tests/shared.py): {(host, name): (proc, result)} (proc: its returncode,
+    stdout and stderr)."""
     cache = {}
+
+    def make(host, name, folder):
+        proc, _ = _run_host(host, folder, scenario=SCENARIOS / f"{name}.json")
+        (folder / "proc.json").write_text(json.dumps(
+            {"returncode": proc.returncode, "stdout": proc.stdout, "stderr": proc.stderr}))
 
     def run(host, name):
         if (host, name) not in cache:
-            folder = tmp_path_factory.mktemp(f"{host}_{name}")
-            cache[(host, name)] = _run_host(host, folder, scenario=SCENARIOS / f"{name}.json")
+            _require(host)
+            folder = shared.folder(f"host_run:{host}:{name}",
+                                   lambda f: make(host, name, f))
+            proc = types.SimpleNamespace(**json.loads((folder / "proc.json").read_text()))
+            cache[(host, name)] = (proc, results.read_csv(folder / f"{host}.csv")
+                                   if proc.returncode == 0 else None)
         return cache[(host, name)]
     return run
 

@@ -60,8 +60,9 @@ FIGURES = {"chain": chain, "aircraft": aircraft, "comparison": comparison,
            "sensitivity": sensitivity}
 
 
-@pytest.fixture(params=list(FIGURES))
+@pytest.fixture(scope="module", params=list(FIGURES))
 def figure(request):
+    """Each figure drawn once for the module's tests (they only read it)."""
     import matplotlib.pyplot as plt
 
     fig = FIGURES[request.param]()

@@ -404,7 +404,7 @@ def _faulty_sweep(tmp_path, fault):
     """SWEEP on Sec. 4.1 (a) with the C plant faulting at t = 0.5 (tests/faulty_fmus.py)."""
     import faulty_fmus
 
-    plant = faulty_fmus.build(tmp_path / "fmus", fault, at=0.5)
+    plant = faulty_fmus.shared(fault, at=0.5)
     base = json.loads((ROOT / "scenarios" / "sec41_case_a_cplant.json").read_text())
     for comp in base["components"].values():
         comp["fmu"] = str(ROOT / "fmus" / Path(comp["fmu"]).name)

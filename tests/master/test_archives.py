@@ -51,8 +51,10 @@ def default_limits():
 
 def copy_fmu(src: Path, dest: Path, extra=(), replace=None) -> Path:
     """A copy of an FMU with extra members (name, bytes or (size of zeros,)) and members
-    replaced (name -> function of the old bytes)."""
-    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as zout:
+    replaced (name -> function of the old bytes).  Deflate level 1: zeros compress 1000:1
+    all the same, in less than half the time of the default level."""
+    with zipfile.ZipFile(src) as zin, \
+            zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED, compresslevel=1) as zout:
         for info in zin.infolist():
             data = zin.read(info)
             if replace and info.filename in replace:
@@ -60,9 +62,7 @@ def copy_fmu(src: Path, dest: Path, extra=(), replace=None) -> Path:
             zout.writestr(info.filename, data)
         for name, content in extra:
             if isinstance(content, tuple):  # zeros, streamed (a bomb: tiny compressed)
-                info = zipfile.ZipInfo(name)
-                info.compress_type = zipfile.ZIP_DEFLATED
-                with zout.open(info, "w", force_zip64=True) as f:
+                with zout.open(name, "w", force_zip64=True) as f:
                     chunk = bytes(1 << 24)
                     left = content[0]
                     while left > 0:
@@ -114,9 +114,8 @@ def test_a_zip_bomb_fmu_is_refused_before_extraction(tmp_path, capsys, bomb, pri
 def test_a_zip_bomb_ssp_package_is_refused_before_extraction(tmp_path, capsys, built_fmus,
                                                              private_tmp):
     package = ssp.export(SCENARIOS / "sec41_case_a.json", tmp_path / "a.ssp")
-    info = zipfile.ZipInfo("resources/zeros.bin")
-    info.compress_type = zipfile.ZIP_DEFLATED
-    with zipfile.ZipFile(package, "a") as z, z.open(info, "w", force_zip64=True) as f:
+    with zipfile.ZipFile(package, "a", zipfile.ZIP_DEFLATED, compresslevel=1) as z, \
+            z.open("resources/zeros.bin", "w", force_zip64=True) as f:
         for _ in range(70):
             f.write(bytes(1 << 24))  # 1.1 GiB
     code, err = run_main(capsys, package, "--output", tmp_path / "o.csv")

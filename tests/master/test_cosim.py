@@ -7,14 +7,13 @@ from fmpy.util import read_csv as fmpy_read_csv
 
 from master import cosim, results
 
-from gptc_studies import monolithic
-from runs import cosim_run, load
+from runs import cosim_run, load, mono_run
 
 
 @pytest.mark.parametrize("case", ["sec41_case_a", "sec41_case_b"])
 def test_cosimulation_equals_monolithic_reference(built_fmus, case):
     co = cosim_run(case)
-    mono = monolithic.run_chain_loop(load(case))
+    mono = mono_run(case)
     assert co.names == mono.names
     for name in ("plant.x1", "plant.x2", "plant.x3", "controller.u", "observer.d_hat"):
         assert np.max(np.abs(co.column(name) - mono.column(name))) == 0.0, name

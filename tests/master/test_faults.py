@@ -218,14 +218,14 @@ def test_every_fmu_refuses_a_nan_input_naming_it(built_fmus, fmu, name):
 # a logged error, a NULL from fmi2Instantiate, a GUID that does not match.
 
 @pytest.fixture(scope="module")
-def faulty_plants(tmp_path_factory):
+def faulty_plants():
+    """Built once per session (faulty_fmus.shared)."""
     import faulty_fmus
 
-    folder = tmp_path_factory.mktemp("faulty_plants")
     faults = ("discard", "error", "fatal", "logged_error")
-    plants = {f: faulty_fmus.build(folder, f, "fmi2DoStep", at=0.5, name=f) for f in faults}
-    plants["null"] = faulty_fmus.build(folder, "null", "fmi2Instantiate", name="null")
-    plants["guid"] = faulty_fmus.build(folder, "guid", name="guid")
+    plants = {f: faulty_fmus.shared(f, "fmi2DoStep", at=0.5, name=f) for f in faults}
+    plants["null"] = faulty_fmus.shared("null", "fmi2Instantiate", name="null")
+    plants["guid"] = faulty_fmus.shared("guid", name="guid")
     return plants
 
 

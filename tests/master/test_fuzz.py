@@ -13,7 +13,9 @@ on stderr is an "error: ..." line (or a warning an FMU logged, "[WARNING] compon
 the output CSV does not exist; on 0 the CSV exists, its times increase and every value in it is
 finite.
 
-Derandomized (the same examples in every run).  One parameter is kept in a fast range: the plant's
+Derandomized (the same examples in every run).  The budget of the scenario fuzzer is
+``GPTC_FUZZ_SCENARIOS`` examples (default 600, a few seconds; 3000, the budget it had before the
+suite was made fast, in the CI run: .ci/run).  One parameter is kept in a fast range: the plant's
 ``substeps`` costs linear time (up to 10000 are valid, 1000 times the default's work per step), so
 values between 100 and 2**31 are not generated.
 
@@ -34,6 +36,7 @@ The same property is checked for three more inputs:
 
 import copy
 import json
+import os
 import re
 import shutil
 from pathlib import Path
@@ -51,6 +54,7 @@ FMUS = ROOT / "fmus"
 # A message an FMU logged with status Warning or worse (the master shows them on stderr), e.g.
 # the aircraft's servo limits or a block's own error: "[WARNING] plant t=0.25: ...",
 # "[ERROR] controller t=0: ...", or the master's own warning ("[WARNING] master: ...")
+SCENARIO_EXAMPLES = int(os.environ.get("GPTC_FUZZ_SCENARIOS", "600"))
 FMU_LOG_LINE = re.compile(r"\[(WARNING|DISCARD|ERROR|FATAL)\] ([A-Za-z_][A-Za-z0-9_]* t=|"
                           r"master: )")
 
@@ -232,7 +236,7 @@ def workdir(tmp_path_factory):
     return folder
 
 
-@settings(max_examples=3000, deadline=None, derandomize=True, database=None,
+@settings(max_examples=SCENARIO_EXAMPLES, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
                                  HealthCheck.data_too_large])
 @given(text=scenarios())

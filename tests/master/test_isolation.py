@@ -43,14 +43,13 @@ PROCESS_TIMEOUT = 300
 
 
 @pytest.fixture(scope="module")
-def faulty(tmp_path_factory):
-    """Build the faulty plants once: name -> FMU path."""
-    folder = tmp_path_factory.mktemp("faulty")
+def faulty():
+    """The faulty plants, built once per session (faulty_fmus.shared): name -> FMU path."""
     cases = {"segv": ("segv", "fmi2DoStep"), "abort": ("abort", "fmi2DoStep"),
              "exit0": ("exit0", "fmi2DoStep"), "hang": ("hang", "fmi2DoStep"),
              "spin": ("spin", "fmi2DoStep"), "segv_init": ("segv", "fmi2ExitInitializationMode"),
              "segv_get": ("segv", "fmi2GetReal"), "abort_set": ("abort", "fmi2SetReal")}
-    return {name: faulty_fmus.build(folder, fault, function, at=0.5, name=name)
+    return {name: faulty_fmus.shared(fault, function, at=0.5, name=name)
             for name, (fault, function) in cases.items()}
 
 

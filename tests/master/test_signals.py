@@ -99,7 +99,7 @@ def test_a_signal_stops_the_run_with_the_partial_rows(tmp_path, built_fmus, sig,
 
 
 def test_an_isolated_fmu_that_never_returns_is_stopped_at_once(tmp_path, built_fmus):
-    plant = faulty_fmus.build(tmp_path / "fmus", "hang", at=0.5)
+    plant = faulty_fmus.shared("hang", at=0.5)
     code, err, out = run_and_signal(tmp_path, scenario_file(tmp_path, stop=1.0, plant=plant),
                                     signal.SIGINT, "--isolate", busy=1.0, idle=True)
     assert code == 130, err
@@ -114,10 +114,10 @@ def test_an_fmu_in_the_masters_process_that_never_returns_is_left_behind(tmp_pat
     """The watcher writes the rows so far and ends the process by the signal, without freeing
     the FMUs (a shell's exit status 143)."""
     if case == "C pause()":
-        plant = faulty_fmus.build(tmp_path / "fmus", "hang", at=0.5)
+        plant = faulty_fmus.shared("hang", at=0.5)
         idle = True
     else:  # a Python block's endless loop
-        plant = faulty_fmus.build_spin(tmp_path / "fmus")
+        plant = faulty_fmus.shared_spin()
         idle = False
     path, rows = scenario_file(tmp_path, stop=1.0, plant=plant), 501
     code, err, out = run_and_signal(tmp_path, path, signal.SIGTERM, busy=1.5 if idle else 3.0,
