@@ -5,6 +5,7 @@ marker machinery replaces exactly the marked block and nothing else."""
 import pytest
 
 from gptc_studies import report
+from runs import cosim_run
 
 CHEAP = [name for name, s in report.SECTIONS.items() if s.cheap]
 
@@ -20,9 +21,13 @@ def test_every_section_has_exactly_one_block_in_the_readme():
 
 
 @pytest.mark.parametrize("name", CHEAP)
-def test_readme_section_equals_a_fresh_computation(name, built_fmus):
+def test_readme_section_equals_a_fresh_computation(name, built_fmus, monkeypatch):
     """If this fails, the code's figures changed: run .venv/bin/gptc report and
-    check the diff of README.md."""
+    check the diff of README.md.  The runs of the scenario files as they are (report._run:
+    cosim.simulate of the file) are this session's shared ones (runs.cosim_run: the same
+    call on the same file), so the aircraft's 20 s are not simulated once more here."""
+    monkeypatch.setattr(report, "_run", lambda scenario: (report._load(scenario),
+                                                          cosim_run(scenario)))
     assert report.extract(report.README.read_text(), name) == report.render(name)
 
 
