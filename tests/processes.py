@@ -7,9 +7,10 @@ fixed sleep is too short, and on an idle one it is time wasted.
 """
 
 import os
+import subprocess
 import time
 from pathlib import Path
-from typing import Callable, List
+from typing import Callable, List, Optional
 
 TIMEOUT = 300  # s: a bound no healthy process comes near, even on a loaded machine
 PAUSE = 34  # the pause() system call on x86_64 (what the "hang" test plant sleeps in)
@@ -70,10 +71,16 @@ def processes_with(marker: str) -> List[int]:
 
 
 def wait_for(condition: Callable[[], bool], what: str, timeout: float = TIMEOUT,
-             poll: float = 0.2) -> None:
-    """Poll condition() until it holds; AssertionError naming `what` after timeout seconds."""
+             poll: float = 0.2, process: Optional[subprocess.Popen] = None) -> None:
+    """Poll condition() until it holds; AssertionError naming `what` after timeout seconds, or
+    at once when ``process`` (the one being waited on) has ended first (with its stderr, when
+    piped): a run that failed at its start does not keep the test waiting for the timeout."""
     deadline = time.monotonic() + timeout
     while not condition():
+        if process is not None and process.poll() is not None:
+            err = process.stderr.read() if process.stderr else ""
+            raise AssertionError(f"the process ended (status {process.returncode}) before "
+                                 f"{what}: {err[-2000:]}")
         if time.monotonic() > deadline:
             raise AssertionError(f"waited {timeout:g} s for {what}: it did not happen")
         time.sleep(poll)

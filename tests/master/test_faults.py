@@ -172,7 +172,8 @@ def test_ctrl_c_stops_between_steps_and_keeps_the_rows(tmp_path, built_fmus):
     proc = subprocess.Popen([sys.executable, str(ROOT / "master" / "run.py"), str(path),
                              "--output", str(out)], stderr=subprocess.PIPE, text=True)
     try:  # start-up takes about 1.5 CPU seconds; 100 steps take far less than the rest
-        wait_for(lambda: cpu_seconds(proc.pid) >= 4.0, "the run to use 4 CPU seconds")
+        wait_for(lambda: cpu_seconds(proc.pid) >= 4.0, "the run to use 4 CPU seconds",
+                 process=proc)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=300)
     finally:

@@ -182,7 +182,7 @@ def test_a_worker_killed_from_outside_is_reported(tmp_path, faulty, reference):
     try:
         # the plant reaches t = 0.5 and hangs there, in pause(), in the worker process
         wait_for(lambda: in_pause(proc.pid), "the plant's worker to hang in pause()",
-                 PROCESS_TIMEOUT)
+                 PROCESS_TIMEOUT, process=proc)
         workers = children(proc.pid)
         assert len(workers) == 1, workers
         os.kill(workers[0], signal.SIGKILL)

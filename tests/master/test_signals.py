@@ -46,14 +46,15 @@ def scenario_file(folder: Path, stop=1000.0, plant=None, **plant_parameters) -> 
     return path
 
 
-def wait_until_stepping(pid: int, busy: float, idle: bool) -> None:
+def wait_until_stepping(proc: subprocess.Popen, busy: float, idle: bool) -> None:
     """Until the run has used `busy` CPU seconds (start-up is about 1.5 s), or, with idle,
     until the FMU sleeps in its endless pause()."""
     if idle:
-        wait_for(lambda: in_pause(pid), "the FMU to sleep in pause()", TIMEOUT)
+        wait_for(lambda: in_pause(proc.pid), "the FMU to sleep in pause()", TIMEOUT,
+                 process=proc)
     else:
-        wait_for(lambda: cpu_seconds(pid) >= busy, f"the run to use {busy:g} CPU seconds",
-                 TIMEOUT)
+        wait_for(lambda: cpu_seconds(proc.pid) >= busy, f"the run to use {busy:g} CPU seconds",
+                 TIMEOUT, process=proc)
 
 
 def run_and_signal(tmp_path, scenario, sig, *args, busy=3.0, idle=False):
@@ -67,7 +68,7 @@ def run_and_signal(tmp_path, scenario, sig, *args, busy=3.0, idle=False):
                              "--output", str(out), *args], stderr=subprocess.PIPE, text=True,
                             env=env)
     try:
-        wait_until_stepping(proc.pid, busy, idle)
+        wait_until_stepping(proc, busy, idle)
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=TIMEOUT)
     finally:
@@ -172,7 +173,7 @@ def test_a_stopped_sweep_writes_the_table_of_the_cases_done(tmp_path, built_fmus
     try:
         partial = out / "table.partial.csv"
         wait_for(lambda: partial.exists() and len(partial.read_text().splitlines()) >= 3,
-                 "two cases of the sweep to be done", TIMEOUT, poll=0.5)
+                 "two cases of the sweep to be done", TIMEOUT, poll=0.5, process=proc)
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=TIMEOUT)
     finally:
