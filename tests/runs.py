@@ -30,10 +30,16 @@ def _shared_result(key: str, compute) -> results.Result:
                           np.load(folder / "data.npy"))
 
 
+def _key(kind: str, name: str, overrides: dict) -> str:
+    """The run's key: its scenario as run (the file with the overrides applied), so that two
+    ways of asking for the same run (algorithm="gauss-seidel" or the file's own) share it."""
+    return f"{kind}:{name}:" + json.dumps(_data(name, **overrides), sort_keys=True)
+
+
 @functools.lru_cache(maxsize=None)
 def cosim_run(name: str, **overrides) -> results.Result:
     """cosim.simulate of the scenario with the overrides (see load), once per session."""
-    return _shared_result("cosim_run:" + name + ":" + repr(sorted(overrides.items())),
+    return _shared_result(_key("cosim_run", name, overrides),
                           lambda: cosim.simulate(load(name, **overrides)))
 
 
@@ -45,12 +51,17 @@ def mono_run(name: str, **overrides) -> results.Result:
     from gptc_studies import monolithic
 
     loop = monolithic.run_aircraft_loop if name == "sec42_aircraft" else monolithic.run_chain_loop
-    return _shared_result("mono_run:" + name + ":" + repr(sorted(overrides.items())),
+    return _shared_result(_key("mono_run", name, overrides),
                           lambda: loop(load(name, **overrides)))
 
 
-def load(name: str, algorithm: str = None, record: tuple = None, stop: float = None,
-         step: float = None) -> scenario.Scenario:
+def load(name: str, **overrides) -> scenario.Scenario:
+    """The scenario file ``name`` with the overrides (algorithm, record, stop, step)."""
+    return scenario.from_dict(_data(name, **overrides), base=SCENARIOS)
+
+
+def _data(name: str, algorithm: str = None, record: tuple = None, stop: float = None,
+          step: float = None) -> dict:
     data = json.loads((SCENARIOS / f"{name}.json").read_text())
     if stop:
         data["experiment"]["stop"] = stop
@@ -60,4 +71,4 @@ def load(name: str, algorithm: str = None, record: tuple = None, stop: float = N
         data["algorithm"] = algorithm
     if record:
         data["record"] = list(record)
-    return scenario.from_dict(data, base=SCENARIOS)
+    return data
