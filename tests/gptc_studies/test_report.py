@@ -10,6 +10,7 @@ import sys
 import pytest
 
 from gptc_studies import markers, report
+from runs import cosim_run
 
 CHEAP = [name for name, s in report.SECTIONS.items() if s.cheap]
 
@@ -35,9 +36,13 @@ def test_help_names_every_section():
 
 
 @pytest.mark.parametrize("name", CHEAP)
-def test_page_section_equals_a_fresh_computation(name, built_fmus):
+def test_page_section_equals_a_fresh_computation(name, built_fmus, monkeypatch):
     """If this fails, the code's figures changed: run .venv/bin/gptc report and check the
-    diff of docs/."""
+    diff of docs/.  The runs of the scenario files as they are (report._run: cosim.simulate of
+    the file) are this session's shared ones (runs.cosim_run: the same call on the same file),
+    so the aircraft's 20 s are not simulated once more here."""
+    monkeypatch.setattr(report, "_run", lambda scenario: (report._load(scenario),
+                                                          cosim_run(scenario)))
     assert markers.extract(markers.page_of(name).read_text(), name) == report.render(name)
 
 

@@ -172,7 +172,8 @@ def test_ctrl_c_stops_between_steps_and_keeps_the_rows(tmp_path, built_fmus):
     proc = subprocess.Popen([sys.executable, str(ROOT / "master" / "run.py"), str(path),
                              "--output", str(out)], stderr=subprocess.PIPE, text=True)
     try:  # start-up takes about 1.5 CPU seconds; 100 steps take far less than the rest
-        wait_for(lambda: cpu_seconds(proc.pid) >= 4.0, "the run to use 4 CPU seconds")
+        wait_for(lambda: cpu_seconds(proc.pid) >= 4.0, "the run to use 4 CPU seconds",
+                 process=proc)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=300)
     finally:
@@ -218,14 +219,14 @@ def test_every_fmu_refuses_a_nan_input_naming_it(built_fmus, fmu, name):
 # a logged error, a NULL from fmi2Instantiate, a GUID that does not match.
 
 @pytest.fixture(scope="module")
-def faulty_plants(tmp_path_factory):
+def faulty_plants():
+    """Built once per session (faulty_fmus.shared)."""
     import faulty_fmus
 
-    folder = tmp_path_factory.mktemp("faulty_plants")
     faults = ("discard", "error", "fatal", "logged_error")
-    plants = {f: faulty_fmus.build(folder, f, "fmi2DoStep", at=0.5, name=f) for f in faults}
-    plants["null"] = faulty_fmus.build(folder, "null", "fmi2Instantiate", name="null")
-    plants["guid"] = faulty_fmus.build(folder, "guid", name="guid")
+    plants = {f: faulty_fmus.shared(f, "fmi2DoStep", at=0.5, name=f) for f in faults}
+    plants["null"] = faulty_fmus.shared("null", "fmi2Instantiate", name="null")
+    plants["guid"] = faulty_fmus.shared("guid", name="guid")
     return plants
 
 

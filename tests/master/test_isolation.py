@@ -43,14 +43,13 @@ PROCESS_TIMEOUT = 300
 
 
 @pytest.fixture(scope="module")
-def faulty(tmp_path_factory):
-    """Build the faulty plants once: name -> FMU path."""
-    folder = tmp_path_factory.mktemp("faulty")
+def faulty():
+    """The faulty plants, built once per session (faulty_fmus.shared): name -> FMU path."""
     cases = {"segv": ("segv", "fmi2DoStep"), "abort": ("abort", "fmi2DoStep"),
              "exit0": ("exit0", "fmi2DoStep"), "hang": ("hang", "fmi2DoStep"),
              "spin": ("spin", "fmi2DoStep"), "segv_init": ("segv", "fmi2ExitInitializationMode"),
              "segv_get": ("segv", "fmi2GetReal"), "abort_set": ("abort", "fmi2SetReal")}
-    return {name: faulty_fmus.build(folder, fault, function, at=0.5, name=name)
+    return {name: faulty_fmus.shared(fault, function, at=0.5, name=name)
             for name, (fault, function) in cases.items()}
 
 
@@ -183,7 +182,7 @@ def test_a_worker_killed_from_outside_is_reported(tmp_path, faulty, reference):
     try:
         # the plant reaches t = 0.5 and hangs there, in pause(), in the worker process
         wait_for(lambda: in_pause(proc.pid), "the plant's worker to hang in pause()",
-                 PROCESS_TIMEOUT)
+                 PROCESS_TIMEOUT, process=proc)
         workers = children(proc.pid)
         assert len(workers) == 1, workers
         os.kill(workers[0], signal.SIGKILL)
