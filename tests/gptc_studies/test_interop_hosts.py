@@ -61,6 +61,13 @@ JACOBI_HOSTS = ["container-jacobi", "fmpy-container", "libcosim", "ecos", "ecos-
 AGREEMENT = {"container": (0.0, 0.0), "container-jacobi": (0.0, 0.0),
              "fmpy-container": (0.0, 0.0), "libcosim": (1e-10, 5e-9), "ecos": (1e-10, 1e-9),
              "ecos-proxy": (1e-10, 1e-9)}
+#: hosts that set no input in initialisation mode (fmu-manipulation-toolbox's containers): the
+#: outputs a block computes from its inputs at fmi2ExitInitializationMode (a controller's delta1
+#: and e1 of the first sample) are those of the start inputs in their row 0; every later row,
+#: and every other output of row 0, is as in our master (which propagates the connections
+#: before it leaves initialisation mode)
+NO_INPUTS_AT_INIT = {"container", "container-jacobi"}
+INIT_FROM_INPUTS = (".delta1", ".e1")
 
 
 def _require(host):
@@ -136,7 +143,12 @@ def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name)
     ref = cosim_run(name, algorithm=hosts.HOST_ALGORITHM[host])
     assert np.max(np.abs(r.data[:, 0] - ref.data[:, 0])) < 1e-9  # the same grid of times
     bound = AGREEMENT[host][name == "sec42_aircraft"]
-    diff = _max_abs(r, ref)
+    if host in NO_INPUTS_AT_INIT:
+        first = [j for j, n in enumerate(r.names[1:], 1) if not n.endswith(INIT_FROM_INPUTS)]
+        assert np.max(np.abs(r.data[0, first] - ref.data[0, first])) <= bound
+        diff = _max_abs(*(results.Result(x.names, x.data[1:]) for x in (r, ref)))
+    else:
+        diff = _max_abs(r, ref)
     assert diff <= bound, diff
     if host != "container":  # and that is not our Gauss-Seidel run
         assert _max_abs(r, cosim_run(name)) > 1e-6

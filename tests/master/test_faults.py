@@ -72,7 +72,7 @@ def test_envelope_reached_keeps_partial_rows_and_leaves_the_result_alone(tmp_pat
 @pytest.mark.parametrize("fmu", ["ChainPlant.fmu", "CChainPlant.fmu"])
 def test_infinite_output_stops_the_run_and_is_never_written(tmp_path, capsys, built_fmus, fmu):
     data = {"components": {"plant": {"fmu": fmu, "parameters": {
-                "kick_time": 1.0, "kick_x2": 1.79e308, "kick_x3": 1e308}}},
+                "u": 0.0, "kick_time": 1.0, "kick_x2": 1.79e308, "kick_x3": 1e308}}},
             "connections": [], "experiment": {"start": 0.0, "stop": 3.0, "step": 0.01},
             "record": ["plant.x1", "plant.x2", "plant.x3"]}
     out = tmp_path / "out.csv"

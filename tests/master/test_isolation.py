@@ -291,8 +291,9 @@ def other_build(built_fmus, tmp_path_factory):
 
 
 def two_plants(tmp_path, built_fmus, other, **extra):
-    data = {"components": {"plant": {"fmu": str(built_fmus / "ChainPlant.fmu")},
-                           "plant2": {"fmu": str(other)}},
+    data = {"components": {"plant": {"fmu": str(built_fmus / "ChainPlant.fmu"),
+                                     "parameters": {"u": 0.0}},  # an open loop, on purpose
+                           "plant2": {"fmu": str(other), "parameters": {"u": 0.0}}},
             "connections": [], "experiment": {"start": 0.0, "stop": 0.05, "step": 0.01},
             "record": ["plant.d", "plant2.d", "plant.x1", "plant2.x1"], **extra}
     path = tmp_path / "two.json"
