@@ -1,6 +1,7 @@
 """The Sec. 4.1 loop and the Sec. 4.2 aircraft of our Python FMUs in third-party FMI hosts,
-over their full horizons (10 s, 20 s), compared with our master and checked against the paper's
-claims.
+the chain over its full horizon (10 s) and the aircraft over its first 6 s (twice T = 3 s: the
+convergence and the settled loop; our own master checks the full 20 s, tests/gptc/test_aircraft.py),
+compared with our master and checked against the paper's claims.
 
 Hosts (each run in a subprocess by ``gptc hosts``, which derives the blocks' timing
 parameters for the host's stepping, master/timing_rules.py):
@@ -79,6 +80,10 @@ def _require(host):
         pytest.fail(f"{module} is not installed: pip install -e '.[test]'")
 
 
+#: the horizon of each scenario in the hosts (None: the scenario's own)
+HOST_STOP = {"sec41_case_a": None, "sec42_aircraft": 6.0}
+
+
 def _run_host(host, tmp_path, scenario=CASE, stop=None, env=None):
     _require(host)
     out = tmp_path / f"{host}.csv"
@@ -112,20 +117,21 @@ def master_jacobi(built_fmus):
 
 @pytest.fixture(scope="module")
 def host_runs(built_fmus):
-    """Each host's run of a scenario over its full horizon, made once per session and shared by
-    the test processes (tests/shared.py): {(host, name): (proc, result)} (proc: its returncode,
+    """Each host's run of a scenario over HOST_STOP, made once per session and shared by the
+    test processes (tests/shared.py): {(host, name): (proc, result)} (proc: its returncode,
     stdout and stderr)."""
     cache = {}
 
     def make(host, name, folder):
-        proc, _ = _run_host(host, folder, scenario=SCENARIOS / f"{name}.json")
+        proc, _ = _run_host(host, folder, scenario=SCENARIOS / f"{name}.json",
+                            stop=HOST_STOP[name])
         (folder / "proc.json").write_text(json.dumps(
             {"returncode": proc.returncode, "stdout": proc.stdout, "stderr": proc.stderr}))
 
     def run(host, name):
         if (host, name) not in cache:
             _require(host)
-            folder = shared.folder(f"host_run:{host}:{name}",
+            folder = shared.folder(f"host_run:{host}:{name}:{HOST_STOP[name]}",
                                    lambda f: make(host, name, f))
             proc = types.SimpleNamespace(**json.loads((folder / "proc.json").read_text()))
             cache[(host, name)] = (proc, results.read_csv(folder / f"{host}.csv")
@@ -134,13 +140,14 @@ def host_runs(built_fmus):
     return run
 
 
-# -- every host over the full horizon: agreement with our master, the paper's claims -----------
+# -- every host over HOST_STOP: agreement with our master, the paper's claims -------------------
 
 @pytest.mark.parametrize("host", ["container", *[h for h in JACOBI_HOSTS if h != "fmpy-ssp"]])
 @pytest.mark.parametrize("name", ["sec41_case_a", "sec42_aircraft"])
 def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name):
     r = _ok(*host_runs(host, name))
-    ref = cosim_run(name, algorithm=hosts.HOST_ALGORITHM[host])
+    ref = _head(cosim_run(name, algorithm=hosts.HOST_ALGORITHM[host]), r)
+    assert r.data[-1, 0] == pytest.approx(HOST_STOP[name] or 10.0)
     assert np.max(np.abs(r.data[:, 0] - ref.data[:, 0])) < 1e-9  # the same grid of times
     bound = AGREEMENT[host][name == "sec42_aircraft"]
     if host in NO_INPUTS_AT_INIT:
@@ -151,7 +158,7 @@ def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name)
         diff = _max_abs(r, ref)
     assert diff <= bound, diff
     if host != "container":  # and that is not our Gauss-Seidel run
-        assert _max_abs(r, cosim_run(name)) > 1e-6
+        assert _max_abs(r, _head(cosim_run(name), r)) > 1e-6
 
 
 @pytest.mark.parametrize("host", ["container", *JACOBI_HOSTS])
