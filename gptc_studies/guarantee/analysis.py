@@ -286,6 +286,18 @@ def limit_peaks(result, limits: List[Limit], h: float) -> List[dict]:
     return out
 
 
+def checked_inputs(data: dict, prepared, limits_text: Optional[str], tol: float) -> List[Limit]:
+    """The actuator limits of the report (the scenario's and ``--limits``), ``tol`` checked:
+    what :func:`report_of` refuses, found before anything is run.
+
+    Parameters: data, the scenario dict; prepared, as for :func:`report_of`; limits_text, a
+    ``--limits`` value; tol, the settling tolerance.  Raises LimitsError, ValueError (tol)."""
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0.0):
+        raise ValueError(f"--tol must be a finite number > 0, got {tol!r}")
+    _sc, chans, _obs, act = prepared
+    return merge(scenario_limits(data, act), parse_limits(limits_text, act, chans))
+
+
 def report_of(path: Path, data: dict, prepared, result, failure: Optional[str] = None,
               warnings: Sequence[str] = (), limits_text: Optional[str] = None,
               tol: float = DEFAULT_TOL, domain_path: Path = domain.DEFAULT_PATH
@@ -302,11 +314,9 @@ def report_of(path: Path, data: dict, prepared, result, failure: Optional[str] =
     scenario's own limits; tol, the settling tolerance on |Delta1| (chain units) and on beta
     |e_tilde|; domain_path, the global-claim domain study.
     Raises LimitsError (invalid limits), ValueError (tol)."""
-    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0.0):
-        raise ValueError(f"--tol must be a finite number > 0, got {tol!r}")
+    limits = checked_inputs(data, prepared, limits_text, tol)
     path = Path(path)
     sc, chans, obs, act = prepared
-    limits = merge(scenario_limits(data, act), parse_limits(limits_text, act, chans))
     warnings = list(warnings)
     h = sc.step
     reached = float(result.column("time")[-1]) if result is not None else sc.start

@@ -14,7 +14,7 @@ from typing import List, Optional
 from master import cosim, scenario
 
 from . import domain
-from .analysis import DEFAULT_TOL, GuaranteeReport, report_of
+from .analysis import DEFAULT_TOL, GuaranteeReport, checked_inputs, report_of
 from .channels import actuators, controllers, observers, plant_of, record_list
 
 class _Warnings(logging.Handler):
@@ -85,6 +85,7 @@ def analyse(path: Path, limits_text: Optional[str] = None, tol: float = DEFAULT_
     if data is None:
         data, base = load_data(path)
     prepared = prepare(data, base, path)
+    checked_inputs(data, prepared, limits_text, tol)  # bad input is refused before the run
     failure, warnings = None, []
     if result is None:
         result, failure, warnings = simulate(prepared[0])

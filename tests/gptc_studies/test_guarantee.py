@@ -230,8 +230,16 @@ def test_domain_study_matching_and_its_absence(tmp_path):
     ("u=5deg", ["--limits", "'u=5deg'", "unit 'deg' not allowed"]),
     ("dz=abc", ["--limits", "'dz=abc'", "'abc' is not a number"]),
 ])
-def test_bad_limits_are_named_with_their_value_and_exit_2(built_fmus, capsys, limits, words):
-    """Each malformed --limits item: exit 2, one line naming the option, the item and why."""
+def test_bad_limits_are_named_with_their_value_and_exit_2(built_fmus, capsys, monkeypatch,
+                                                        limits, words):
+    """Each malformed --limits item: exit 2, one line naming the option, the item and why,
+    found before anything is simulated."""
+    from gptc_studies.guarantee import runner
+
+    def no_run(sc):
+        raise AssertionError("simulated before the --limits were checked")
+
+    monkeypatch.setattr(runner, "simulate", no_run)
     code = gcli.main([str(SCENARIOS / "sec42_aircraft.json"), "--limits", limits])
     err = capsys.readouterr().err
     assert code == 2
