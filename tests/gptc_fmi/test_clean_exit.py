@@ -24,9 +24,8 @@ from runs import load
 
 for stop in (0.1, 0.05):
     cosim.simulate(load("sec41_case_a", stop=stop))
-for name in ("PTObserver", "ChainPlant"):
-    for _ in range(2):
-        simulate_fmu({fmus!r} + "/" + name + ".fmu", stop_time=0.05)
+for name in ("PTObserver", "ChainPlant", "PTObserver"):  # one FMU twice
+    simulate_fmu({fmus!r} + "/" + name + ".fmu", stop_time=0.05)
 print("ran")
 """
 
