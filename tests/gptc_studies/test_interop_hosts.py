@@ -1,6 +1,7 @@
 """The Sec. 4.1 loop and the Sec. 4.2 aircraft of our Python FMUs in third-party FMI hosts,
 the chain over its full horizon (10 s) and the aircraft over its first 6 s (twice T = 3 s: the
-convergence and the settled loop; our own master checks the full 20 s, tests/gptc/test_aircraft.py),
+convergence and the settled loop; our own master checks the full 20 s, tests/gptc/test_aircraft.py)
+in every host but ecos-proxy (the chain runs there),
 compared with our master and checked against the paper's claims.
 
 Hosts (each run in a subprocess by ``gptc hosts``, which derives the blocks' timing
@@ -80,6 +81,9 @@ def _require(host):
         pytest.fail(f"{module} is not installed: pip install -e '.[test]'")
 
 
+#: the hosts of the aircraft: each one that can run it but ecos-proxy (8 proxy processes; the
+#: chain runs there, the aircraft in ecos in-process, and our master runs isolated FMUs itself)
+AIRCRAFT_HOSTS = ["container", *[h for h in JACOBI_HOSTS if h not in ("fmpy-ssp", "ecos-proxy")]]
 #: the horizon of each scenario in the hosts (None: the scenario's own)
 HOST_STOP = {"sec41_case_a": None, "sec42_aircraft": 6.0}
 
@@ -142,8 +146,9 @@ def host_runs(built_fmus):
 
 # -- every host over HOST_STOP: agreement with our master, the paper's claims -------------------
 
-@pytest.mark.parametrize("host", ["container", *[h for h in JACOBI_HOSTS if h != "fmpy-ssp"]])
-@pytest.mark.parametrize("name", ["sec41_case_a", "sec42_aircraft"])
+@pytest.mark.parametrize("host, name", [
+    *[(h, "sec41_case_a") for h in ["container", *JACOBI_HOSTS] if h != "fmpy-ssp"],
+    *[(h, "sec42_aircraft") for h in AIRCRAFT_HOSTS]])
 def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name):
     r = _ok(*host_runs(host, name))
     ref = _head(cosim_run(name, algorithm=hosts.HOST_ALGORITHM[host]), r)
@@ -170,7 +175,7 @@ def test_the_paper_claims_hold_in_every_host_chain(host_runs, host):
     chain_claims(r, hosts.HOST_ALGORITHM[host] or "gauss-seidel")
 
 
-@pytest.mark.parametrize("host", ["container", *[h for h in JACOBI_HOSTS if h != "fmpy-ssp"]])
+@pytest.mark.parametrize("host", AIRCRAFT_HOSTS)
 def test_the_paper_claims_hold_in_every_host_aircraft(host_runs, host):
     r = _ok(*host_runs(host, "sec42_aircraft"))
     aircraft_claims(r, hosts.HOST_ALGORITHM[host] or "gauss-seidel")
