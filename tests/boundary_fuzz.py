@@ -37,7 +37,11 @@ from typing import Dict, List, Optional
 
 from hypothesis import strategies as st
 
+from gptc_studies import build
+
 HERE = Path(__file__).resolve().parent
+#: the project's FMUs: the Python blocks and the C plant
+NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
 TIMEOUT = 120.0  # seconds per sequence: a hang, not a loaded machine (a sequence takes < 1 s)
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)

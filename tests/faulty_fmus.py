@@ -72,6 +72,16 @@ def _patched_source(function: str, fault: str, at: float) -> str:
     return src[:insert] + f"    {{ {body} }}\n" + src[insert:]
 
 
+def rewritten(src: Path, dst: Path, member: str, edit) -> Path:
+    """dst: a copy of the FMU src with ``member`` replaced by ``edit(its bytes)`` (another build
+    of the same FMU: the same names, other code); returns dst."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as zout:
+        for info in zin.infolist():
+            data = zin.read(info)
+            zout.writestr(info, edit(data) if info.filename == member else data)
+    return dst
+
+
 def build_spin(dest: Path) -> Path:
     """dest/SpinPlant.fmu: tests/data/gptc_spin_plant.py built as the project's FMUs are."""
     from gptc_studies import build as project_build

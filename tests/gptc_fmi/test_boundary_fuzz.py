@@ -11,40 +11,18 @@ longer, random ones."""
 
 import os
 import sys
-from pathlib import Path
 
 import pytest
-from fmpy import extract
 
-import boundary_fuzz  # noqa: E402
+import boundary_fuzz
 
-from gptc_studies import build  # noqa: E402
-
-NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
 EXAMPLES = int(os.environ.get("GPTC_FUZZ_EXAMPLES", "200"))
 
 pytestmark = pytest.mark.skipif(sys.platform != "linux" or os.uname().machine != "x86_64",
                                 reason="the FMUs' binaries are built for linux64 only")
 
 
-@pytest.fixture(scope="module")
-def models(built_fmus, tmp_path_factory):
-    root = tmp_path_factory.mktemp("fuzz") / "odd é#%20 name"
-    root.mkdir()
-    return {n: boundary_fuzz.Model.read(n, Path(extract(str(built_fmus / f"{n}.fmu"),
-                                                        str(root / n))))
-            for n in NAMES}
-
-
-@pytest.fixture(scope="module")
-def children(models):
-    kids = {}
-    yield lambda name: kids.setdefault(name, boundary_fuzz.ChildProcess(models[name]))
-    for kid in kids.values():
-        kid.close()
-
-
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", boundary_fuzz.NAMES)
 def test_every_call_sequence_is_answered_and_every_illegal_call_is_an_error(name, models,
                                                                             children):
     tally = boundary_fuzz.fuzz(models[name], children(name), EXAMPLES)

@@ -14,36 +14,16 @@ import os
 import struct
 import sys
 import zlib
-from pathlib import Path
 
 import pytest
-from fmpy import extract
+import boundary_fuzz as bf
 
-import boundary_fuzz as bf  # noqa: E402
-
-from gptc_studies import build  # noqa: E402
+from gptc_studies import build
 
 PYTHON = [b.name for b in build.BLOCKS]
-NAMES = PYTHON + ["CChainPlant"]
 
 pytestmark = pytest.mark.skipif(sys.platform != "linux" or os.uname().machine != "x86_64",
                                 reason="the FMUs' binaries are built for linux64 only")
-
-
-@pytest.fixture(scope="module")
-def models(built_fmus, tmp_path_factory):
-    root = tmp_path_factory.mktemp("boundary") / "tmp_é#%20x with space"
-    root.mkdir()
-    return {n: bf.Model.read(n, Path(extract(str(built_fmus / f"{n}.fmu"), str(root / n))))
-            for n in NAMES}
-
-
-@pytest.fixture(scope="module")
-def children(models):
-    kids = {}
-    yield lambda name: kids.setdefault(name, bf.ChildProcess(models[name]))
-    for kid in kids.values():
-        kid.close()
 
 
 def instantiate(m, uri_kind="fmpy", **changes):
@@ -93,7 +73,7 @@ BAD_ARGUMENTS = [({"name": None}, "instanceName is NULL"), ({"name": ""}, "non-e
 
 @pytest.mark.parametrize("name, change, words", [
     *[(n, {"uri_kind": kind}, words) for n in PYTHON for kind, words in BAD_LOCATIONS],
-    *[(n, change, words) for n in NAMES for change, words in BAD_ARGUMENTS]])
+    *[(n, change, words) for n in bf.NAMES for change, words in BAD_ARGUMENTS]])
 def test_bad_instantiate_arguments_return_null_with_a_message(name, change, words, models,
                                                                children):
     """(a nonexistent or http: location segfaulted, a NULL location or name aborted, a wrong or
@@ -114,7 +94,7 @@ def test_callbacks_null_returns_null(models, children):
         assert answers[0][0] == "null" and answers[0][1] == []
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", bf.NAMES)
 @pytest.mark.parametrize("case", ["negative step", "zero step", "NaN step", "infinite step",
                                   "another time", "step after terminate", "second init",
                                   "fixed parameter after init", "output while stepping"])
@@ -172,7 +152,7 @@ def reframed(blob: bytes, payload: bytes) -> bytes:
     return body + struct.pack("<I", zlib.crc32(body))
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", bf.NAMES)
 def test_foreign_and_corrupt_blobs_are_refused(name, models, children):
     """Bytes it never wrote (garbage, a header without a body, truncated, one byte flipped,
     another FMU's state): fmi2Error naming what is wrong, and the instance works after
@@ -192,7 +172,7 @@ def test_foreign_and_corrupt_blobs_are_refused(name, models, children):
         assert after[0] == 0
 
 
-@pytest.mark.parametrize("name", NAMES)
+@pytest.mark.parametrize("name", bf.NAMES)
 def test_serialising_into_a_short_buffer_is_an_error(name, models, children):
     """(a 1-byte buffer was accepted, and written past)"""
     m = models[name]

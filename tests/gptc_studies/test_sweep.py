@@ -302,19 +302,13 @@ def test_other_build_of_a_module_is_refused_in_process_and_runs_isolated(tmp_pat
     (--in-process) whose FMU brings another version of a module that the process already
     imported fails with that reason, in-process here; the same case isolated (the default) runs,
     each FMU in a process of its own."""
-    import zipfile
-
+    import faulty_fmus
     from master import fmu_modules
 
     monkeypatch.setattr(fmu_modules, "IMPORTED", {})
-    other = tmp_path / "ChainPlant.fmu"
-    with zipfile.ZipFile(built_fmus / "ChainPlant.fmu") as src, \
-            zipfile.ZipFile(other, "w", zipfile.ZIP_DEFLATED) as dst:
-        for info in src.infolist():
-            data = src.read(info)
-            if info.filename == "resources/gptc_chain_plant.py":
-                data += b"\n# another build\n"
-            dst.writestr(info, data)
+    other = faulty_fmus.rewritten(built_fmus / "ChainPlant.fmu", tmp_path / "ChainPlant.fmu",
+                                  "resources/gptc_chain_plant.py",
+                                  lambda data: data + b"\n# another build\n")
     data = copy.deepcopy(SWEEP)
     data["experiment"]["stop"] = 0.01
     sw = sweep_mod.sweep_from_dict(data)

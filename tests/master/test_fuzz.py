@@ -132,6 +132,18 @@ def _protected(path, key) -> bool:
     return full[:1] == ("experiment",) and len(full) == 2 or full[-1:] == ("substeps",)
 
 
+def _corrupted(draw, text, garbage, intact):
+    """``text`` (str or bytes) as drawn: intact (weight ``intact``), truncated (weight 1) or
+    with one of the ``garbage`` pieces inserted somewhere (weight 1)."""
+    corruption = draw(st.sampled_from(["none"] * intact + ["truncate", "garbage"]))
+    if corruption == "truncate":
+        return text[:draw(st.integers(0, len(text) - 1))]
+    if corruption == "garbage":
+        i = draw(st.integers(0, len(text)))
+        return text[:i] + draw(st.sampled_from(garbage)) + text[i:]
+    return text
+
+
 @st.composite
 def scenarios(draw):
     data = copy.deepcopy(BASE)
@@ -216,15 +228,7 @@ def scenarios(draw):
         elif kind == "whole":
             data = draw(st.one_of(st.lists(st.integers(), max_size=3), st.integers(), st.none(),
                                   st.text(max_size=3)))
-    text = json.dumps(data)
-    corruption = draw(st.sampled_from(["none"] * 8 + ["truncate", "garbage"]))
-    if corruption == "truncate":
-        text = text[:draw(st.integers(0, len(text) - 1))]
-    elif corruption == "garbage":
-        i = draw(st.integers(0, len(text)))
-        text = text[:i] + draw(st.sampled_from(["}", "{", ",", "\"", "\\", "\x00", "NaN"])) \
-            + text[i:]
-    return text
+    return _corrupted(draw, json.dumps(data), ["}", "{", ",", "\"", "\\", "\x00", "NaN"], 8)
 
 
 @pytest.fixture(scope="module")
@@ -320,14 +324,8 @@ def ssp_packages(draw, members):
         elif kind == "drop ssd":
             members.pop("SystemStructure.ssd", None)
     if "SystemStructure.ssd" in members:
-        text = ET.tostring(root)
-        corruption = draw(st.sampled_from(["none"] * 6 + ["truncate", "garbage"]))
-        if corruption == "truncate":
-            text = text[:draw(st.integers(0, len(text) - 1))]
-        elif corruption == "garbage":
-            i = draw(st.integers(0, len(text)))
-            text = text[:i] + draw(st.sampled_from([b"<", b"&", b"\x00", b"]]>"])) + text[i:]
-        members["SystemStructure.ssd"] = text
+        members["SystemStructure.ssd"] = _corrupted(draw, ET.tostring(root),
+                                                    [b"<", b"&", b"\x00", b"]]>"], 6)
     truncate_zip = draw(st.sampled_from([False] * 9 + [True]))
     return members, truncate_zip
 

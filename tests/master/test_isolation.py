@@ -268,18 +268,18 @@ def other_build(built_fmus, tmp_path_factory):
     from gptc_fmi.slave import module_digest
 
     folder = tmp_path_factory.mktemp("other_build")
-    other = folder / "ChainPlant.fmu"
-    with zipfile.ZipFile(built_fmus / "ChainPlant.fmu") as src, \
-            zipfile.ZipFile(other, "w", zipfile.ZIP_DEFLATED) as dst:
-        for info in src.infolist():
-            data = src.read(info)
-            if info.filename == "resources/gptc_chain_plant.py":
-                old = b"        self.d = self.model.d(t)\n"
-                assert data.count(old) == 1
-                data = data.replace(old, b"        self.d = self.model.d(t) + 1.0\n")
-                (folder / "gptc_chain_plant.py").write_bytes(data)
-            dst.writestr(info, data)
-        info = json.loads(src.read("resources/gptc_build_info.json"))
+
+    def edit(data):
+        old = b"        self.d = self.model.d(t)\n"
+        assert data.count(old) == 1
+        data = data.replace(old, b"        self.d = self.model.d(t) + 1.0\n")
+        (folder / "gptc_chain_plant.py").write_bytes(data)
+        return data
+
+    other = faulty_fmus.rewritten(built_fmus / "ChainPlant.fmu", folder / "ChainPlant.fmu",
+                                  "resources/gptc_chain_plant.py", edit)
+    with zipfile.ZipFile(other) as z:
+        info = json.loads(z.read("resources/gptc_build_info.json"))
     info["modules_sha256"]["gptc_chain_plant"] = module_digest(folder / "gptc_chain_plant.py")
     with zipfile.ZipFile(other, "a") as z:  # a second entry of the name: the last one is read
         import warnings
