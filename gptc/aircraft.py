@@ -102,7 +102,7 @@ class Aircraft:
             raise ValueError("need three moment disturbances (Mdx, Mdy, Mdz)")
         self.p = params
         self.md = list(moments)
-        self._vector_field = None
+        self._generated = None
         det = params.Jxx * params.Jyy - params.Jxy ** 2
         # J^-1 of [[Jxx, -Jxy, 0], [-Jxy, Jyy, 0], [0, 0, Jzz]]
         self.Jinv = ((params.Jyy / det, params.Jxy / det, 0.0),
@@ -146,13 +146,14 @@ class Aircraft:
                for d, c in zip((dx, dy, dz), delta_c)]
         return [al_d, be_d, bank_d] + w_d + d_d
 
-    def _field(self):
-        """The generated vector field, loaded once per model."""
-        if self._vector_field is None:
+    def _code(self):
+        """The code generated from :meth:`rhs` and :meth:`taylor` (:mod:`gptc.aircraft_symbolic`),
+        loaded once per model."""
+        if self._generated is None:
             from .aircraft_symbolic import load
 
-            self._vector_field = load().vector_field
-        return self._vector_field
+            self._generated = load()
+        return self._generated
 
     def taylor(self, t: float, x: Sequence[float], delta_c: Sequence[float],
                degree: int) -> List[jets.Jet]:
@@ -167,6 +168,18 @@ class Aircraft:
                 Xi.append(Fi[m] / (m + 1))
         return X
 
+    def angle_jets(self, t: float, x: Sequence[float],
+                   delta_c: Sequence[float]) -> List[jets.Jet]:
+        """Jets of degree 3 of (alpha, beta, bank) at t: the first three of :meth:`taylor` (t, x,
+        delta_c, 3), from the code generated from it (:mod:`gptc.aircraft_symbolic`; the same
+        equations, ~5x faster, equal to rounding).
+
+        x: the state at t (alpha, beta, bank, wx, wy, wz, dx, dy, dz), rad and rad/s; delta_c:
+        the servo commands (dx, dy, dz), rad, held."""
+        code = self._code()
+        return code.angle_jets(x, delta_c, [m.jet(t, code.JET_DEGREE - 1) for m in self.md],
+                               self.p)
+
     def step(self, t: float, h: float, x: Sequence[float], delta_c: Sequence[float],
              substeps: int) -> List[float]:
         """RK4 over [t, t + h] with delta_c held, on the vector field generated from
@@ -175,7 +188,7 @@ class Aircraft:
 
         t, h: s; x: the state at t (alpha, beta, bank, wx, wy, wz, dx, dy, dz), rad and rad/s;
         delta_c: the servo commands (dx, dy, dz), rad; substeps: RK4 steps in h."""
-        field = self._field()
+        field = self._code().vector_field
         p, md = self.p, self.md
         dt = h / substeps
         x = list(x)

@@ -13,7 +13,10 @@ Then, by symbolic differentiation along f (Lie derivatives, nominal model, Md = 
 
 (sigma''' is affine in delta_c because delta_c enters only through delta' of eq. 5).  The result
 is printed, after common-subexpression elimination, as plain Python (``math`` only) into
-``gptc/_aircraft_generated.py``, together with f itself for the plant's RK4.  The generated file
+``gptc/_aircraft_generated.py``, together with f itself for the plant's RK4 and the plant's
+outputs: the jets of degree 3 of sigma along the true model (:meth:`gptc.aircraft.Aircraft.taylor`
+evaluated on symbols, the moments' jets symbols too), which the plant reports as sigma, sigma',
+sigma'', sigma''' at each communication point (about 5x faster than the jet arithmetic).  The generated file
 records a digest of the sources it was derived from; :func:`load` regenerates it when stale.
 """
 
@@ -44,13 +47,21 @@ def source_digest() -> str:
 
 
 class _SymbolicMoment:
-    """A moment input as a symbol (stands in for gptc.disturbance.Disturbance)."""
+    """A moment input as symbols (stands in for gptc.disturbance.Disturbance): its value, or
+    its normalised Taylor coefficients ``coefficients`` (of degree >= any asked for)."""
 
-    def __init__(self, symbol):
+    def __init__(self, symbol, coefficients=()):
         self.symbol = symbol
+        self.coefficients = list(coefficients)
 
     def jet(self, t, degree):
+        if self.coefficients:
+            return self.coefficients[:degree + 1]
         return [self.symbol] + [0] * degree
+
+
+#: the degree of the angle jets the plant reports (sigma ... sigma''')
+JET_DEGREE = 3
 
 
 def derive():
@@ -76,6 +87,26 @@ def derive():
     return x, dc, md, P, f, F, B
 
 
+def derive_angle_jets(degree: int = JET_DEGREE):
+    """(x, dc, mdj, P, jets): the normalised Taylor coefficients of degree ``degree`` of
+    (alpha, beta, bank) at t along the true model (eqs. 3-5) with delta_c held, as sympy
+    expressions of the state x, the commands dc, the moments' coefficients mdj (three lists of
+    ``degree`` symbols: Md, Md', Md''/2, ...) and the parameters P: what
+    :meth:`gptc.aircraft.Aircraft.taylor` computes, evaluated on symbols."""
+    import sympy as sp
+
+    from .aircraft import Aircraft
+
+    x = sp.symbols(STATE)
+    dc = sp.symbols("dx_c dy_c dz_c")
+    mdj = [list(sp.symbols(f"Md{a}_0:{degree}")) for a in "xyz"]
+    P = {name: sp.Symbol(name) for name in PARAMS}
+    ns = SimpleNamespace(**P, Q=P["qbar"] * P["S"] * P["L"])
+    model = Aircraft(ns, [_SymbolicMoment(c[0], c) for c in mdj])
+    jets = model.taylor(0.0, x, dc, degree)[:3]
+    return x, dc, mdj, P, jets
+
+
 def _function(name, args, doc, exprs, shape):
     from sympy.printing.pycode import PythonCodePrinter
 
@@ -90,6 +121,10 @@ def _function(name, args, doc, exprs, shape):
     values = [printer.doprint(e) for e in reduced]
     if shape == "vector":
         lines.append("    return [" + ", ".join(values) + "]")
+    elif shape == "jets":  # three jets of JET_DEGREE + 1 coefficients
+        n = JET_DEGREE + 1
+        lines.append("    return [" + ", ".join(
+            "[" + ", ".join(values[i * n:(i + 1) * n]) + "]" for i in range(3)) + "]")
     else:  # F (3) then B (3x3)
         lines.append(f"    return [{', '.join(values[:3])}], [[{', '.join(values[3:6])}], "
                      f"[{', '.join(values[6:9])}], [{', '.join(values[9:12])}]]")
@@ -98,27 +133,38 @@ def _function(name, args, doc, exprs, shape):
 
 def generate(target: Path = TARGET) -> Path:
     """Write the generated module to ``target`` (default gptc/_aircraft_generated.py):
-    ``vector_field`` (f, eqs. 3-5) and ``f_and_b`` (F and B of eq. 7), with the sources'
-    digest; returns ``target``."""
+    ``vector_field`` (f, eqs. 3-5), ``angle_jets`` (the plant's outputs, see
+    :func:`derive_angle_jets`) and ``f_and_b`` (F and B of eq. 7), with the sources' digest;
+    returns ``target``."""
     import sympy as sp
 
     x, dc, md, P, f, F, B = derive()
+    *_, md_jets, _, jets = derive_angle_jets()
     state_unpack = f"    {', '.join(STATE)} = x\n"
     vf = _function("vector_field", ["x", "dc", "md", "p"],
                    "d/dt (alpha, beta, bank, wx, wy, wz, dx, dy, dz) of eqs. 3-5 (true model).",
                    list(f), "vector")
+    aj = _function("angle_jets", ["x", "dc", "mdj", "p"],
+                   f"Normalised Taylor coefficients (degree {JET_DEGREE}) of (alpha, beta, bank) "
+                   "along eqs. 3-5 (true model), delta_c held; mdj: the moments' coefficients.",
+                   [c for jet in jets for c in jet], "jets")
     fb = _function("f_and_b", ["x", "p"],
                    "F (3) and B (3x3) of sigma''' = F + B delta_c (eq. 7), nominal, Md = 0.",
                    list(F) + list(B), "fb")
     # unpack the arguments after the docstring line
     vf = vf.replace('(true model)."""\n', '(true model)."""\n' + state_unpack
                     + "    dx_c, dy_c, dz_c = dc\n    Mdx, Mdy, Mdz = md\n")
+    md_unpack = "    " + ", ".join("(" + ", ".join(str(c) for c in j) + ("," if len(j) == 1 else "")
+                                  + ")" for j in md_jets) + " = mdj\n"
+    aj = aj.replace('coefficients."""\n', 'coefficients."""\n' + state_unpack
+                    + "    dx_c, dy_c, dz_c = dc\n" + md_unpack)
     fb = fb.replace('Md = 0."""\n', 'Md = 0."""\n' + state_unpack)
     header = (f'"""Generated by gptc.aircraft_symbolic from the sources {", ".join(SOURCES)}\n'
               f'(sympy {sp.__version__}); do not edit."""\n\nimport math\n\n'
-              f'SOURCE_DIGEST = "{source_digest()}"\n\n\n')
+              f'SOURCE_DIGEST = "{source_digest()}"\n'
+              f'JET_DEGREE = {JET_DEGREE}\n\n\n')
     tmp = target.with_suffix(".tmp")
-    tmp.write_text(header + vf + "\n\n\n" + fb + "\n")
+    tmp.write_text(header + vf + "\n\n\n" + aj + "\n\n\n" + fb + "\n")
     tmp.replace(target)
     return target
 

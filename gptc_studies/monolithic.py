@@ -425,7 +425,7 @@ class AircraftLoop(_Loop):
             if not math.isfinite(v):
                 raise FloatingPointError(f"plant variable {_STATE[i]!r} is {v!r} at t = {t:.6g}: "
                                          f"the simulation diverged")
-        X = self.aircraft.taylor(t, x, self.applied, self.degree)
+        X = self.aircraft.angle_jets(t, x, self.applied)
         for i, ch in enumerate(CHANNELS):
             out[("plant", ch)] = X[i][0]
             for k, factor in ((1, 1.0), (2, 2.0), (3, 6.0))[:self.degree]:

@@ -108,7 +108,7 @@ class AircraftPlant(GptcSlave):
         self.kick.done, self.limits.limited = state["kicked"], set(state["limited"])
 
     def _publish(self, t):
-        jets = self.model.taylor(t, self.x, self.applied, 3)
+        jets = self.model.angle_jets(t, self.x, self.applied)
         for i, name in enumerate(ANGLES):
             setattr(self, name, jets[i][0])
             for k, factor in ((1, 1.0), (2, 2.0), (3, 6.0)):

@@ -86,7 +86,7 @@ class Model:
             u = self._law(c, t, list(x), c.k * plant.d(t))
             return plant._f(t, list(x), plant.b * (u / (c.b * c.k)))
         ac = self.loop.aircraft
-        X = ac.taylor(t, list(x), [0.0, 0.0, 0.0], 3)
+        X = ac.angle_jets(t, list(x), [0.0, 0.0, 0.0])
         demand = [self._law(c, t, [X[i][0], X[i][1], 2.0 * X[i][2]], 0.0) / c.k
                   for i, c in enumerate(self.controllers)]
         _, B = self.true_fl.f_and_b(list(x))

@@ -57,6 +57,24 @@ def test_generated_vector_field_equals_the_model():
         assert field(x, dc, [md(t)] * 3, params) == pytest.approx(rhs, rel=1e-13, abs=1e-13)
 
 
+def test_generated_angle_jets_equal_the_models_taylor_series():
+    """The plant's outputs (sigma to sigma''', the generated angle_jets) equal the Taylor-series
+    method on the model, with moments whose derivatives are not zero (sine, cosine, a pulse)."""
+    rng = random.Random(5)
+    params = NOMINAL.scaled(inertia=0.9, aero=1.2, control=1.1)
+    moments = [Disturbance(sin_amp=800.0, sin_freq=2.0), Disturbance(cos_amp=300.0, cos_freq=3.0),
+               Disturbance(const=100.0, pulse_amp=500.0, pulse_start=0.1, pulse_width=0.5)]
+    model = Aircraft(params, moments)
+    for _ in range(20):
+        x, dc, t = random_state(rng), [rng.uniform(-0.3, 0.3) for _ in range(3)], rng.random()
+        truth = model.taylor(t, x, dc, 3)[:3]
+        for got, want in zip(model.angle_jets(t, x, dc), truth):
+            assert got == pytest.approx(want, rel=1e-12, abs=1e-12)
+    # the moments' derivatives matter: with the moments held constant sigma''' differs
+    held = Aircraft(params, [Disturbance(const=m(0.3)) for m in moments])
+    assert abs(held.angle_jets(0.3, x, dc)[0][3] - model.angle_jets(0.3, x, dc)[0][3]) > 1e-3
+
+
 def _trajectory_mismatch(h):
     """Open loop, true = nominal, Md = 0, delta_c piecewise constant: the largest relative
     difference between the central difference of the plant's sigma'' and F + B delta_c."""
