@@ -6,7 +6,11 @@ runtime had already destroyed (valgrind: "Invalid read of size 4 at finalizePyth
 ... by _dl_fini; Address is 8 bytes inside a block of size 128 free'd"), and some exits aborted
 with "corrupted double-linked list" (SIGABRT).  The FMUs now run on the front library alone
 (fmu_front/), which registers no destructor, and nothing in the project leaves with
-``os._exit`` any more."""
+``os._exit`` any more.
+
+Twenty-four processes: with pythonfmu's library 2 of 40 idle processes aborted and 13 of 24 on a
+loaded machine (the suite's other worker keeps it loaded), so 24 processes would have caught it
+with probability 1 - (1 - 13/24)^24 > 0.9999 (and 0.71 at the idle rate)."""
 
 import subprocess
 import sys
@@ -14,6 +18,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+PROCESSES = 24
 
 SCRIPT = """
 import sys
@@ -35,13 +40,13 @@ def _one(script):
                           timeout=300, cwd=ROOT)
 
 
-def test_fifty_processes_that_ran_cosimulations_and_simulate_fmu_exit_normally(built_fmus):
+def test_processes_that_ran_cosimulations_and_simulate_fmu_exit_normally(built_fmus):
     script = SCRIPT.format(root=str(ROOT), fmus=str(built_fmus))
     with ThreadPoolExecutor(max_workers=2) as pool:
-        runs = list(pool.map(_one, [script] * 50))
+        runs = list(pool.map(_one, [script] * PROCESSES))
     failed = [(p.returncode, p.stderr[-500:]) for p in runs
               if p.returncode != 0 or p.stdout.strip() != "ran"]
-    assert failed == [], f"{len(failed)} of 50 processes failed: {failed[:3]}"
+    assert failed == [], f"{len(failed)} of {PROCESSES} processes failed: {failed[:3]}"
 
 
 def test_nothing_leaves_without_interpreter_finalisation():

@@ -1,7 +1,7 @@
 """The Sec. 4.1 loop and the Sec. 4.2 aircraft of our Python FMUs in third-party FMI hosts,
-the chain over its full horizon (10 s) and the aircraft over its first 6 s (twice T = 3 s: the
-convergence and the settled loop; our own master checks the full 20 s, tests/gptc/test_aircraft.py)
-in every host but ecos-proxy (the chain runs there),
+the chain and the aircraft over their first 6 s (twice T = 3 s: the convergence and the settled
+loop; our own master checks the full 10 s and 20 s, tests/gptc_studies/test_paper_claims.py and
+tests/gptc/test_aircraft.py), the aircraft in every host but ecos-proxy (the chain runs there),
 compared with our master and checked against the paper's claims.
 
 Hosts (each run in a subprocess by ``gptc hosts``, which derives the blocks' timing
@@ -42,7 +42,7 @@ import numpy as np
 import pytest
 
 from claims import aircraft_claims, chain_claims
-from master import cosim, results
+from master import results
 from runs import SCENARIOS, cosim_run
 import shared
 
@@ -84,8 +84,8 @@ def _require(host):
 #: the hosts of the aircraft: each one that can run it but ecos-proxy (8 proxy processes; the
 #: chain runs there, the aircraft in ecos in-process, and our master runs isolated FMUs itself)
 AIRCRAFT_HOSTS = ["container", *[h for h in JACOBI_HOSTS if h not in ("fmpy-ssp", "ecos-proxy")]]
-#: the horizon of each scenario in the hosts (None: the scenario's own)
-HOST_STOP = {"sec41_case_a": None, "sec42_aircraft": 6.0}
+#: the horizon of each scenario in the hosts
+HOST_STOP = {"sec41_case_a": 6.0, "sec42_aircraft": 6.0}
 
 
 def _run_host(host, tmp_path, scenario=CASE, stop=None, env=None):
@@ -152,7 +152,7 @@ def host_runs(built_fmus):
 def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name):
     r = _ok(*host_runs(host, name))
     ref = _head(cosim_run(name, algorithm=hosts.HOST_ALGORITHM[host]), r)
-    assert r.data[-1, 0] == pytest.approx(HOST_STOP[name] or 10.0)
+    assert r.data[-1, 0] == pytest.approx(HOST_STOP[name])
     assert np.max(np.abs(r.data[:, 0] - ref.data[:, 0])) < 1e-9  # the same grid of times
     bound = AGREEMENT[host][name == "sec42_aircraft"]
     if host in NO_INPUTS_AT_INIT:
@@ -231,15 +231,20 @@ def test_container_reports_the_loop_of_links_whatever_the_dependencies(built_fmu
 
 # -- fmpy's own multi-FMU runners: its container FMU and fmpy.ssp (both Jacobi) --------------------
 
+#: case (a) from x(0) = 0 (x3_0 is 0 already)
+ZERO_STATE = (("plant", "x1_0", 0.0), ("plant", "x2_0", 0.0))
+
+
 def _zero_state(tmp_path):
-    """Case (a) from x(0) = 0 (FMU paths absolute): the scenario file and its dict."""
+    """Case (a) from x(0) = 0 (FMU paths absolute): the scenario file."""
     data = json.loads(CASE.read_text())
     for spec in data["components"].values():
         spec["fmu"] = str((SCENARIOS / spec["fmu"]).resolve())
-    data["components"]["plant"]["parameters"].update(x1_0=0.0, x2_0=0.0)  # x3_0 is 0 already
+    for component, parameter, value in ZERO_STATE:
+        data["components"][component]["parameters"][parameter] = value
     path = tmp_path / "zero_state.json"
     path.write_text(json.dumps(data))
-    return path, data
+    return path
 
 
 def test_fmpy_container_reads_the_initial_outputs_in_initialisation_mode(built_fmus, tmp_path):
@@ -247,12 +252,8 @@ def test_fmpy_container_reads_the_initial_outputs_in_initialisation_mode(built_f
     fmi2ExitInitializationMode), and not after it: our plants' outputs read there report the
     state their parameters give (x_i = x_i_0), so from x(0) = 0, away from the declared start
     values (2, 1, 0), it still agrees bit for bit with our Jacobi run from x(0) = 0."""
-    from master import scenario
-
-    path, data = _zero_state(tmp_path)
-    r = _ok(*_run_host("fmpy-container", tmp_path, scenario=path))
-    data["algorithm"] = "jacobi"
-    ref = cosim.simulate(scenario.from_dict(data, base=tmp_path))
+    r = _ok(*_run_host("fmpy-container", tmp_path, scenario=_zero_state(tmp_path)))
+    ref = cosim_run("sec41_case_a", algorithm="jacobi", parameters=ZERO_STATE)
     assert r.names == ref.names and r.data.shape == ref.data.shape
     assert np.array_equal(r.data[:, 1:], ref.data[:, 1:])
 
@@ -277,14 +278,10 @@ def test_fmpy_ssp_matches_master_jacobi_from_the_zero_state(built_fmus, tmp_path
     """From x(0) = 0 every connected output starts at 0, i.e. at simulate_ssp's connector value:
     then it is our Jacobi run but for its accumulated time (t += h, one ulp off k h at some
     steps), with the SSD's inline parameters passed as its parameter_set."""
-    from master import scenario
-
-    path, data = _zero_state(tmp_path)
-    r = _ok(*_run_host("fmpy-ssp", tmp_path, scenario=path))
-    ref = {}
-    for algorithm in ("jacobi", "gauss-seidel"):
-        data["algorithm"] = algorithm
-        ref[algorithm] = cosim.simulate(scenario.from_dict(data, base=tmp_path)).data[1:]
+    r = _ok(*_run_host("fmpy-ssp", tmp_path, scenario=_zero_state(tmp_path)))
+    ref = {algorithm: cosim_run("sec41_case_a", algorithm=algorithm,
+                                parameters=ZERO_STATE).data[1:]
+           for algorithm in ("jacobi", "gauss-seidel")}
     n = min(len(ref["jacobi"]), r.data.shape[0])
     assert n >= 9999
     assert np.max(np.abs(r.data[:n, 1:] - ref["jacobi"][:n, 1:])) < 1e-9

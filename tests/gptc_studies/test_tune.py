@@ -120,22 +120,25 @@ def test_tiny_tuning_run_on_the_cluster_writes_table_plot_and_a_runnable_scenari
 
 
 TUNED = [("tuned_aircraft_dz20.json", 20.0), ("tuned_aircraft_dz15.json", 15.0)]
+TUNED_STOP = 6.0
 
 
 @pytest.mark.parametrize("name, limit_deg", [t for t in TUNED
                                               if (SCENARIOS / t[0]).is_file()])
 def test_tuned_aircraft_scenario_keeps_the_envelope_under_its_servo_limit(built_fmus, name,
                                                                           limit_deg):
-    """The scenario gptc tune wrote for a servo limit (the plant enforcing it, 20 s):
+    """The scenario gptc tune wrote for a servo limit (the plant enforcing it), over its first
+    TUNED_STOP = 6 s (twice T: the transient, where the commands peak, and the settled loop):
     the run completes (the envelope is never reached), the commands stay within the limit
     (saturation never acts), and the guarantee report says 'applies and is met' for every
     channel, where Table 3's gains reach the envelope at 0.631 s (20 deg) / 1.109 s (15 deg)."""
     data = json.loads((SCENARIOS / name).read_text())
     assert data["components"]["plant"]["parameters"]["delta_max"] == pytest.approx(
         limit_deg * DEG)
-    rep = analyse(SCENARIOS / name)
+    data["experiment"]["stop"] = TUNED_STOP
+    rep = analyse(SCENARIOS / name, data=data, base=SCENARIOS)
     assert rep.failure is None, rep.failure
-    assert rep.reached == pytest.approx(20.0)
+    assert rep.reached == pytest.approx(TUNED_STOP)
     assert all(c.verdict == APPLIES_MET for c in rep.channels), [c.because for c in rep.channels]
     cmds = [a for a in rep.actuators if a.name.endswith("(command)")]
     assert len(cmds) == 3 and all(a.peak <= limit_deg * DEG for a in cmds)

@@ -14,7 +14,7 @@ the output CSV does not exist; on 0 the CSV exists, its times increase and every
 finite.
 
 Derandomized (the same examples in every run).  The budget of the scenario fuzzer is
-``GPTC_FUZZ_SCENARIOS`` examples (default 600, a few seconds; 3000, the budget it had before the
+``GPTC_FUZZ_SCENARIOS`` examples (default 300, a few seconds; 3000, the budget it had before the
 suite was made fast, in the CI run: .ci/run).  One parameter is kept in a fast range: the plant's
 ``substeps`` costs linear time (up to 10000 are valid, 1000 times the default's work per step), so
 values between 100 and 2**31 are not generated.
@@ -54,7 +54,7 @@ FMUS = ROOT / "fmus"
 # A message an FMU logged with status Warning or worse (the master shows them on stderr), e.g.
 # the aircraft's servo limits or a block's own error: "[WARNING] plant t=0.25: ...",
 # "[ERROR] controller t=0: ...", or the master's own warning ("[WARNING] master: ...")
-SCENARIO_EXAMPLES = int(os.environ.get("GPTC_FUZZ_SCENARIOS", "600"))
+SCENARIO_EXAMPLES = int(os.environ.get("GPTC_FUZZ_SCENARIOS", "300"))
 FMU_LOG_LINE = re.compile(r"\[(WARNING|DISCARD|ERROR|FATAL)\] ([A-Za-z_][A-Za-z0-9_]* t=|"
                           r"master: )")
 

@@ -47,7 +47,8 @@ def scenario_file(folder: Path, stop=1000.0, plant=None, **plant_parameters) -> 
 
 
 def wait_until_stepping(proc: subprocess.Popen, busy: float, idle: bool) -> None:
-    """Until the run has used `busy` CPU seconds (start-up is about 1.5 s), or, with idle,
+    """Until the run has used `busy` CPU seconds (start-up takes about 0.6 s: then the run
+    is stepping, at about 6 steps per CPU ms), or, with idle,
     until the FMU sleeps in its endless pause()."""
     if idle:
         wait_for(lambda: in_pause(proc.pid), "the FMU to sleep in pause()", TIMEOUT,
@@ -57,7 +58,7 @@ def wait_until_stepping(proc: subprocess.Popen, busy: float, idle: bool) -> None
                  TIMEOUT, process=proc)
 
 
-def run_and_signal(tmp_path, scenario, sig, *args, busy=3.0, idle=False):
+def run_and_signal(tmp_path, scenario, sig, *args, busy=1.5, idle=False):
     """Start run.py, wait until it is stepping (see wait_until_stepping), send sig; returns
     (exit status, stderr, output path)."""
     private = tmp_path / "tmp"
@@ -121,8 +122,7 @@ def test_an_fmu_in_the_masters_process_that_never_returns_is_left_behind(tmp_pat
         plant = faulty_fmus.shared_spin()
         idle = False
     path, rows = scenario_file(tmp_path, stop=1.0, plant=plant), 501
-    code, err, out = run_and_signal(tmp_path, path, signal.SIGTERM, busy=1.5 if idle else 3.0,
-                                    idle=idle)
+    code, err, out = run_and_signal(tmp_path, path, signal.SIGTERM, idle=idle)
     assert code == -signal.SIGTERM, err
     assert "an FMU call in the master's process did not return within 2 s, so the master stops " \
            "without freeing the FMUs" in err
