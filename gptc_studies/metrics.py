@@ -21,7 +21,17 @@ from master.results import Result
 @dataclass
 class TrackingMetrics:
     """The metrics of one controller component (module docstring): times in s, Delta1 in chain
-    units; max_abs_u, max_abs_u_cmd: the peaks of |u| and |u_cmd|."""
+    units; max_abs_u, max_abs_u_cmd: the peaks of |u| and |u_cmd|.
+
+    Boundaries (rows 1.. only, at their own times t_k): "below b" is strict, |Delta1| < b (a
+    row at b, or NaN, is not below); t_in_rhoT, t_below_1e3, t_below_1e6 are the time of the
+    row after the last row not below (:func:`stays_below`: the first row's time, t_1 = start +
+    h, if every row is below; None if the last row is not); envelope_left_at is the first row
+    with |Delta1| >= rho (touching is leaving); "t >= T" includes the row at T
+    (residual_after_T: NaN without such a row; tv_u_after_T: the sum of |u_(k+1) - u_k| over
+    consecutive rows both at t >= T, 0 with fewer than two); iae is the trapezoidal integral
+    from t_1 to the last row; reconvergence is :func:`stays_below` (1e-6) over the rows at t >=
+    t0, minus t0."""
 
     t_in_rhoT: Optional[float]       # enters and stays inside rhoT from this time on
     t_below_1e3: Optional[float]     # |Delta1| < 1e-3 from this time on
