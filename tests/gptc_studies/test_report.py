@@ -10,7 +10,7 @@ import sys
 import pytest
 
 from gptc_studies import markers, report
-from runs import cosim_run
+from runs import cosim_run, mono_run
 
 CHEAP = [name for name, s in report.SECTIONS.items() if s.cheap]
 
@@ -39,10 +39,23 @@ def test_help_names_every_section():
 def test_page_section_equals_a_fresh_computation(name, built_fmus, monkeypatch):
     """If this fails, the code's figures changed: run .venv/bin/gptc report and check the
     diff of docs/.  The runs of the scenario files as they are (report._run: cosim.simulate of
-    the file) are this session's shared ones (runs.cosim_run: the same call on the same file),
-    so the aircraft's 20 s are not simulated once more here."""
-    monkeypatch.setattr(report, "_run", lambda scenario: (report._load(scenario),
-                                                          cosim_run(scenario)))
+    the file) and their monolithic references (gptc_studies.monolithic's loop of that scenario)
+    are this session's shared ones (runs.cosim_run and runs.mono_run: the same calls on the same
+    files), so the aircraft's 20 s are not simulated once more here."""
+    from gptc_studies import monolithic
+
+    names = {}
+
+    def run(scenario):
+        sc = report._load(scenario)
+        names[id(sc)] = scenario
+        return sc, cosim_run(scenario)
+
+    monkeypatch.setattr(report, "_run", run)
+    for loop in ("run_chain_loop", "run_aircraft_loop"):
+        original = getattr(monolithic, loop)  # what mono_run computes with, when first asked
+        monkeypatch.setattr(monolithic, loop, lambda sc, original=original:
+                            mono_run(names[id(sc)]) if id(sc) in names else original(sc))
     assert markers.extract(markers.page_of(name).read_text(), name) == report.render(name)
 
 
