@@ -409,7 +409,7 @@ def _binding(binding: ET.Element, where: str, read: Reader, allow_external: bool
             problems.append(f"{where}: source {_short(binding.get('source'))} is not valid "
                             f"XML: {exc}")
             return {}
-        values = _parameter_set(root, f"{where} ({_short(path)})", problems)
+        values = _parameter_set(root, f"{where} ({path[:120]})", problems)
     prefix = binding.get("prefix", "")
     return {prefix + name: value for name, value in values.items()}
 
