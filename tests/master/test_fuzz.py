@@ -21,10 +21,13 @@ values between 100 and 2**31 are not generated.
 
 The same property is checked for three more inputs:
 
-- SSP packages (our export of the same scenario, its SystemStructure.ssd mutated: elements
-  deleted, attributes replaced by wrong, unsafe or extreme values, sources pointing outside the
-  package, the XML truncated or corrupted; the zip itself changed: members added with unsafe
-  names, the SSD removed, the package truncated) through ``master.run.main``;
+- SSP packages (our export of the same scenario with two parameter sets moved to .ssv files,
+  one bound at the system with a prefix; the SystemStructure.ssd and the .ssv files mutated:
+  elements deleted, a component twice or inside a nested system, attributes replaced by wrong,
+  unsafe or extreme values, sources (of FMUs and parameter sets) pointing outside the package
+  or at other schemes, badly percent-encoded, the XML truncated or corrupted; the zip itself
+  changed: members added with unsafe names, the SSD or an .ssv removed, the package truncated)
+  through ``master.run.main`` (and at least one runs, one is refused);
 - sweep files (the test sweep mutated as the scenarios are) through ``gptc_studies.sweep.main``, with
   the cluster replaced by a stub once the sweep validated (property: exit 0 or 2, one
   "error: SWEEP: ..." line per problem, nothing written on 2);
@@ -275,6 +278,7 @@ def test_malformed_scenarios_fail_cleanly(text, workdir, capsys, built_fmus):
 
 # -- SSP packages ------------------------------------------------------------------------------
 
+import collections  # noqa: E402
 import hashlib  # noqa: E402
 import zipfile  # noqa: E402
 import xml.etree.ElementTree as ET  # noqa: E402
@@ -284,9 +288,18 @@ from master import ssp as ssp_mod  # noqa: E402
 SSD_VALUES = ["", "0", "-1", "nan", "inf", "1e400", "abc", "resources/ChainPlant.fmu",
               "/etc/passwd", "../ChainPlant.fmu", "file:///tmp/x.fmu", "resources/../../x.fmu",
               "resources/missing.fmu", "plant", "plant.x1", "x" * 300, "\u00e9", "1" * 5000,
-              "gauss-seidel", "jacobi", "rk4", "0.001", "0.0007", "true"]
+              "gauss-seidel", "jacobi", "rk4", "0.001", "0.0007", "true",
+              # sources as URIs and parameter-set attributes
+              "resources/plant.ssv", "resources/ctl.ssv", "resources/Chain%50lant.fmu",
+              "resources/plant.ssv#x", "https://example.org/p.ssv", "resources/%2e%2e/x.ssv",
+              "resources/%ff.ssv", "resources/%00.fmu", "controller.", "plant.", "component",
+              "application/x-ssp-package", "ModelExchange"]
 MEMBER_NAMES = ["../evil.txt", "/abs.txt", "resources/" + "n" * 300, "a\\b.txt",
-                "resources/x", "resources/x/y", "SystemStructure.ssd", "resources/ok.txt"]
+                "resources/x", "resources/x/y", "SystemStructure.ssd", "resources/ok.txt",
+                "resources/plant.ssv"]
+#: The base package's external parameter sets: the plant's bound at the plant, the
+#: controller's at the system with the prefix "controller." (master.ssp reads both).
+SSV_MEMBERS = ("resources/plant.ssv", "resources/ctl.ssv")
 
 
 @pytest.fixture(scope="module")
@@ -298,17 +311,36 @@ def ssp_base(tmp_path_factory, built_fmus):
     package = ssp_mod.export(path, folder / "base.ssp")
     with zipfile.ZipFile(package) as z:
         members = {n: z.read(n) for n in z.namelist()}
+    root = ET.fromstring(members["SystemStructure.ssd"])
+    system = root.find("ssd:System", ssp_mod.NS)
+    for comp, member, prefix in (("plant", SSV_MEMBERS[0], None),
+                                 ("controller", SSV_MEMBERS[1], "controller.")):
+        el = system.find(f"ssd:Elements/ssd:Component[@name='{comp}']", ssp_mod.NS)
+        bindings = el.find("ssd:ParameterBindings", ssp_mod.NS)
+        binding = bindings.find("ssd:ParameterBinding", ssp_mod.NS)
+        values = binding.find("ssd:ParameterValues", ssp_mod.NS)
+        binding.remove(values)
+        binding.set("source", member)
+        members[member] = ET.tostring(values[0])
+        if prefix:
+            binding.set("prefix", prefix)
+            el.remove(bindings)
+            system.insert(1, bindings)
+    members["SystemStructure.ssd"] = ET.tostring(root)
     return members
 
 
 @st.composite
 def ssp_packages(draw, members):
     members = dict(members)
-    root = ET.fromstring(members["SystemStructure.ssd"])
-    elements = list(root.iter())
+    docs = {name: ET.fromstring(members[name]) for name in ("SystemStructure.ssd",
+                                                            *SSV_MEMBERS)}
+    elements = [el for doc in docs.values() for el in doc.iter()]
+    components = [el for el in elements if el.tag == ssp_mod._q("ssd:Component")]
+    system = docs["SystemStructure.ssd"].find("ssd:System/ssd:Elements", ssp_mod.NS)
     for _ in range(draw(st.integers(1, 4))):
         kind = draw(st.sampled_from(["attribute", "attribute", "delete", "text", "member",
-                                     "drop ssd"]))
+                                     "drop ssd", "twin", "nest"]))
         el = draw(st.sampled_from(elements))
         if kind == "attribute" and el.attrib:
             key = draw(st.sampled_from(sorted(el.attrib)))
@@ -322,10 +354,18 @@ def ssp_packages(draw, members):
         elif kind == "member":
             members[draw(st.sampled_from(MEMBER_NAMES))] = b"content"
         elif kind == "drop ssd":
-            members.pop("SystemStructure.ssd", None)
-    if "SystemStructure.ssd" in members:
-        members["SystemStructure.ssd"] = _corrupted(draw, ET.tostring(root),
-                                                    [b"<", b"&", b"\x00", b"]]>"], 6)
+            members.pop(draw(st.sampled_from(sorted(docs))), None)
+        elif kind in ("twin", "nest") and system is not None:  # a second of one name; a subsystem
+            twin = copy.deepcopy(draw(st.sampled_from(components)))
+            if kind == "nest":
+                sub = ET.Element(ssp_mod._q("ssd:System"), {"name": "sub"})
+                ET.SubElement(sub, ssp_mod._q("ssd:Elements")).append(twin)
+                twin = sub
+            system.append(twin)
+    for name, doc in docs.items():
+        if name in members:
+            members[name] = _corrupted(draw, ET.tostring(doc), [b"<", b"&", b"\x00", b"]]>"],
+                                       6 if name == "SystemStructure.ssd" else 12)
     truncate_zip = draw(st.sampled_from([False] * 9 + [True]))
     return members, truncate_zip
 
@@ -373,8 +413,12 @@ def test_malformed_ssp_packages_fail_cleanly(ssp_base, workdir, capsys, built_fm
         code = run.main([str(path), "--output", str(out)])
         captured = capsys.readouterr()
         event(f"ssp: exit status {code}")
+        codes[code] += 1
         _check_cli_result(code, captured, out)
+    codes = collections.Counter()
     check()
+    # the mutations reach both ends: packages that run, packages that are refused
+    assert codes[0] > 0 and codes[2] > 0, codes
 
 
 # -- sweep files ------------------------------------------------------------------------------
