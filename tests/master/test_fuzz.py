@@ -365,7 +365,7 @@ def ssp_packages(draw, members):
     for name, doc in docs.items():
         if name in members:
             members[name] = _corrupted(draw, ET.tostring(doc), [b"<", b"&", b"\x00", b"]]>"],
-                                       6 if name == "SystemStructure.ssd" else 12)
+                                       6 if name == "SystemStructure.ssd" else 30)
     truncate_zip = draw(st.sampled_from([False] * 9 + [True]))
     return members, truncate_zip
 
