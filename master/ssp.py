@@ -240,13 +240,25 @@ def export(scenario_path: Path, ssp_path: Path, timing_for: str = "jacobi") -> P
 
 # -- reading --------------------------------------------------------------------------------------
 
+def _lexical(pattern: str, convert: Callable[[str], object]) -> Callable[[str], object]:
+    """A conversion of the XML Schema type whose lexical space is ``pattern`` (whitespace
+    collapsed); raises ValueError for anything else (Python's float and int take more: '1_0',
+    'infinity')."""
+    compiled = re.compile(pattern)
+
+    def parse(text: str) -> object:
+        if not compiled.fullmatch(text.strip()):
+            raise ValueError(text)
+        return convert(text.strip())
+    return parse
+
+
 #: An attribute's type in the SSP schemas -> (what the message expects, the conversion).
 _KINDS = {
-    "double": ("a number", float),
-    "int": ("an integer", lambda s: int(s) if re.fullmatch(r"\s*[+-]?\d{1,30}\s*", s)
-            else int("x")),
-    "boolean": ("true or false", lambda s: {"true": True, "1": True, "false": False,
-                                            "0": False}[s.strip()]),
+    "double": ("a number", _lexical(r"[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?|[+-]?INF|NaN",
+                                    float)),
+    "int": ("an integer", _lexical(r"[+-]?\d{1,30}", int)),
+    "boolean": ("true or false", _lexical(r"true|false|1|0", lambda s: s in ("true", "1"))),
     "string": ("a string", str),
 }
 #: The ssv value elements the master reads, with the kind of their value attribute.
@@ -268,7 +280,7 @@ def _attribute(el: ET.Element, name: str, where: str, problems: List[str], kind:
     expected, convert = _KINDS[kind]
     try:
         return convert(raw)
-    except (ValueError, KeyError, OverflowError):
+    except ValueError:
         problems.append(f"{where}: attribute {name}: expected {expected}, got {_short(raw)}")
         return None
 
