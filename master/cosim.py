@@ -33,6 +33,11 @@ or None when the run failed before the first communication point.  A stop signal
 master.signals) raises Interrupted with the rows so far.  After a failure every instance is
 freed without fmi2Terminate, an instance that returned fmi2Fatal not even freed (FMI 2.0 allows
 no further call, for any instance of that FMU in the process).
+
+End of a run: the result (or the rows so far and the error) goes to the caller's ``on_end``
+first, and only then are the FMUs terminated and freed, so that an FMU that crashes the master
+in fmi2Terminate or fmi2FreeInstance cannot take the written result with it; a failure there is
+a warning (isolated: a crash or a hang too, master.isolate.proxy).
 """
 
 from __future__ import annotations
@@ -63,7 +68,9 @@ __all__ = ["Result", "SimulationError", "Interrupted", "simulate"]
 
 def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = None,
              fmi_logging: bool = False, isolate=None, step_timeout: Optional[float] = None,
-             stop: Optional[Stop] = None) -> Result:
+             stop: Optional[Stop] = None,
+             on_end: Optional[Callable[[Optional[Result], Optional[Exception]], None]] = None
+             ) -> Result:
     """Run the scenario and return the recorded trajectories; raises SimulationError (with the
     rows computed so far in ``partial``) or Interrupted.
 
@@ -73,7 +80,10 @@ def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = N
     step_timeout: seconds any one FMI call of an isolated component may take (None: no limit);
     stop: the stop request of the caller's signal handlers (master.signals, e.g. for SIGINT,
     SIGTERM and SIGHUP as master/run.py has it); by default the run installs its own in the
-    main thread for SIGINT only."""
+    main thread for SIGINT only; on_end: called once the step loop has ended and before the
+    FMUs are freed (module docstring), with (the Result, None), or with (the rows so far or
+    None, the SimulationError or Interrupted then raised) when the run failed after its FMUs
+    were loaded; a signal meanwhile waits (``stop.running`` is off)."""
     isolated = _isolated_names(scenario, isolate)
     for note in scenario.notes:
         log.warning("[WARNING] master: %s", note)
@@ -83,10 +93,10 @@ def simulate(scenario: Scenario, progress: Optional[Callable[[float], None]] = N
         name, problem = clashes[0]
         raise SimulationError(f"component {name!r}: {problem}")
     with _stop_guard(stop) as stop:
-        stop.running = True
+        stop.running, stop.in_process = True, bool(shared)
         try:
             return _simulate(scenario, isolated, shared, progress, fmi_logging, step_timeout,
-                             stop)
+                             stop, on_end)
         finally:
             stop.running = False
 
@@ -115,7 +125,7 @@ def _stop_guard(stop: Optional[Stop]):
 
 
 def _simulate(sc: Scenario, isolated: set, shared, progress, fmi_logging, step_timeout,
-              stop: Stop) -> Result:
+              stop: Stop, on_end) -> Result:
     from .isolate.placement import one_cpu
 
     instances: Dict[str, object] = {}
@@ -132,11 +142,27 @@ def _simulate(sc: Scenario, isolated: set, shared, progress, fmi_logging, step_t
                     instances[name].wait_loaded()
                 except StopRequested as exc:
                     raise _interrupted(stop, exc.signum, sc.start, None, exc.doing) from None
-            result = _run(sc, instances, progress, stop)
+            try:
+                result = _run(sc, instances, progress, stop)
+            except (SimulationError, Interrupted) as exc:
+                _ended(stop, on_end, exc.partial, exc)
+                raise
             ok = True
+            _ended(stop, on_end, result, None)
             return result
         finally:
             _close_all(instances.values(), ok)
+
+
+def _ended(stop: Stop, on_end, rows, error) -> None:
+    """``on_end(rows, error)`` (see simulate) with the signals waiting meanwhile."""
+    if on_end is None:
+        return
+    running, stop.running = stop.running, False
+    try:
+        on_end(rows, error)
+    finally:
+        stop.running = running
 
 
 def _make_instance(comp, isolated: bool, fmi_logging: bool, step_timeout, stop, cpus=None):
@@ -270,6 +296,8 @@ def _run(sc: Scenario, instances: Dict[str, object], progress, stop: Stop) -> Re
             progress((k + 1) / sc.n_steps)
     if progress is not None and _time.monotonic() - wall0 > 1.0:
         progress(1.0)
+    for inst in order:
+        inst.time = sc.stop  # fmi2Terminate's messages
     return Result(names, data)
 
 

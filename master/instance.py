@@ -118,6 +118,12 @@ class Instance:
         return SimulationError(f"component {self.name!r}: {function} at t = {self.time:.6g} "
                                f"failed ({how}): {detail}{note}")
 
+    def cleanup_warning(self, function: str, how: str) -> None:
+        """Warn that ``function`` (fmi2Terminate or fmi2FreeInstance) failed after the run:
+        ``how`` (a status, a crash, no answer), naming the component and its FMU."""
+        log.warning("[WARNING] %s t=%.6g: %s of %s failed after the run: %s", self.name,
+                    self.time, function, self.comp.fmu.name, how)
+
     def null_failure(self) -> SimulationError:
         """fmi2Instantiate returned NULL."""
         said = self.said_in_call()
@@ -288,8 +294,7 @@ class LocalInstance(Instance):
                     self.fmu.terminate()
                 except FMICallException as exc:
                     self.fatal = exc.status >= FATAL
-                    log.warning("component %r: fmi2Terminate failed (%s)", self.name,
-                                status_name(exc.status))
+                    self.cleanup_warning("fmi2Terminate", status_name(exc.status))
             if self.instantiated and not self.fatal:
                 self.fmu.fmi2FreeInstance(self.fmu.component)
             self.instantiated = False

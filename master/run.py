@@ -20,7 +20,13 @@ of its own that answers the master's FMI calls (master/isolate), as does "isolat
 scenario; a crash of an FMU (a signal, exit(), abort()) or a call that takes longer than
 --step-timeout then ends only that process, and the run stops with one line naming the
 component, the call and the time, keeping the rows so far.  Without it the FMUs run in this
-process (faster; a crash of an FMU then ends the master).
+process (faster; a crash of an FMU then ends the master).  Loading an isolated FMU has a bound
+of its own (master.isolate.proxy.LOAD_TIMEOUT, 120 s), not --step-timeout's; --isolate= with an
+empty name is a usage error.
+
+End of a run: the result file (or the partial file) is written, and the summary printed, as
+soon as the step loop ends, before the FMUs are terminated and freed: an FMU that fails there
+(a warning; one in this process that crashes ends the master) loses nothing.
 
 Logging: every FMU log message goes to the master's log with the component name and the
 simulation time ("[WARNING] plant t=0.25: ..."): warnings and errors on stderr, every message
@@ -50,6 +56,7 @@ arrives while the result is being written waits until it is complete).
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
 import sys
@@ -155,6 +162,10 @@ def _option_problems(args) -> List[str]:
         if value == "":
             problems.append(f"--{option}: an empty file name")
         setattr(args, option, Path(value) if value else None)
+    if args.isolate is not None and args.isolate != "all" and \
+            not all(c.strip() for c in args.isolate.split(",")):
+        problems.append(f"--isolate: expected all or comma-separated component names, got "
+                        f"{args.isolate!r}")
     if args.step_timeout is not None and not (args.step_timeout > 0 and
                                               math.isfinite(args.step_timeout)):
         problems.append(f"--step-timeout: expected a positive number of seconds, got "
@@ -227,6 +238,7 @@ class _Run:
         self.name = args.scenario
         self.output: Optional[Path] = None
         self.partial: Optional[Path] = None
+        self.ended: Optional[int] = None  # the exit status once the run's files are written
 
     def say(self, line: str) -> None:
         """An error line on stderr (a closed terminal, SIGHUP, must not raise here)."""
@@ -240,7 +252,7 @@ class _Run:
         isolate = None
         if args.isolate is not None:
             isolate = True if args.isolate == "all" else \
-                [c.strip() for c in args.isolate.split(",") if c.strip()]
+                [c.strip() for c in args.isolate.split(",")]
         try:
             sc = load(args.scenario, isolate=isolate, allow_external=args.allow_external_sources)
         except scenario.ScenarioError as exc:
@@ -296,19 +308,25 @@ class _Run:
         from master import progress
 
         args = self.args
-        try:
-            with progress.simulation(sc) as report:
-                result = cosim.simulate(sc, progress=report, fmi_logging=args.fmi_logging,
-                                        step_timeout=args.step_timeout, stop=self.stop)
-        except (cosim.SimulationError, KeyboardInterrupt) as exc:
-            self.say(str(exc) or "interrupted")
-            self.keep_partial(getattr(exc, "partial", None))
-            if isinstance(exc, cosim.SimulationError):
-                return 1
-            return 128 + getattr(exc, "signum", 2)
-        code = self.write_result(result)
+        with contextlib.ExitStack() as bar:
+            def on_end(result, error):
+                """The run has ended, its FMUs not yet freed: write its files now."""
+                bar.close()  # the progress bar ends with the run, before the lines below
+                self.ended = self.failed(error) if error is not None else \
+                    self.write_result(result)
+                if self.ended == 0:
+                    print_summary(result, sc, self.extension.units(sc, result))
+
+            try:
+                result = cosim.simulate(sc, progress=bar.enter_context(progress.simulation(sc)),
+                                        fmi_logging=args.fmi_logging,
+                                        step_timeout=args.step_timeout, stop=self.stop,
+                                        on_end=on_end)
+            except (cosim.SimulationError, KeyboardInterrupt) as exc:
+                bar.close()
+                return self.ended if self.ended is not None else self.failed(exc)
+        code = self.ended
         if code == 0:
-            print_summary(result, sc, self.extension.units(sc, result))
             self.extension.after(args, sc, result, self.output)
             code = self.plot(sc, result)
         if self.stop.signum:  # a signal while the files were written: they are complete
@@ -316,6 +334,14 @@ class _Run:
                      f"(the files above are complete)")
             return 128 + self.stop.signum
         return code
+
+    def failed(self, exc) -> int:
+        """Report the failed or interrupted run ``exc``, keep its rows; the exit status."""
+        self.say(str(exc) or "interrupted")
+        self.keep_partial(getattr(exc, "partial", None))
+        if isinstance(exc, cosim.SimulationError):
+            return 1
+        return 128 + getattr(exc, "signum", 2)
 
     def write_result(self, result) -> int:
         written, error = outputs.write_with_fallback(self.output, results.csv_writer(result))
@@ -375,6 +401,12 @@ class _Run:
         """Called by the signal watcher with the ``stop`` request when an FMU call in this
         process does not return: keep the rows so far and end the process by the signal,
         without freeing the FMUs (master.signals.end_by_signal)."""
+        if self.ended is not None:  # the files are written: the FMUs were being freed
+            self.say(f"interrupted by {signal_name(stop.signum)} after the run had ended: an "
+                     f"FMU call in the master's process (fmi2Terminate or fmi2FreeInstance) "
+                     f"did not return within {signals.GRACE:g} s, so the master stops without "
+                     f"freeing the FMUs (the files above are complete)")
+            signals.end_by_signal(stop.signum)
         rows = stop.rows() if stop.rows is not None else None
         t = f" at t = {rows.data[-1, 0]:.6g}" if rows is not None and rows.data.shape[0] else ""
         self.say(f"interrupted by {signal_name(stop.signum)}{t}: an FMU call in the master's "

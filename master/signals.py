@@ -10,12 +10,17 @@ An FMU that never returns from a call in the master's own process cannot be inte
 Python.  :func:`stop_on_signals` with ``on_hang`` therefore also starts a watcher thread, woken
 by the signal itself (``signal.set_wakeup_fd``, written by the C-level handler even while the
 main thread is stuck in an FMU's C code): when the run has not reached a communication point
-``grace`` seconds after the signal (or a second signal arrives), the watcher calls ``on_hang``,
+``grace`` seconds after the signal (or another signal arrives), the watcher calls ``on_hang``,
 which saves what can be saved and ends the process (master/run.py writes the partial file and
 ends by the signal itself, :func:`end_by_signal`, without freeing the FMUs: a shell sees the
 exit status 128 + the signal, a Python parent a return code of minus the signal).  The watcher acts only while
-``Stop.running`` is set (inside master.cosim.simulate); while the result is being written the
-signal waits until the files are complete.
+``Stop.running`` is set (inside master.cosim.simulate) and ``Stop.in_process`` (some FMU runs in
+this process: a wait for an isolated one sees the signal within 0.25 s itself); while the
+result is being written the signal waits until the files are complete.
+
+Duplicates: the same signal again within :data:`DUPLICATE` seconds of the first is the same
+request (GNU ``timeout`` sends its signal to the process and then to its process group, so the
+master gets it twice at once); only another signal, or the same one later, cuts the grace short.
 """
 
 from __future__ import annotations
@@ -27,23 +32,27 @@ import select
 import signal
 import sys
 import threading
+import time
 from contextlib import contextmanager
 from typing import Callable, Optional
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 GRACE = 2.0  # s the run has to reach a communication point after a signal
+DUPLICATE = 0.5  # s within which a repeat of the first signal counts as the same request
 
 
 class Stop:
     """The stop request shared by the signal handlers, the step loop and the watcher.
 
     ``signum``: the first signal received (0: none); ``running``: the main thread is inside a
-    run (it may be stuck in an FMU call); ``rows``: set by the step loop, returns the rows so
-    far (a master.cosim.Result)."""
+    run (it may be stuck in an FMU call); ``in_process``: some FMU of the run is in this
+    process (only then can the main thread be stuck); ``rows``: set by the step loop, returns
+    the rows so far (a master.cosim.Result)."""
 
     def __init__(self):
         self.signum = 0
         self.running = False
+        self.in_process = True
         self.rows: Optional[Callable[[], object]] = None
         self._lock = threading.Lock()
         self._acknowledged = threading.Event()
@@ -150,24 +159,32 @@ class _Watcher:
         while got is not None:
             if not got:
                 return
-            if not self.stop.running:
-                got = self.signals(None)  # written results: the main thread handles it
+            if not self.stop.running or not self.stop.in_process:
+                # written results, or only isolated FMUs: the main thread handles it
+                got = self.signals(None)
                 continue
             self.stop.request(got[0])
-            if len(got) > 1 or not self.wait(self.grace):
+            if len(set(got)) > 1 or not self.wait(got[0], self.grace):
                 if self.stop.abandon():
                     self.on_hang(self.stop)
                     return
             return  # the main thread stops the run itself
 
-    def wait(self, seconds: float) -> bool:
-        """True when the main thread acknowledged within ``seconds``; a second signal ends the
-        wait at once (False)."""
-        if self.stop.wait_acknowledged(0):
-            return True
-        more = self.signals(seconds)
-        return self.stop.wait_acknowledged(0) if more is None else \
-            (more == b"" or self.stop.wait_acknowledged(0))
+    def wait(self, first: int, seconds: float) -> bool:
+        """True when the main thread acknowledged the signal ``first`` within ``seconds``;
+        another signal, or ``first`` again after :data:`DUPLICATE` seconds, ends the wait at
+        once (False)."""
+        t0 = time.monotonic()
+        while not self.stop.wait_acknowledged(0):
+            left = t0 + seconds - time.monotonic()
+            more = self.signals(left) if left > 0 else None
+            if more is None:
+                return self.stop.wait_acknowledged(0)
+            if more == b"":
+                return True
+            if set(more) != {first} or time.monotonic() - t0 > DUPLICATE:
+                return self.stop.wait_acknowledged(0)
+        return True
 
     def close(self) -> None:
         try:

@@ -5,6 +5,8 @@ The shipped plant is not changed: the copy gets, as the first statement of the c
 ``if (<time> >= AT) { FAULT }`` (fmi2DoStep compares its currentCommunicationPoint; the other
 functions fault at every call).  Faults: ``segv`` (a NULL dereference), ``abort``, ``exit0``
 (``exit(0)``), ``hang`` (``pause()`` forever: no CPU used), ``spin`` (an endless busy loop),
+``fork_segv`` (forks a child that sleeps in pause() forever, holding the worker's pipes, then
+dereferences NULL),
 ``error`` / ``discard`` / ``fatal`` (the status returned without logging anything), ``null``
 (fmi2Instantiate returns NULL without a message), ``logged_error`` (logs an Error, returns
 fmi2Error).  ``guid`` builds the plant unchanged with another GUID in its modelDescription.xml
@@ -34,6 +36,7 @@ FAULTS = {
     "exit0": "exit(0);",
     "hang": "for (;;) pause();",
     "spin": "for (volatile unsigned long i = 0;; i++) { }",
+    "fork_segv": "if (fork() == 0) { for (;;) pause(); } *(volatile int *)0 = 1;",
     "error": "return fmi2Error;",
     "discard": "return fmi2Discard;",
     "fatal": "return fmi2Fatal;",

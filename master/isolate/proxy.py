@@ -1,13 +1,18 @@
 """The master's side of an isolated component: :class:`ProxyInstance`.
 
-It starts the worker process (master.isolate.worker) at construction and asks it to load the
-FMU; :meth:`ProxyInstance.wait_loaded` collects the answer, so the workers of all isolated
-components start at once.  Every FMI call is a frame to the worker and a wait for its answer
-(master.isolate.protocol); the wait is a ``poll`` in slices of at most 0.25 s that checks
+It starts the worker process (master.isolate.worker) at construction, in a session and
+process group of its own, and asks it to load the FMU; :meth:`ProxyInstance.wait_loaded`
+collects the answer, so the workers of all isolated components start at once.  Every FMI call
+is a frame to the worker and a wait for its answer (master.isolate.protocol); the wait is a
+``poll`` in slices of at most 0.25 s of the worker's pipe and of its process (a pidfd,
+``os.pidfd_open``; where there is none, ``waitpid`` after every slice) that checks
 
-- the worker's pipe: an end of file means the process died: the call page says in which FMI
-  function, ``waitpid`` how (a signal or an exit status);
-- the per-call timeout (``timeout``, from ``--step-timeout``): the worker is killed;
+- the worker's process: when it has ended (whether or not a process the FMU forked still holds
+  the pipe open) the call page says in which FMI function it died, ``waitpid`` how (a signal or
+  an exit status);
+- the bound of the call: loading the FMU :data:`LOAD_TIMEOUT`; every FMI call ``timeout``
+  (from ``--step-timeout``; None: no limit); fmi2Terminate and fmi2FreeInstance ``timeout`` or
+  else :data:`CLOSE_TIMEOUT`; past it the worker is killed;
 - the stop request of a signal (``stop.signum``, see master.signals): StopRequested.
 
 Each becomes one SimulationError (or StopRequested) naming the component, the call and the
@@ -16,8 +21,12 @@ it.  A healthy worker is closed with fmi2Terminate (after a run that ended well)
 fmi2FreeInstance (never after fmi2Fatal), and then kept, idle, for the next instance of the same
 FMU in this process (at most :data:`POOL_SIZE` per FMU): the cases of a sweep reuse the workers
 with the FMU loaded instead of starting a process per component and case (about 0.3 s of CPU
-each).  Idle workers end with the process (``QUIT`` at exit, the end of their pipe, or
-PR_SET_PDEATHSIG), or at once when :func:`close_idle_workers` is called.
+each).  A crash, an error or a hang in fmi2Terminate or fmi2FreeInstance is a warning naming
+the component and its FMU (the run's results are written before the FMUs are freed,
+master.cosim).  Idle workers end with the process (``QUIT`` at exit, the end of their pipe, or
+PR_SET_PDEATHSIG), or at once when :func:`close_idle_workers` is called.  A worker is never
+just ended: its whole process group is killed, so that no process the FMU started outlives it
+(one that made a session of its own escapes this).
 """
 
 from __future__ import annotations
@@ -39,7 +48,7 @@ from typing import Dict, List, Optional
 from fmpy.fmi1 import FMICallException
 
 from master.errors import SimulationError, StopRequested, signal_name
-from master.instance import OK_STATUS, Instance, start_values_by_type, status_name
+from master.instance import FATAL, OK_STATUS, Instance, start_values_by_type, status_name
 from master.isolate.placement import pin
 from master.isolate.protocol import (ANSWER, CALL, CALLS, HEADER, LOG, MAX_FRAME, QUIT, STEP,
                                      STEPPED, STEPPED_HEAD, TRACE, frame, json_frame, write_all)
@@ -50,10 +59,12 @@ ROOT = Path(__file__).resolve().parent.parent.parent
 _BOOT = (f"import sys; sys.path.append({str(ROOT)!r}); "
          f"from master.isolate.worker import main; main()")
 SLICE = 0.25           # s between checks of the stop request while waiting
-CLOSE_TIMEOUT = 10.0   # s for fmi2Terminate / fmi2FreeInstance / the exit at the end
+LOAD_TIMEOUT = 120.0   # s to start the worker and load the FMU (not --step-timeout's)
+CLOSE_TIMEOUT = 5.0    # s for fmi2Terminate / fmi2FreeInstance without --step-timeout, and
+                       # for the worker's exit at the end
 _POLL_IN = select.POLLIN | select.POLLPRI | select.POLLHUP | select.POLLERR
 POOL_SIZE = 8          # idle workers kept per FMU
-#: (extracted FMU, fmi_logging) -> idle workers: (process, request fd, reply fd, page)
+#: (extracted FMU, fmi_logging) -> idle workers: (process, request fd, reply fd, page, pidfd)
 _IDLE: Dict[tuple, List[tuple]] = {}
 
 
@@ -106,9 +117,8 @@ class ProxyInstance(Instance):
             for fd in (req_r, rep_w, page_fd):
                 os.close(fd)
         pin(self.proc.pid, cpus)
-        self.alive = True
-        self.poller = select.poll()
-        self.poller.register(self.rfd, _POLL_IN)
+        self.pidfd = _pidfd(self.proc.pid)
+        self._watch()
         self._send_call("loading the FMU", ["load", md.guid, unzipdir,
                                             md.coSimulation.modelIdentifier, comp.name,
                                             bool(fmi_logging)])
@@ -117,17 +127,21 @@ class ProxyInstance(Instance):
         """Take an idle worker of the same FMU (the FMU loaded) if one is still alive."""
         idle = _IDLE.get(self.key, [])
         while idle:
-            proc, wfd, rfd, page = idle.pop()
-            if proc.poll() is None:
-                self.proc, self.wfd, self.rfd, self.page = proc, wfd, rfd, page
-                self.alive = True
-                self.poller = select.poll()
-                self.poller.register(self.rfd, _POLL_IN)
+            worker = idle.pop()
+            if worker[0].poll() is None:
+                self.proc, self.wfd, self.rfd, self.page, self.pidfd = worker
+                self._watch()
                 return True
-            for fd in (wfd, rfd):
-                os.close(fd)
-            page.close()
+            _release(worker)
         return False
+
+    def _watch(self) -> None:
+        """The worker is this proxy's: poll its pipe and its process."""
+        self.alive = True
+        self.poller = select.poll()
+        self.poller.register(self.rfd, _POLL_IN)
+        if self.pidfd is not None:
+            self.poller.register(self.pidfd, select.POLLIN)
 
     # -- frames -------------------------------------------------------------------------
     def _send_call(self, function: str, message: list) -> None:
@@ -190,9 +204,32 @@ class ProxyInstance(Instance):
                 raise self._died()
             self.buf = self.buf + chunk if self.buf else chunk
 
+    def _bound(self) -> Optional[float]:
+        """Seconds the call in flight may take (see the module docstring), None: no limit."""
+        if self.busy == "loading the FMU":
+            return LOAD_TIMEOUT
+        if self.closing:
+            return self.timeout if self.timeout is not None else CLOSE_TIMEOUT
+        return self.timeout
+
+    def _readable(self, ms: int) -> bool:
+        """True when the worker's pipe is readable within ``ms`` milliseconds, False when not;
+        WorkerFailure when the worker's process has ended and nothing is left to read (a
+        process the FMU forked may hold the pipe open: its end is not awaited)."""
+        events = self.poller.poll(ms)
+        if not events and (self.pidfd is not None or self.proc.poll() is None):
+            return False
+        if any(fd == self.rfd for fd, _ in events):
+            return True
+        # the process ended: what it wrote before comes first
+        if select.select([self.rfd], [], [], 0)[0]:
+            return True
+        raise self._died()
+
     def _wait(self) -> None:
-        """Until the worker's pipe is readable: raises on the timeout or a stop request."""
-        timeout = CLOSE_TIMEOUT if self.closing else self.timeout
+        """Until the worker's pipe is readable: raises when the worker died, on the call's
+        bound or on a stop request."""
+        timeout = self._bound()
         while True:
             wait = SLICE
             if timeout is not None:
@@ -200,7 +237,7 @@ class ProxyInstance(Instance):
                 if left <= 0:
                     raise self._timed_out(timeout)
                 wait = min(wait, left)
-            if self.poller.poll(math.ceil(wait * 1000)):
+            if self._readable(math.ceil(wait * 1000)):
                 return
             if self.stop is not None and self.stop.signum and not self.closing:
                 self.interrupted = True  # in a call: close() kills the worker
@@ -216,6 +253,14 @@ class ProxyInstance(Instance):
         said = self.said_in_call()
         return f" (the FMU logged: {'; '.join(said[-3:])})" if said else ""
 
+    def _failure(self, doing: str, how: str) -> WorkerFailure:
+        """The WorkerFailure of the call ``doing`` (``how``: what happened, also kept as the
+        attribute ``how``)."""
+        where = f"{doing} at t = {self.time:.6g}" if math.isfinite(self.time) else doing
+        error = WorkerFailure(f"component {self.name!r}: {where} failed: {how}")
+        error.function, error.how = doing, how
+        return error
+
     def _died(self) -> WorkerFailure:
         doing = self._doing()
         try:
@@ -229,43 +274,35 @@ class ProxyInstance(Instance):
                   f"{signal.strsignal(-code) or 'signal'})"
         else:
             how = f"the FMU ended its worker process (exit status {code})"
-        return WorkerFailure(f"component {self.name!r}: {doing} at t = {self.time:.6g} "
-                             f"failed: {how}{self._said()}")
+        return self._failure(doing, how + self._said())
 
     def _timed_out(self, timeout: float) -> WorkerFailure:
         doing = self._doing()
         self._kill()
-        option = "" if self.closing else " (--step-timeout)"
-        return WorkerFailure(f"component {self.name!r}: {doing} at t = {self.time:.6g} "
-                             f"failed: no answer within {timeout:g} s{option}, its worker "
-                             f"process was killed{self._said()}")
+        option = " (the bound of loading an FMU)" if doing == "loading the FMU" else \
+            "" if self.closing and self.timeout is None else " (--step-timeout)"
+        return self._failure(doing, f"no answer within {timeout:g} s{option}, its worker "
+                                    f"process was killed{self._said()}")
 
     def _broken(self, what: str) -> WorkerFailure:
         doing = self._doing()
         self._kill()
-        return WorkerFailure(f"component {self.name!r}: {doing} at t = {self.time:.6g} "
-                             f"failed: its worker process sent {what}, it was killed")
+        return self._failure(doing, f"its worker process sent {what}, it was killed")
 
     def _kill(self) -> None:
         if self.alive:
-            try:
-                self.proc.kill()
-            except OSError:
-                pass
+            _kill_group(self.proc)
             self.proc.wait()
         self._gone()
 
     def _gone(self) -> None:
-        """The worker is dead: no further FMI call can be made."""
+        """The worker is dead (what the FMU started in its group killed too): no further FMI
+        call can be made."""
         if self.alive:
             self.alive = False
             self.fatal = True
-            for fd in (self.rfd, self.wfd):
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
-            self.page.close()
+            _kill_group(self.proc)
+            _release((self.proc, self.wfd, self.rfd, self.page, self.pidfd))
 
     # -- before the step loop -------------------------------------------------------------
     def wait_loaded(self) -> None:
@@ -346,7 +383,7 @@ class ProxyInstance(Instance):
     def end_step(self) -> List[float]:
         """The answer to :meth:`begin_step`: the outputs."""
         if not self.buf:  # the usual case: one read, one STEPPED frame
-            if self.timeout is not None or not self.poller.poll(self._slice_ms):
+            if self.timeout is not None or not self._readable(self._slice_ms):
                 self._wait()
             data = os.read(self.rfd, 1 << 16)
             if not data:
@@ -379,7 +416,8 @@ class ProxyInstance(Instance):
     def close(self, ok: bool) -> None:
         """fmi2Terminate (after a run that ended well, ``ok``), fmi2FreeInstance (not after
         fmi2Fatal) and the worker kept for reuse or ended; a worker that is in a call, dead or
-        unresponsive is killed."""
+        unresponsive is killed.  A failure of fmi2Terminate or fmi2FreeInstance is a warning
+        (:meth:`cleanup_warning`)."""
         if not self.alive:
             return
         self.closing = True
@@ -392,12 +430,9 @@ class ProxyInstance(Instance):
             if self.busy is None:
                 if self.instantiated and not self.fatal:
                     if ok:
-                        try:
-                            self._call("fmi2Terminate", "terminate")
-                        except FMICallException as exc:
-                            self.fatal = exc.status >= 4
+                        self._cleanup_call("fmi2Terminate", "terminate")
                     if not self.fatal:
-                        self._call("fmi2FreeInstance", "free")
+                        self._cleanup_call("fmi2FreeInstance", "free")
                         self.instantiated = False
                 if not self.fatal and not self.buf and self._keep_idle():
                     return
@@ -409,6 +444,20 @@ class ProxyInstance(Instance):
             pass
         self._kill()
 
+    def _cleanup_call(self, function: str, method: str) -> None:
+        """fmi2Terminate or fmi2FreeInstance (``function``, the worker's ``method``); a
+        status worse than Warning, a crash or a hang is a warning, and raises on after a crash
+        or a hang (the worker is gone)."""
+        self.t_call = time.monotonic()
+        try:
+            self._call(function, method)
+        except FMICallException as exc:
+            self.fatal = exc.status >= FATAL
+            self.cleanup_warning(function, status_name(exc.status))
+        except SimulationError as exc:  # a crash, a hang (the worker is gone), fmpy raised
+            self.cleanup_warning(function, getattr(exc, "how", None) or str(exc))
+            raise
+
     def _keep_idle(self) -> bool:
         """Hand the healthy worker (its instance freed) to the idle pool; False when full."""
         idle = _IDLE.setdefault(self.key, [])
@@ -417,8 +466,7 @@ class ProxyInstance(Instance):
         if not _IDLE_CLEANUP:
             atexit.register(close_idle_workers)
             _IDLE_CLEANUP.append(True)
-        self.poller.unregister(self.rfd)
-        idle.append((self.proc, self.wfd, self.rfd, self.page))
+        idle.append((self.proc, self.wfd, self.rfd, self.page, self.pidfd))
         self.alive = False  # this proxy is done with it
         return True
 
@@ -427,22 +475,51 @@ _IDLE_CLEANUP: List[bool] = []
 
 
 def close_idle_workers() -> None:
-    """End every idle worker of this process (QUIT, then a kill if it lingers)."""
+    """End every idle worker of this process (QUIT, then a kill if it lingers) and its process
+    group."""
     for idle in _IDLE.values():
         while idle:
-            proc, wfd, rfd, page = idle.pop()
+            worker = idle.pop()
+            proc = worker[0]
             try:
-                write_all(wfd, frame(QUIT))
+                write_all(worker[1], frame(QUIT))
                 proc.wait(timeout=CLOSE_TIMEOUT)
             except (OSError, subprocess.TimeoutExpired):
                 proc.kill()
                 proc.wait()
-            for fd in (wfd, rfd):
-                try:
-                    os.close(fd)
-                except OSError:
-                    pass
-            page.close()
+            _kill_group(proc)
+            _release(worker)
+
+
+def _pidfd(pid: int) -> Optional[int]:
+    """A file descriptor that becomes readable when the process ``pid`` ends (Linux >= 5.3),
+    or None."""
+    try:
+        return os.pidfd_open(pid)
+    except (AttributeError, OSError):
+        return None
+
+
+def _kill_group(proc) -> None:
+    """SIGKILL the process group of the worker ``proc`` (it leads its session): the worker, if
+    alive, and every process the FMU started in it."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except OSError:  # the group is empty
+        pass
+
+
+def _release(worker: tuple) -> None:
+    """Close a worker's file descriptors and call page: (process, request fd, reply fd, page,
+    pidfd)."""
+    _, wfd, rfd, page, pidfd = worker
+    for fd in (wfd, rfd, pidfd):
+        if fd is not None:
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+    page.close()
 
 
 def _call_name(index: int) -> str:
