@@ -9,7 +9,10 @@ its parameters ("component.parameter": {"grid": [...]}, {"uniform": [lo, hi]},
 {"normal": [mean, sd]}, {"choice": [...]}, or a plain value); see docs/sweep.md.  Every case is
 one full co-simulation (master.cosim) in a Dask worker process: a LocalCluster with one
 single-threaded worker process per core by default (FMUs hold the GIL, so a process per worker),
-or the workers of an existing scheduler.  Writes DIR/table.csv (one row per case: parameters,
+or the workers of an existing scheduler; --workers is at most the number of CPUs this process may
+run on (a larger number is a usage error: more workers only share the CPUs).  The cluster's
+scratch files (Dask's and the extracted FMUs) live in a temporary folder of the sweep's own,
+removed at the end.  Writes DIR/table.csv (one row per case: parameters,
 status, error, run time, the tracking metrics of gptc_studies.metrics per controller channel; also
 table.parquet when pyarrow is installed), DIR/summary.md / summary.json (success rate: ran,
 envelope kept and settled by T) and DIR/settling.png (settling-time distribution).
@@ -23,7 +26,11 @@ case; a crash then kills the worker, and that case is reported as such).
 A failed case (invalid values, an FMU error, a divergence, a crashed FMU, a worker process that
 died) is a row with status "failed" and its error; the sweep goes on.  ``--rerun-failed TABLE``
 runs again the failed cases of TABLE and the cases missing from it (an interrupted sweep) and
-writes the merged table.  Exit status: 0 every case ran, 1 some case failed (the table is
+writes the merged table; every row of a table records the digests of the sweep file and of its
+base scenario (columns sweep_sha256, scenario_sha256), and the table of another sweep is
+refused, naming both.  Every output is written atomically: when one cannot be written (a full
+disk) one error line says which (the table then goes to a fallback file, named), the summary is
+printed all the same, nothing is left half-written, exit status 1.  Exit status: 0 every case ran, 1 some case failed (the table is
 written all the same), 2 invalid sweep file, table or options (one line per problem naming the
 field), 128 + the signal when stopped by SIGINT (Ctrl-C, 130), SIGTERM (143) or SIGHUP (129):
 the table and the summary of the cases done are written first, and --rerun-failed runs the rest.
@@ -53,8 +60,9 @@ from typing import Optional
 
 from master import cli
 
-from .driver import _SIGNALS, WORKER_TIMEOUT, close_cluster, connect, run_sweep
+from .driver import _SIGNALS, WORKER_TIMEOUT, close_cluster, connect, cpu_bound, run_sweep
 from .spec import SweepError, load_sweep
+from .table import UnwrittenError, summarize, summary_markdown
 
 
 def cluster_options() -> argparse.ArgumentParser:
@@ -78,8 +86,8 @@ def add_arguments(parser) -> None:
     """The command line's arguments (see the module docstring), added to ``parser``."""
     parser.add_argument("sweep", type=Path, help="sweep JSON file (see docs/sweep.md)")
     parser.add_argument("--workers", type=int, metavar="N",
-                        help="worker processes of the local cluster (default: one per core, "
-                        f"here {os.cpu_count() or 1})")
+                        help="worker processes of the local cluster, at most one per CPU this "
+                        f"process may run on (default: one per CPU, here {cpu_bound()})")
     parser.add_argument("--output-dir", type=Path, metavar="DIR",
                         help="output folder (default: out/sweep/<sweep stem> under the current "
                         "folder, or the folder of the --rerun-failed table)")
@@ -103,6 +111,9 @@ def execute(args) -> int:
 
     if args.workers is not None and args.workers < 1:
         return fail([f"--workers: expected a positive integer, got {args.workers}"])
+    if args.workers is not None and args.workers > cpu_bound():
+        return fail([f"--workers: at most {cpu_bound()} (the CPUs this process may run on; "
+                     f"more workers only share them), got {args.workers}"])
     if args.workers is not None and args.scheduler:
         return fail(["--workers: applies to the local cluster, not with --scheduler"])
     for option, seconds in (("--worker-timeout", args.worker_timeout),
@@ -134,6 +145,9 @@ def execute(args) -> int:
                              step_timeout=args.step_timeout)
     except SweepError as exc:
         return fail(exc.problems)
+    except UnwrittenError as exc:
+        print(summary_markdown(summarize(sw, exc.rows)), end="")
+        return fail([str(exc)], code=1)
     except KeyboardInterrupt as exc:
         signum = getattr(exc, "signum", signal.SIGINT)
         print(f"interrupted by {signal.Signals(signum).name}: {exc}; run the rest with "
@@ -142,7 +156,7 @@ def execute(args) -> int:
     finally:
         if client is not None:
             close_cluster(client, None, args.worker_timeout)
-    print((out / "summary.md").read_text(), end="")
+    print(summary_markdown(summarize(sw, rows)), end="")
     print(f"wrote {out / 'table.csv'}, {out / 'summary.md'}, {out / 'summary.json'}, "
           f"{out / 'settling.png'}" + (f", {out / 'table.parquet'}"
                                       if (out / "table.parquet").exists() else ""))

@@ -25,6 +25,15 @@ from .worker import _one_line, _worker_check, run_case
 WORKER_TIMEOUT = 60.0  # s, default of --worker-timeout: waits for the cluster (see above)
 
 
+def cpu_bound() -> int:
+    """The most worker processes a local cluster may have: the CPUs this process may run on
+    (its affinity; os.cpu_count where that is unknown)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
 def preflight(client, base: dict, wait: float = WORKER_TIMEOUT) -> List[str]:
     """Problems of an existing cluster for runs of the scenario dictionary ``base`` (no worker,
     cannot import the project, FMU paths not visible), one line each naming the worker.
@@ -78,8 +87,8 @@ def payload_of(sweep: Sweep, case: int, values: Dict[str, object], isolate: bool
 @contextmanager
 def local_cluster(n_workers: int, timeout: float = WORKER_TIMEOUT):
     """A LocalCluster of ``n_workers`` single-threaded worker processes that allows no retry of
-    a task whose worker died; its scratch folder (dask's and the extracted FMUs) goes at the
-    end.  `timeout` (s) bounds the client's connection and the closing (the workers' start is not
+    a task whose worker died; its scratch folder (dask's local directory and temporary
+    directory, the extracted FMUs) goes at the end: nothing is left in the temporary folder.  `timeout` (s) bounds the client's connection and the closing (the workers' start is not
     bounded: LocalCluster returns once every worker process has joined).  With at most one
     worker per CPU, each worker runs its tasks on a CPU of its own
     (gptc_studies.sweep.worker.worker_setup)."""
@@ -90,7 +99,8 @@ def local_cluster(n_workers: int, timeout: float = WORKER_TIMEOUT):
     cluster = client = None
     try:
         with dask.config.set({"distributed.scheduler.allowed-failures": 0,
-                              "distributed.worker.daemon": True}):
+                              "distributed.worker.daemon": True,
+                              "temporary-directory": scratch}):
             cluster = LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
                                    dashboard_address=":0", silence_logs=logging.ERROR,
                                    local_directory=scratch,
@@ -221,10 +231,12 @@ def run_sweep(sweep: Sweep, out: Path, client=None, n_workers: Optional[int] = N
     """Run the sweep (or, with rerun_table, its failed and missing cases) and write the table,
     the summary and the plot into OUT; returns the rows.  An interruption (KeyboardInterrupt,
     or master.errors.Interrupted for SIGTERM / SIGHUP) writes them for the cases done and is
-    raised again.
+    raised again; outputs that cannot be written raise gptc_studies.sweep.table.UnwrittenError
+    (the table in a fallback file, nothing half-written).
 
     sweep: the sweep; out: the output folder; client: a dask Client to use (default: a
-    LocalCluster of n_workers processes, one per core by default, with worker_timeout); task:
+    LocalCluster of n_workers processes, one per CPU by default (:func:`cpu_bound`), with
+    worker_timeout); task:
     the function run per case (default: gptc_studies.sweep.worker.run_case); rerun_table: the table
     whose failed and missing cases to run; progress: show the bar; isolate: run each case's
     FMUs in processes of their own (default True); step_timeout: seconds per FMI call of an
@@ -236,7 +248,7 @@ def run_sweep(sweep: Sweep, out: Path, client=None, n_workers: Optional[int] = N
     out.mkdir(parents=True, exist_ok=True)
     payloads = [payload_of(sweep, c, cases[c], isolate, step_timeout) for c in todo]
     partial_path = out / "table.partial.csv"
-    f, add = _partial_writer(sweep, partial_path)
+    close, add = _partial_writer(sweep, partial_path)
     for r in keep:
         add(r)
     new_rows: List[dict] = []
@@ -254,17 +266,19 @@ def run_sweep(sweep: Sweep, out: Path, client=None, n_workers: Optional[int] = N
             if client is not None:
                 execute(client, payloads, task, on_row, bar)
             else:
-                with local_cluster(n_workers or os.cpu_count() or 1, worker_timeout) as own:
+                with local_cluster(n_workers or cpu_bound(), worker_timeout) as own:
                     execute(own, payloads, task, on_row, bar)
     except KeyboardInterrupt as exc:
         interrupted = exc
     finally:
         bar.close()
-        f.close()
+        close()
     rows = keep + new_rows
     with _SIGNALS.deferred():  # a second signal must not cut the table short
-        write_outputs(sweep, rows, out)
-        partial_path.unlink(missing_ok=True)
+        try:
+            write_outputs(sweep, rows, out)
+        finally:
+            partial_path.unlink(missing_ok=True)
     if interrupted is not None:
         message = f"{len(rows)} of {len(cases)} cases in {out / 'table.csv'}"
         raise Interrupted(message, getattr(interrupted, "signum", signal.SIGINT))

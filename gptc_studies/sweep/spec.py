@@ -5,7 +5,9 @@ and expanded into the parameter values of every case."""
 from __future__ import annotations
 
 import copy
+import hashlib
 import itertools
+import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +35,10 @@ class Sweep:
     """A validated sweep (docs/sweep.md): its file ``path`` (None when built from a dict alone),
     the base scenario's file ``scenario_path``, the ``samples`` random draws per grid point
     from ``seed``, the ``settling`` metric the summary and the plot use (a TrackingMetrics
-    field) and the ``description``."""
+    field) and the ``description``; ``digest`` and ``scenario_digest``: what the sweep's table
+    records it belongs to (:func:`digest`: of the sweep file's content but its description, and
+    of the base scenario file's content; the FMUs' contents are not in them, so that a rebuilt
+    FMU can run the failed cases again)."""
 
     path: Optional[Path]
     scenario_path: Path
@@ -44,6 +49,8 @@ class Sweep:
     seed: int = 0
     settling: str = "t_below_1e6"
     description: str = ""
+    digest: str = ""
+    scenario_digest: str = ""
     _cases: Optional[List[Dict[str, object]]] = field(default=None, repr=False)
 
     @property
@@ -103,6 +110,12 @@ def _expand(sw: Sweep) -> List[Dict[str, object]]:
     return cases
 
 
+def digest(value) -> str:
+    """The SHA-256 (hex) of a JSON value in canonical form (sorted keys, no spaces)."""
+    text = json.dumps(value, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+    return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()
+
+
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate the sweep file at ``path``; raises SweepError (one line per problem)."""
     path = Path(path)
@@ -129,6 +142,7 @@ def sweep_from_dict(data: object, base: Path = Path("."), path: Optional[Path] =
     SweepError (one line per problem)."""
     if not isinstance(data, dict):
         raise SweepError([f"sweep: expected a JSON object, got {type(data).__name__}"])
+    sweep_digest = digest({k: v for k, v in data.items() if k != "description"})
     problems: List[str] = []
     extra = [k for k in data if k not in TOP_KEYS]
     if extra:
@@ -280,12 +294,15 @@ def sweep_from_dict(data: object, base: Path = Path("."), path: Optional[Path] =
         raise SweepError(problems)
 
     raw = scenario_mod.read_json(Path(sc.path))
+    scenario_digest = digest(raw)
     for name, comp in raw["components"].items():
         comp["fmu"] = str(sc.components[name].fmu)  # absolute: workers may run elsewhere
     raw.setdefault("experiment", {}).update(experiment)
     sweep = Sweep(path=path, scenario_path=Path(sc.path), base=raw, parameters=dict(params),
                   channels=channels, samples=samples if n_random else 1, seed=seed,
-                  settling=settling, description=description)
+                  settling=settling, description=description,
+                  digest=sweep_digest,
+                  scenario_digest=scenario_digest)
     # the first case must make a valid scenario (experiment overrides, types)
     try:
         scenario_mod.from_dict(sweep.scenario_dict(sweep.cases()[0]),

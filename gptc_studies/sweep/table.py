@@ -1,5 +1,10 @@
 """Sweep outputs: the table (CSV, one row per case; Parquet when pyarrow is installed), the
-re-run of failed cases from a table, the summary (Markdown and JSON) and the settling-time plot."""
+re-run of failed cases from a table, the summary (Markdown and JSON) and the settling-time plot.
+
+Every row of a table records the sweep it belongs to (``sweep_sha256``, ``scenario_sha256``:
+:attr:`Sweep.digest`, :attr:`Sweep.scenario_digest`); a re-run against the table of another
+sweep is refused.  Every file is written atomically (master.outputs): a full disk leaves no
+half-written file, the table then goes to a fallback file (:class:`UnwrittenError`)."""
 
 from __future__ import annotations
 
@@ -9,13 +14,15 @@ import re
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Tuple
 
-from master import archive
+from master import archive, outputs
+from master.errors import MasterError
 from gptc_studies.metrics import TrackingMetrics
-from master.outputs import atomic_write
 from .spec import Sweep, SweepError
 
 METRICS = tuple(TrackingMetrics.__dataclass_fields__)
-BASE_COLUMNS = ("case", "status", "success", "attempt", "error", "run_time_s", "worker", "pid")
+BASE_COLUMNS = ("case", "status", "success", "attempt", "error", "run_time_s", "worker", "pid",
+                "sweep_sha256", "scenario_sha256")
+TEXT_COLUMNS = ("status", "error", "worker", "sweep_sha256", "scenario_sha256")
 CHANNEL_COLUMNS = ("T", "rhoT", "settling_time", "envelope_kept", "converged_by_T") + METRICS
 PARAM_COLUMN = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*\.")  # metric columns are "channel:metric"
 
@@ -42,7 +49,7 @@ def _cell(column: str, value, keys) -> str:
 def _parse(column: str, text: str, keys):
     if column in keys:
         return json.loads(text)
-    if column in ("status", "error", "worker"):
+    if column in TEXT_COLUMNS:
         return text
     if text == "":
         return None
@@ -53,17 +60,37 @@ def _parse(column: str, text: str, keys):
     return float(text)
 
 
-def write_table(sweep: Sweep, rows: List[dict], path: Path) -> None:
-    """The table of the ``sweep``'s ``rows`` (one per case, sorted by case) at ``path``,
-    written atomically (master.outputs)."""
-    cols, keys = columns(sweep), set(sweep.keys)
+class UnwrittenError(MasterError):
+    """The sweep's outputs could not be written (a full disk); the message (one line) says
+    which and where the table is kept instead; ``rows``: the sweep's rows."""
 
+    def __init__(self, message: str, rows: List[dict]):
+        super().__init__(message)
+        self.rows = rows
+
+
+def _cells(sweep: Sweep, row: dict) -> List[str]:
+    """The cells of one row of the ``sweep``'s table (the digests of the sweep filled in)."""
+    keys = set(sweep.keys)
+    row = {**row, "sweep_sha256": sweep.digest, "scenario_sha256": sweep.scenario_digest}
+    return [_cell(c, row.get(c), keys) for c in columns(sweep)]
+
+
+def table_writer(sweep: Sweep, rows: List[dict]):
+    """The writer (called with an open text file) of the table of the ``sweep``'s ``rows``,
+    one per case, sorted by case."""
     def write(f):
         w = csv.writer(f)
-        w.writerow(cols)
+        w.writerow(columns(sweep))
         for r in sorted(rows, key=lambda r: r["case"]):
-            w.writerow([_cell(c, r.get(c), keys) for c in cols])
-    atomic_write(path, write)
+            w.writerow(_cells(sweep, r))
+    return write
+
+
+def write_table(sweep: Sweep, rows: List[dict], path: Path) -> None:
+    """The table of the ``sweep``'s ``rows`` (:func:`table_writer`) at ``path``, written
+    atomically (master.outputs)."""
+    outputs.atomic_write(path, table_writer(sweep, rows))
 
 
 def read_table(path: str | Path, keys: Optional[Iterable[str]] = None) -> List[dict]:
@@ -81,17 +108,33 @@ def read_table(path: str | Path, keys: Optional[Iterable[str]] = None) -> List[d
 
 
 def _partial_writer(sweep: Sweep, path: Path):
-    """Rows appended to PATH as they arrive (a table too): an interrupted sweep keeps them."""
-    cols, keys = columns(sweep), set(sweep.keys)
-    f = open(path, "w", newline="")
-    w = csv.writer(f)
-    w.writerow(cols)
-    f.flush()
+    """Rows appended to PATH as they arrive (a table too): an interrupted sweep keeps them.
+    Returns (close, add); once a write fails (a full disk) the file is given up, removed at
+    the end by the driver, and the rows stay in memory."""
+    state = {"f": None}
+
+    def close():
+        f, state["f"] = state["f"], None
+        if f is not None:
+            try:
+                f.close()
+            except OSError:
+                pass
 
     def add(row):
-        w.writerow([_cell(c, row.get(c), keys) for c in cols])
-        f.flush()
-    return f, add
+        if state["f"] is not None:
+            try:
+                csv.writer(state["f"]).writerow(_cells(sweep, row))
+                state["f"].flush()
+            except OSError:
+                close()
+    try:
+        state["f"] = open(path, "w", newline="")
+        csv.writer(state["f"]).writerow(columns(sweep))
+        state["f"].flush()
+    except OSError:
+        close()
+    return close, add
 
 
 def _table_lines(table: Path) -> List[List[str]]:
@@ -120,7 +163,8 @@ def load_rerun(sweep: Sweep, table: Path) -> Tuple[List[dict], List[int], Dict[i
     problems = []
     lines = _table_lines(table)
     header = lines[0] if lines else []
-    missing = [c for c in ("case", "status") + tuple(sweep.keys) if c not in header]
+    missing = [c for c in ("case", "status", "sweep_sha256", "scenario_sha256") +
+               tuple(sweep.keys) if c not in header]
     if missing:
         raise SweepError([f"--rerun-failed: {table}: no column(s) {', '.join(missing)} "
                           f"(not a table of this sweep?)"])
@@ -166,10 +210,39 @@ def load_rerun(sweep: Sweep, table: Path) -> Tuple[List[dict], List[int], Dict[i
             keep.append(r)
     if problems:
         raise SweepError(problems[:10])
+    other = _belongs_elsewhere(sweep, table, rows)
+    if other:  # the same cases, another sweep (another stop time, base scenario, ...)
+        raise SweepError([other])
     kept = {r["case"] for r in keep}
     attempts = {r["case"]: r.get("attempt") or 1 for r in rows}
     rerun = [c for c in range(len(cases)) if c not in kept]
     return keep, rerun, attempts
+
+
+def _belongs_elsewhere(sweep: Sweep, table: Path, rows: List[dict]) -> Optional[str]:
+    """Why the ``rows`` of ``table`` are not of the ``sweep`` (their digests), naming both
+    sweeps; None when they are."""
+    mine = (sweep.digest, sweep.scenario_digest)
+    for i, r in enumerate(rows, start=1):
+        theirs = (r["sweep_sha256"], r["scenario_sha256"])
+        if theirs != mine:
+            what = [w for w, a, b in zip(("the sweep file", "the base scenario"), theirs, mine)
+                    if a != b]
+            return (f"--rerun-failed: {table}: row {i} is of another sweep (sweep "
+                    f"{theirs[0][:12]}, scenario {theirs[1][:12]}{_named_in(table)}) than "
+                    f"{sweep.path or 'this sweep'} (sweep {mine[0][:12]}, scenario "
+                    f"{mine[1][:12]}): {' and '.join(what)} "
+                    f"{'differ' if len(what) > 1 else 'differs'}")
+    return None
+
+
+def _named_in(table: Path) -> str:
+    """``, <sweep file>`` as the summary.json next to ``table`` names it, or ""."""
+    try:
+        name = json.loads((table.parent / "summary.json").read_text())["sweep"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return ""
+    return f", {name}" if isinstance(name, str) else ""
 
 
 def _error_kind(message: str) -> str:
@@ -321,8 +394,11 @@ def plot_settling(sweep: Sweep, rows: List[dict], s: dict, path: Path) -> Path:
         ax.legend(fontsize=8, title="dashed: T", title_fontsize=8)
     ax.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    try:
+        outputs.atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"),
+                             binary=None, suffix=".png")
+    finally:
+        plt.close(fig)
     return path
 
 
@@ -338,10 +414,13 @@ def write_parquet(sweep: Sweep, rows: List[dict], path: Path) -> Optional[Path]:
     ordered = sorted(rows, key=lambda r: r["case"])
     fixed = {"case": pa.int64(), "status": pa.string(), "success": pa.bool_(),
              "attempt": pa.int64(), "error": pa.string(), "run_time_s": pa.float64(),
-             "worker": pa.string(), "pid": pa.int64()}
+             "worker": pa.string(), "pid": pa.int64(), "sweep_sha256": pa.string(),
+             "scenario_sha256": pa.string()}
     arrays = []
     for c in cols:
-        values = [r.get(c) for r in ordered]
+        values = [r.get(c) for r in ordered] if c not in ("sweep_sha256", "scenario_sha256") \
+            else [getattr(sweep, c.replace("_sha256", "_digest").replace("sweep_", ""))] * \
+            len(ordered)
         kind = fixed.get(c)
         if kind is None and c not in sweep.parameters:
             kind = pa.bool_() if c.endswith((":envelope_kept", ":converged_by_T")) \
@@ -351,23 +430,37 @@ def write_parquet(sweep: Sweep, rows: List[dict], path: Path) -> Optional[Path]:
         except (pa.ArrowInvalid, pa.ArrowTypeError):  # mixed types: the JSON text
             arrays.append(pa.array([None if v is None else json.dumps(v) for v in values]))
     table = pa.table(arrays, names=cols)
-    pq.write_table(table, path)
+    outputs.atomic_write(path, lambda tmp: pq.write_table(table, tmp), binary=None,
+                         suffix=".parquet")
     return path
 
 
 def write_outputs(sweep: Sweep, rows: List[dict], out: Path) -> dict:
     """table.csv, table.parquet (with pyarrow; else a stale one removed), summary.json,
     summary.md and settling.png of the ``sweep``'s ``rows`` in the folder ``out``; returns the
-    summary, with the files written under "files"."""
-    write_table(sweep, rows, out / "table.csv")
-    parquet = write_parquet(sweep, rows, out / "table.parquet")
-    if parquet is None:
-        (out / "table.parquet").unlink(missing_ok=True)  # never leave a stale one beside
+    summary, with the files written under "files".  UnwrittenError when a file cannot be
+    written (a full disk): the table is then kept in a fallback file (master.outputs), the
+    files not yet written are not tried, nothing is left half-written."""
     s = summarize(sweep, rows)
-    atomic_write(out / "summary.json", lambda f: f.write(json.dumps(s, indent=2) + "\n"))
-    atomic_write(out / "summary.md", lambda f: f.write(summary_markdown(s)))
-    plot_settling(sweep, rows, s, out / "settling.png")
+    table = out / "table.csv"
+    kept, error = outputs.write_with_fallback(table, table_writer(sweep, rows))
+    if error is not None:
+        where = f"the table ({len(rows)} rows) is kept in {kept}" if kept is not None else \
+            "nor a fallback file in the current, temporary or home folder: the table is lost"
+        raise UnwrittenError(f"cannot write {table}: {error.strerror or error}; {where}", rows)
+    parquet, name = None, "table.parquet"
+    try:
+        parquet = write_parquet(sweep, rows, out / name)
+        if parquet is None:
+            (out / name).unlink(missing_ok=True)  # never leave a stale one beside
+        for name, text in (("summary.json", json.dumps(s, indent=2) + "\n"),
+                           ("summary.md", summary_markdown(s))):
+            outputs.atomic_write(out / name, lambda f, t=text: f.write(t))
+        name = "settling.png"
+        plot_settling(sweep, rows, s, out / name)
+    except OSError as exc:
+        raise UnwrittenError(f"cannot write {out / name}: {exc.strerror or exc} (the table is "
+                             f"complete in {table})", rows) from None
     s["files"] = [str(out / n) for n in ("table.csv", "summary.md", "summary.json",
                                          "settling.png")] + ([str(parquet)] if parquet else [])
     return s
-

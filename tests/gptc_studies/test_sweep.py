@@ -1,10 +1,14 @@
 """Parameter / Monte-Carlo sweeps on Dask (gptc sweep): a small sweep of Sec. 4.1 case (a)
 on a LocalCluster of two worker processes, checked against in-process runs of the same cases; a
 case outside the envelope recorded with its error; a worker process that dies in a case; the
-re-run of failed cases; the validation of sweep files."""
+re-run of failed cases, and the refusal of another sweep's table (the digests it records); the
+validation of sweep files and of --workers (at most one per CPU); a full disk (one line, the
+summary, nothing half-written); nothing left in the temporary folder; an FMU that forks and
+crashes fails its case as a crash and leaves no process."""
 
 import copy
-import glob
+import csv
+import errno
 import json
 import math
 import os
@@ -215,7 +219,7 @@ def test_default_local_cluster(tmp_path, built_fmus, monkeypatch):
     rows = sweep_mod.read_table(out / "table.csv")
     assert [r["status"] for r in rows] == ["ok", "ok"]
     assert [r["plant.x1_0"] for r in rows] == [1.0, -2.0]
-    assert glob.glob(str(tmp_path / "tmp" / "gptc_sweep_*")) == []  # removed
+    assert os.listdir(tmp_path / "tmp") == []  # the scratch folder and Dask's removed
 
 
 GRID_ONLY = {k: v for k, v in SWEEP.items() if k not in ("samples", "seed")}
@@ -490,3 +494,106 @@ def test_local_worker_cpus_gives_one_cpu_per_worker_or_none():
     assert local_worker_cpus(2, 2, {0, 1}) is None       # not a worker index
     assert local_worker_cpus("w-1", 2, {0, 1}) is None   # a name of another cluster
     assert local_worker_cpus(True, 2, {0, 1}) is None
+
+
+def test_a_rerun_against_the_table_of_another_sweep_is_refused(tmp_path, built_fmus, capsys):
+    """The same parameter columns and values, but another stop time (the cases would be reported
+    for runs that stop before T), or the same sweep file on an edited base scenario: refused,
+    naming the table's sweep (the digests the table records) and this one, nothing run."""
+    table = _valid_table(tmp_path)
+    with open(table, newline="") as f:
+        head, first = list(csv.reader(f))[:2]
+    recorded = dict(zip(head, first))
+    short = write_sweep(tmp_path, {**SWEEP, "experiment": {"stop": 1.0}}, "short.json")
+    out = tmp_path / "out"
+    rc = sweep_mod.main([str(short), "--rerun-failed", str(table), "--output-dir", str(out),
+                         "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert err[0].startswith(f"error: {short}: --rerun-failed: {table}: row 1 is of another sweep "
+                             f"(sweep {recorded['sweep_sha256'][:12]}, scenario "
+                             f"{recorded['scenario_sha256'][:12]}) than {short} (sweep "), err
+    assert err[0].endswith("): the sweep file differs"), err
+    assert not (out / "table.csv").exists()
+
+    base = tmp_path / "base.json"  # the same sweep file, its base scenario edited
+    base.write_text(CASE_A.read_text().replace('"../fmus/', f'"{ROOT / "fmus"}/'))
+    sweep = write_sweep(tmp_path, {**SWEEP, "scenario": str(base)}, "own.json")
+    sweep_mod.table.write_table(sweep_mod.load_sweep(sweep), [
+        {"case": 0, "status": "failed", **sweep_mod.load_sweep(sweep).cases()[0]}], table)
+    base.write_text(base.read_text().replace('"x1_0": 2.0', '"x1_0": 2.5', 1))
+    rc = sweep_mod.main([str(sweep), "--rerun-failed", str(table), "--output-dir", str(out),
+                         "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].endswith("): the base scenario differs"), err
+
+
+def test_more_workers_than_cpus_is_a_usage_error(tmp_path, built_fmus, capsys):
+    cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    out = tmp_path / "out"
+    path = write_sweep(tmp_path)
+    for n in (cpus + 1, 100000):
+        assert sweep_mod.main([str(path), "--workers", str(n), "--output-dir", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == [f"error: {path}: --workers: at most {cpus} (the CPUs this process may "
+                       f"run on; more workers only share them), got {n}"]
+    assert not out.exists()
+
+
+def test_a_full_disk_is_one_line_the_summary_and_nothing_half_written(tmp_path, cluster, capsys,
+                                                                      monkeypatch):
+    """Every write into the output folder fails with ENOSPC: the table goes to a fallback file in
+    the current folder (named), the summary is printed, exit 1, the output folder stays empty."""
+    from master import outputs
+
+    data = {**GRID_ONLY, "experiment": {"stop": 0.02},
+            "parameters": {"plant.x1_0": {"grid": [1.0, 2.0]}}}
+    path = write_sweep(tmp_path, data)
+    out, cwd = tmp_path / "out", tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    original = outputs.atomic_write
+
+    def full_disk(target, write, binary=False, suffix=".tmp"):
+        if Path(target).parent == out:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return original(target, write, binary, suffix)
+    monkeypatch.setattr(outputs, "atomic_write", full_disk)
+    rc = sweep_mod.main([str(path), "--scheduler", cluster.scheduler.address, "--output-dir",
+                         str(out), "--no-progress", *TIMEOUT_ARGS])
+    captured = capsys.readouterr()
+    fallback = list(cwd.glob("gptc_table_*.csv"))
+    assert rc == 1 and len(fallback) == 1
+    assert captured.err.strip().splitlines() == [
+        f"error: {path}: cannot write {out / 'table.csv'}: No space left on device; the table "
+        f"(2 rows) is kept in {fallback[0]}"]
+    assert captured.out.startswith(f"# Sweep: {SWEEP['description']}")
+    assert "| ran to the end | 2 | 100.0 % |" in captured.out
+    assert [r["status"] for r in sweep_mod.read_table(fallback[0])] == ["ok", "ok"]
+    assert os.listdir(out) == []
+
+
+def test_a_crash_after_a_fork_fails_its_case_and_leaves_no_process(tmp_path, built_fmus,
+                                                                   monkeypatch):
+    """The plant forks a child that holds the worker's pipes, then crashes: the case fails as a
+    crash (not after its --step-timeout of 5 s) and the child is killed with the worker."""
+    import faulty_fmus
+    from master.isolate.proxy import close_idle_workers
+    from processes import processes_with, wait_for
+
+    marker = f"GPTC_TEST_{os.getpid()}_{tmp_path.name}"
+    monkeypatch.setenv("GPTC_TEST_MARKER", marker)
+    plant = faulty_fmus.shared("fork_segv", at=0.05, name="fork_segv")
+    base = json.loads((ROOT / "scenarios" / "sec41_case_a_cplant.json").read_text())
+    for comp in base["components"].values():
+        comp["fmu"] = str(ROOT / "fmus" / Path(comp["fmu"]).name)
+    base["components"]["plant"]["fmu"] = str(plant)
+    (tmp_path / "base.json").write_text(json.dumps(base))
+    sw = sweep_mod.sweep_from_dict({**GRID_ONLY, "scenario": str(tmp_path / "base.json"),
+                                    "experiment": {"stop": 0.1},
+                                    "parameters": {"plant.x1_0": {"grid": [2.0]}}})
+    row = sweep_mod.run_case(sweep_mod.payload_of(sw, 0, sw.cases()[0], step_timeout=5.0))
+    assert row["error"] == ("component 'plant': fmi2DoStep at t = 0.05 failed: the FMU crashed "
+                            "its worker process (SIGSEGV: Segmentation fault)"), row["error"]
+    close_idle_workers()
+    wait_for(lambda: processes_with(marker) == [], "the case's processes to be gone", 30)

@@ -14,7 +14,14 @@ Properties checked:
   status 0), nothing written;
 - two builds of one Python FMU (the same module name, different code) are refused in one
   process with one line naming both FMUs and the module, and run side by side isolated, each
-  with its own code; behind the master's back the FMU itself refuses to run the other's code.
+  with its own code; behind the master's back the FMU itself refuses to run the other's code;
+- an FMU that forks a child (which holds the worker's pipes) and then crashes is named as a
+  crash, not as a timeout, and the child is killed with the worker's process group (no process
+  with the test's marker left); loading is not timed by --step-timeout; --isolate= with an
+  empty name is a usage error;
+- a crash or a hang in fmi2Terminate loses nothing: the result file is written before the FMUs
+  are freed (in the master's process the crash then ends the master), and isolated the failure
+  is one warning naming the component and the FMU, exit 0.
 
 The faulty FMUs are the project's C plant compiled from a patched copy (tests/faulty_fmus.py).
 """
@@ -32,7 +39,7 @@ import numpy as np
 import pytest
 
 import faulty_fmus
-from processes import children, in_pause, wait_for
+from processes import children, in_pause, processes_with, wait_for
 from master import cosim, fmu_modules, results, run, scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -392,3 +399,97 @@ def test_healthy_workers_are_reused_and_crashed_ones_are_not(tmp_path, faulty, b
     finally:
         proxy.ProxyInstance._adopt_idle = original
     assert worker_children() == []
+
+
+# -- processes the FMU starts, the load, the clean-up -----------------------------------------------
+
+@pytest.fixture(scope="module")
+def misbehaving():
+    """Plants that fork and crash in fmi2DoStep at t = 0.05, or crash / hang in fmi2Terminate."""
+    cases = {"fork_segv": ("fork_segv", "fmi2DoStep"), "terminate_segv": ("segv", "fmi2Terminate"),
+             "terminate_hang": ("hang", "fmi2Terminate")}
+    return {name: faulty_fmus.shared(fault, function, at=0.05, name=name)
+            for name, (fault, function) in cases.items()}
+
+
+def marked(monkeypatch, tmp_path) -> str:
+    """A marker in the environment of every process the test starts (processes_with)."""
+    marker = f"GPTC_TEST_{os.getpid()}_{tmp_path.name}"
+    monkeypatch.setenv("GPTC_TEST_MARKER", marker)
+    return marker
+
+
+def none_left(marker: str) -> None:
+    """No process of the test is left once the idle workers are ended (the killed ones are gone
+    as soon as the kernel has delivered the SIGKILL: a bounded wait)."""
+    from master.isolate.proxy import close_idle_workers
+
+    close_idle_workers()
+    wait_for(lambda: processes_with(marker) == [], "the test's processes to be gone", 30)
+
+
+def test_a_crash_after_a_fork_is_a_crash_and_leaves_no_process(tmp_path, capsys, misbehaving,
+                                                                reference, monkeypatch):
+    """The child holds the reply pipe open: the worker's death is seen by its pid, well within
+    --step-timeout 5 (a wait for the pipe's end would be reported as a timeout)."""
+    marker = marked(monkeypatch, tmp_path)
+    out = tmp_path / "out.csv"
+    code, err = run_main(capsys, chain_scenario(tmp_path, misbehaving["fork_segv"], stop=0.1),
+                         "--output", out, "--isolate", "--step-timeout", "5")
+    assert code == 1
+    assert err[0].endswith("component 'plant': fmi2DoStep at t = 0.05 failed: the FMU crashed "
+                           "its worker process (SIGSEGV: Segmentation fault)"), err
+    assert np.array_equal(results.read_csv(tmp_path / "out.partial.csv").data,
+                          reference.data[:6])
+    none_left(marker)
+
+
+def test_loading_is_not_timed_by_the_step_timeout(tmp_path, capsys, built_fmus):
+    """Starting a worker and loading the FMU (a Python start and fmpy's import: 0.3 s of CPU)
+    takes longer than the 0.1 s each of the C plant's calls may take."""
+    out = tmp_path / "out.csv"
+    code, err = run_main(capsys, chain_scenario(tmp_path, built_fmus / "CChainPlant.fmu",
+                                                stop=0.05), "--output", out,
+                         "--isolate", "plant", "--step-timeout", "0.1")
+    assert code == 0 and err == [] and results.read_csv(out).data.shape[0] == 6
+
+
+@pytest.mark.parametrize("value", ["", "plant,", " , "])
+def test_an_empty_component_name_for_isolate_is_a_usage_error(tmp_path, capsys, built_fmus,
+                                                             value):
+    out = tmp_path / "out.csv"
+    code, err = run_main(capsys, chain_scenario(tmp_path, built_fmus / "CChainPlant.fmu"),
+                         "--output", out, f"--isolate={value}")
+    assert code == 2 and err == [f"error: --isolate: expected all or comma-separated component "
+                                 f"names, got {value!r}"]
+    assert not out.exists()
+
+
+def test_a_crash_in_terminate_in_the_masters_process_keeps_the_result(tmp_path, misbehaving,
+                                                                      reference):
+    out = tmp_path / "out.csv"
+    proc = subprocess.run([sys.executable, str(ROOT / "master" / "run.py"),
+                           str(chain_scenario(tmp_path, misbehaving["terminate_segv"], stop=0.1)),
+                           "--output", str(out)], capture_output=True, text=True,
+                          timeout=PROCESS_TIMEOUT)
+    assert proc.returncode == -signal.SIGSEGV, proc.stderr
+    assert proc.stdout.startswith(f"wrote {out} (11 rows, ")
+    assert np.array_equal(results.read_csv(out).data, reference.data[:11])
+
+
+@pytest.mark.parametrize("fault,how", [
+    ("terminate_segv", "the FMU crashed its worker process (SIGSEGV: Segmentation fault)"),
+    ("terminate_hang", "no answer within 0.5 s (--step-timeout), its worker process was killed"),
+])
+def test_a_crash_or_hang_in_terminate_isolated_is_a_warning(tmp_path, capsys, misbehaving,
+                                                            reference, monkeypatch, fault, how):
+    marker = marked(monkeypatch, tmp_path)
+    out = tmp_path / "out.csv"
+    code = run.main([str(chain_scenario(tmp_path, misbehaving[fault], stop=0.1)), "--output",
+                     str(out), "--isolate", "--step-timeout", "0.5"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 0
+    assert err == [f"[WARNING] plant t=0.1: fmi2Terminate of {fault}.fmu failed after the run: "
+                   f"{how}"]
+    assert np.array_equal(results.read_csv(out).data, reference.data[:11])
+    none_left(marker)

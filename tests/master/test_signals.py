@@ -4,8 +4,9 @@ no result file, no traceback, and the temporary folders (extracted FMUs) and wor
 gone.  Also when the FMU never returns: isolated, its process is killed within 0.25 s; in the
 master's own process the watcher ends the run 2 s after the signal, by the signal itself (C code
 that sleeps in pause(), Python code that loops: tests/data/gptc_spin_plant.py).  A signal while the result is written
-waits until the file is complete.  A sweep stopped by SIGTERM or SIGHUP writes its table and
-summary of the cases done.
+waits until the file is complete.  Two SIGTERMs at once (GNU timeout signals the process and
+its group) are one stop, isolated or not.  A sweep stopped by SIGTERM or SIGHUP writes its table
+and summary of the cases done.
 
 Each run is a subprocess with a temporary folder of its own (TMPDIR), so that what it leaves
 behind can be seen.
@@ -57,9 +58,9 @@ def wait_until_stepping(proc: subprocess.Popen, busy: float, idle: bool) -> None
                  TIMEOUT, process=proc)
 
 
-def run_and_signal(tmp_path, scenario, sig, *args, busy=3.0, idle=False):
-    """Start run.py, wait until it is stepping (see wait_until_stepping), send sig; returns
-    (exit status, stderr, output path)."""
+def run_and_signal(tmp_path, scenario, sig, *args, busy=3.0, idle=False, times=1):
+    """Start run.py, wait until it is stepping (see wait_until_stepping), send sig (``times``
+    times at once); returns (exit status, stderr, output path)."""
     private = tmp_path / "tmp"
     private.mkdir()
     out = tmp_path / "out.csv"
@@ -69,7 +70,8 @@ def run_and_signal(tmp_path, scenario, sig, *args, busy=3.0, idle=False):
                             env=env)
     try:
         wait_until_stepping(proc, busy, idle)
-        proc.send_signal(sig)
+        for _ in range(times):
+            proc.send_signal(sig)
         _, err = proc.communicate(timeout=TIMEOUT)
     finally:
         proc.kill()
@@ -96,6 +98,19 @@ def test_a_signal_stops_the_run_with_the_partial_rows(tmp_path, built_fmus, sig,
     name = signal.Signals(sig).name
     assert code == 128 + sig, err
     assert "Traceback" not in err and f"interrupted by {name} at t = " in err
+    check_partial(out, 100)
+
+
+@pytest.mark.parametrize("isolate", [[], ["--isolate"]])
+def test_two_sigterms_at_once_are_one_stop(tmp_path, built_fmus, isolate):
+    """One message, at a communication point, exit 143: the run stopped itself and freed its
+    FMUs (the watcher's way out, which does not, ends the process by the signal: -15)."""
+    code, err, out = run_and_signal(tmp_path, scenario_file(tmp_path), signal.SIGTERM, *isolate,
+                                    busy=2.0, times=2)
+    assert code == 143, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 2 and "interrupted by SIGTERM at t = " in lines[0], lines
+    assert "kept the " in lines[1]
     check_partial(out, 100)
 
 
