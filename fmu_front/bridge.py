@@ -83,8 +83,9 @@ def setting_rules(causality, variability, initial, has_setter):
 
 
 def describe(slave):
-    """((value reference, type, setting rules, name), ...) of the slave's variables and the
-    names of its log categories, for the C side's checks."""
+    """((value reference, type, setting rules, name, is an output), ...) of the slave's
+    variables and the names of its log categories, for the C side's checks and its cache of
+    the outputs."""
     rows = []
     for vr, var in slave.vars.items():
         causality = _label(var.causality, "local")
@@ -94,7 +95,7 @@ def describe(slave):
             initial = "exact"
         rows.append((int(vr), _kind(var),
                      setting_rules(causality, variability, initial, var.setter is not None),
-                     str(var.name)))
+                     str(var.name), causality == "output"))
     return tuple(rows), tuple(str(c) for c in getattr(slave, "log_categories", {}))
 
 

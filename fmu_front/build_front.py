@@ -41,8 +41,8 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Set
 
 HERE = Path(__file__).resolve().parent
-C_SOURCES = [HERE / name for name in ("fmi2_front.c", "slave.c", "python_host.c", "uri.c",
-                                       "record.c", "state_blob.c")]
+C_SOURCES = [HERE / name for name in ("fmi2_front.c", "slave.c", "python_host.c",
+                                       "find_libpython.c", "uri.c", "record.c", "state_blob.c")]
 HEADERS = [HERE / "front.h", HERE / "crc32.h"]
 BRIDGE = HERE / "bridge.py"
 RECORD = "resources/fmu_front.txt"      # read by record.c (FRONT_RECORD)

@@ -498,7 +498,8 @@ static fmi2Status get_values(fmi2Component c, const char *function, int kind,
         return fmi2Error;
     if (nvr == 0)
         return fmi2OK;
-    return settle(f, slave_get(f, &f->slave, front_log, kind, vr, nvr, value));
+    return settle(f, slave_get(f, &f->slave, front_log, kind, vr, nvr, value,
+                              f->mode == M_STEP));
 }
 
 static fmi2Status set_values(fmi2Component c, const char *function, int kind,

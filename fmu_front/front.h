@@ -4,8 +4,10 @@
    (binaries/linux64/<modelIdentifier>.so): it implements FMI 2.0 co-simulation over a pythonfmu
    slave, in place of pythonfmu's own library.  It has no link-time dependency on Python:
 
-   - python_host.c  finds and loads the shared libpython when the host process has no Python,
-                    starts the interpreter, and resolves the Python C API functions it uses;
+   - python_host.c  starts the interpreter when the host process has no Python, and resolves
+                    the Python C API functions it uses;
+   - find_libpython.c  finds and loads that shared libpython (recorded path, soname, python3.X
+                    on PATH, pyenv, conda and uv folders; GPTC_LIBPYTHON overrides);
    - uri.c          turns the resource location (a file: URI) into a folder;
    - record.c       reads the FMU's record of its build (resources/fmu_front.txt);
    - slave.c        the Python slave of one instance: creating it, calling it, its messages;
@@ -23,7 +25,7 @@
 #include "fmi2Functions.h"
 
 #define FRONT_RECORD "fmu_front.txt"        /* in the FMU's resources folder */
-#define FRONT_ENV_LIBPYTHON "GPTC_LIBPYTHON" /* overrides the recorded libpython */
+#define FRONT_ENV_LIBPYTHON "GPTC_LIBPYTHON" /* overrides the search for libpython */
 #define FRONT_MESSAGE 4096
 
 /* -- the record of the build (record.c) ------------------------------------------------- */
@@ -100,6 +102,16 @@ typedef struct {
 
 extern PyApi py; /* valid once python_ready() returned 1 */
 
+/* The installation prefix of the libpython at `path`: the recorded home when it is the
+   recorded library, else the nearest ancestor folder holding lib/python<version>/os.py
+   (Debian: /usr for /usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0); 0 if there is none. */
+int python_home_for(const char *path, const Record *r, char *home, size_t n);
+/* A libpython of the recorded version loaded with RTLD_NOW | RTLD_GLOBAL (find_libpython.c:
+   where it is looked for): its handle, or NULL with the reason (every place looked at) in msg. */
+void *load_libpython(const Record *r, char *msg, size_t n);
+/* append printf-style text to the string buf of n bytes (truncated to fit) */
+void text_append(char *buf, size_t n, const char *fmt, ...) __attribute__((format(printf, 3, 4)));
+
 /* Python loaded (or found in the process), the API resolved and the interpreter running, or 0
    with a one-line reason in msg.  Thread-safe; done once per process and library copy. */
 int python_ready(const Record *r, char *msg, size_t n);
@@ -128,6 +140,15 @@ typedef struct {
     unsigned char *kind, *rules;
     char **names;
     size_t n_vars;
+    /* the Real outputs' values, fetched in one call into Python by the first fmi2GetReal of a
+       communication point (slave_get with cacheable set) and answered from here until the
+       next call of any other slave_* function, which drops them */
+    int *out_slot;             /* by value reference: index in out_values, or -1 */
+    PyObject *out_vrs;         /* the tuple of their value references */
+    double *out_values;
+    size_t n_out;
+    int out_fresh;             /* 1: out_values hold the current values; -1: fetching them
+                                  failed (the slave is called per call until dropped) */
     char **categories;
     size_t n_categories;
 } Slave;
@@ -148,8 +169,10 @@ fmi2Status slave_call0(Front *f, Slave *s, PyObject *method, LogFn log, const ch
 fmi2Status slave_setup(Front *f, Slave *s, LogFn log, double start, int has_stop, double stop,
                        int has_tol, double tol);
 fmi2Status slave_do_step(Front *f, Slave *s, LogFn log, double t, double h);
+/* cacheable: the values of the Real outputs cannot change until the next slave_* call (the
+   caller's state machine says so: stepping, not initialisation mode) */
 fmi2Status slave_get(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueReference vr[],
-                     size_t nvr, void *values);
+                     size_t nvr, void *values, int cacheable);
 fmi2Status slave_set(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueReference vr[],
                      size_t nvr, const void *values);
 /* FMU states: a new reference to the slave's state object, or NULL (logged) */

@@ -2,11 +2,10 @@
 
    - When Python is already in the process (dlsym(RTLD_DEFAULT, "Py_IsInitialized") finds it: a
      Python host such as fmpy, or libpython preloaded) its API is used.
-   - Otherwise the shared libpython recorded at build time in resources/fmu_front.txt is loaded
-     (the path, then the soname through the library search path; the environment variable
-     GPTC_LIBPYTHON overrides both) with RTLD_NOW | RTLD_GLOBAL (Python's extension modules
-     expect its symbols in the global scope), the Python home is set to that interpreter's
-     prefix (so that the embedded interpreter uses the standard library of that libpython
+   - Otherwise a shared libpython of the Python version recorded at build time in
+     resources/fmu_front.txt is loaded (find_libpython.c says where it is looked for) with
+     RTLD_NOW | RTLD_GLOBAL (Python's extension modules expect its symbols in the global
+     scope), the Python home is set to that interpreter's prefix (so that the embedded interpreter uses the standard library of that libpython
      whatever `python3` is on PATH), and the interpreter is started with Py_InitializeEx(0): no
      signal handlers of Python's replace the host's.  The GIL is released at once; every call
      takes it with PyGILState_Ensure, from whichever thread the host calls.
@@ -37,8 +36,7 @@ PyApi py;
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 static int ready; /* set once, under lock */
 
-__attribute__((format(printf, 3, 4)))
-static void append(char *buf, size_t n, const char *fmt, ...)
+void text_append(char *buf, size_t n, const char *fmt, ...)
 {
     size_t used = strlen(buf);
     if (used + 1 >= n)
@@ -66,10 +64,7 @@ static void parent_dir(char *path) /* "/a/b/c" -> "/a/b"; "/a" -> "/" */
         *slash = '\0';
 }
 
-/* The installation prefix of the libpython at `path`: the recorded home when it is the
-   recorded library, else the nearest ancestor folder holding lib/python<version>/os.py
-   (Debian: /usr for /usr/lib/x86_64-linux-gnu/libpython3.11.so.1.0). */
-static int python_home_for(const char *path, const Record *r, char *home, size_t n)
+int python_home_for(const char *path, const Record *r, char *home, size_t n)
 {
     char real[PATH_MAX], recorded[PATH_MAX];
     if (path == NULL || realpath(path, real) == NULL)
@@ -130,7 +125,7 @@ static int resolve(void *lib, char *msg, size_t n)
 {
 #define RESOLVE(name)                                                                          \
     if ((*(void **)&py.name = dlsym(lib, #name)) == NULL) {                                    \
-        append(msg, n, "the Python in this process has no function " #name);                  \
+        text_append(msg, n, "the Python in this process has no function " #name);                  \
         return 0;                                                                              \
     }
     RESOLVE(Py_IsInitialized) RESOLVE(Py_InitializeEx) RESOLVE(PyEval_SaveThread)
@@ -146,59 +141,13 @@ static int resolve(void *lib, char *msg, size_t n)
     RESOLVE(PyDict_SetItemString) RESOLVE(PyDict_GetItemString) RESOLVE(PyEval_GetBuiltins)
 #undef RESOLVE
     if ((py.Py_None = (PyObject *)dlsym(lib, "_Py_NoneStruct")) == NULL) {
-        append(msg, n, "the Python in this process has no _Py_NoneStruct");
+        text_append(msg, n, "the Python in this process has no _Py_NoneStruct");
         return 0;
     }
     *(void **)&py.is_finalizing = dlsym(lib, "Py_IsFinalizing");
     if (py.is_finalizing == NULL)
         *(void **)&py.is_finalizing = dlsym(lib, "_Py_IsFinalizing");
     return 1;
-}
-
-/* Load the recorded libpython (or GPTC_LIBPYTHON's) into the global scope: its handle, or NULL
-   with the reasons in msg. */
-static void *load_libpython(const Record *r, char *msg, size_t n)
-{
-    const char *override = getenv(FRONT_ENV_LIBPYTHON);
-    const char *candidates[2] = {NULL, NULL};
-    const char *labels[2] = {"", ""};
-    if (override && *override) {
-        candidates[0] = override;
-        labels[0] = " (from " FRONT_ENV_LIBPYTHON ")";
-    } else {
-        int k = 0;
-        if (r->libpython[0])
-            candidates[k++] = r->libpython;
-        if (r->soname[0] && strcmp(r->soname, r->libpython) != 0) {
-            candidates[k] = r->soname;
-            labels[k] = " (the soname, through the library search path)";
-        }
-    }
-    append(msg, n, "cannot load libpython, the shared library of the Python %s this FMU was "
-                   "built with (a host process that is not Python needs it): ",
-           r->version[0] ? r->version : "3");
-    if (candidates[0] == NULL) {
-        append(msg, n, "its record %s names no libpython, and %s is not set", r->file,
-               FRONT_ENV_LIBPYTHON);
-        return NULL;
-    }
-    append(msg, n, "tried");
-    for (int i = 0; i < 2 && candidates[i]; i++) {
-        void *h = dlopen(candidates[i], RTLD_NOW | RTLD_GLOBAL); /* never dlclosed */
-        if (h != NULL) {
-            if (dlsym(h, "Py_IsInitialized") != NULL)
-                return h;
-            append(msg, n, "%s '%s'%s (not a libpython: no Py_IsInitialized)", i ? ";" : "",
-                   candidates[i], labels[i]);
-            continue;
-        }
-        const char *e = dlerror();
-        append(msg, n, "%s '%s'%s (%s)", i ? ";" : "", candidates[i], labels[i],
-               e ? e : "unknown error");
-    }
-    append(msg, n, "; install that Python's shared library or set %s to a libpython%s.so path",
-           FRONT_ENV_LIBPYTHON, r->version);
-    return NULL;
 }
 
 static int start(const Record *r, char *msg, size_t n)
@@ -217,7 +166,7 @@ static int start(const Record *r, char *msg, size_t n)
             set_python_home(lib, info.dli_fname, r);
         py.Py_InitializeEx(0);
         if (!py.Py_IsInitialized()) {
-            append(msg, n, "the Python interpreter did not start");
+            text_append(msg, n, "the Python interpreter did not start");
             return 0;
         }
         py.PyEval_SaveThread(); /* the GIL is taken per call from now on */

@@ -4,7 +4,11 @@
    are compiled once per library copy into a namespace of their own.  An instance holds its
    slave, the slave's bound methods and log queue, and the tables of its variables (type and
    the states in which each may be set) that fmi2_front.c checks every call against before
-   Python is entered.  Every function here takes the GIL for the time of the call; an exception
+   Python is entered.  While stepping, the first fmi2GetReal after a step fetches every Real
+   output in one call into Python and the next ones are answered in C (front.h: out_values),
+   until any other call reaches the slave: a host that reads one value per call (OMSimulator)
+   pays the boundary once per communication point, not once per value, and reads the same
+   values (the slave's getters are reads of its state, which only its other calls change).  Every function here takes the GIL for the time of the call; an exception
    that leaves Python is logged as Error (bridge.py's exception_text) and never crosses into
    the host. */
 
@@ -178,9 +182,34 @@ static void free_tables(Slave *s)
     free(s->kind);
     free(s->rules);
     free(s->categories);
+    free(s->out_slot);
+    free(s->out_values);
+    decref(s->out_vrs);
     s->names = s->categories = NULL;
     s->kind = s->rules = NULL;
-    s->n_vars = s->n_categories = 0;
+    s->out_slot = NULL;
+    s->out_values = NULL;
+    s->out_vrs = NULL;
+    s->n_vars = s->n_categories = s->n_out = 0;
+    s->out_fresh = 0;
+}
+
+/* The table of the Real outputs (out_slot, out_vrs, out_values) from the is-output flags; 1 or
+   0 (out of memory). */
+static int output_table(Slave *s, const unsigned char *is_output)
+{
+    s->out_slot = (int *)malloc((s->n_vars + 1) * sizeof *s->out_slot);
+    s->out_values = (double *)malloc((s->n_vars + 1) * sizeof *s->out_values);
+    if (s->out_slot == NULL || s->out_values == NULL)
+        return 0;
+    s->n_out = 0;
+    for (size_t vr = 0; vr < s->n_vars; vr++)
+        s->out_slot[vr] = is_output[vr] && s->kind[vr] == VAR_REAL ? (int)s->n_out++ : -1;
+    s->out_vrs = py.PyTuple_New((Py_ssize_t)s->n_out);
+    for (size_t vr = 0; s->out_vrs != NULL && vr < s->n_vars; vr++)
+        if (s->out_slot[vr] >= 0)
+            py.PyTuple_SetItem(s->out_vrs, s->out_slot[vr], py.PyLong_FromLong((long)vr));
+    return s->out_vrs != NULL;
 }
 
 /* The variable tables and log categories from bridge.describe(slave); 1 or 0 (logged). */
@@ -198,6 +227,7 @@ static int tables(Front *f, Slave *s, LogFn log)
     Py_ssize_t nv = vars ? py.PySequence_Size(vars) : -1;
     Py_ssize_t nc = cats ? py.PySequence_Size(cats) : -1;
     long max_vr = -1;
+    unsigned char *is_output = NULL;
     int ok = nv >= 0 && nc >= 0;
     for (Py_ssize_t i = 0; ok && i < nv; i++) {
         PyObject *row = py.PySequence_GetItem(vars, i);
@@ -215,27 +245,30 @@ static int tables(Front *f, Slave *s, LogFn log)
         s->rules = (unsigned char *)calloc(s->n_vars + 1, 1);
         s->names = (char **)calloc(s->n_vars + 1, sizeof *s->names);
         s->categories = (char **)calloc((size_t)nc + 1, sizeof *s->categories);
-        ok = s->kind && s->rules && s->names && s->categories;
+        is_output = (unsigned char *)calloc(s->n_vars + 1, 1);
+        ok = s->kind && s->rules && s->names && s->categories && is_output;
         if (ok)
             memset(s->kind, VAR_NONE, s->n_vars + 1);
     }
     for (Py_ssize_t i = 0; ok && i < nv; i++) {
         PyObject *row = py.PySequence_GetItem(vars, i);
-        PyObject *items[4] = {NULL, NULL, NULL, NULL};
-        for (int k = 0; k < 4 && row; k++)
+        PyObject *items[5] = {NULL, NULL, NULL, NULL, NULL};
+        for (int k = 0; k < 5 && row; k++)
             items[k] = py.PySequence_GetItem(row, k);
         long vr = items[0] ? py.PyLong_AsLong(items[0]) : -1;
         long kind = items[1] ? py.PyLong_AsLong(items[1]) : -1;
         long rules = items[2] ? py.PyLong_AsLong(items[2]) : -1;
+        int output = items[4] ? py.PyObject_IsTrue(items[4]) : -1;
         ok = vr >= 0 && (size_t)vr < s->n_vars && kind >= 0 && kind <= VAR_STRING &&
-             rules >= 0 && rules < 8 && items[3] != NULL;
+             rules >= 0 && rules < 8 && items[3] != NULL && output >= 0;
         if (ok) {
             s->kind[vr] = (unsigned char)kind;
             s->rules[vr] = (unsigned char)rules;
+            is_output[vr] = (unsigned char)output;
             free(s->names[vr]);
             s->names[vr] = copy_text(items[3]);
         }
-        for (int k = 0; k < 4; k++)
+        for (int k = 0; k < 5; k++)
             decref(items[k]);
         decref(row);
     }
@@ -245,6 +278,8 @@ static int tables(Front *f, Slave *s, LogFn log)
         s->n_categories = (size_t)i + 1;
         decref(c);
     }
+    ok = ok && output_table(s, is_output);
+    free(is_output);
     decref(vars);
     decref(cats);
     decref(d);
@@ -368,6 +403,9 @@ int slave_reset(Front *f, Slave *s, const Record *r, const char *resources, cons
     return ok;
 }
 
+/* every call into the slave but a getter may change its outputs */
+#define OUTPUTS_STALE(s) ((s)->out_fresh = 0)
+
 /* result of a call that returns nothing of interest: the worse of exception and messages */
 static fmi2Status finish(Front *f, Slave *s, LogFn log, PyObject *result, fmi2Status st)
 {
@@ -378,6 +416,7 @@ static fmi2Status finish(Front *f, Slave *s, LogFn log, PyObject *result, fmi2St
 fmi2Status slave_call0(Front *f, Slave *s, PyObject *m, LogFn log, const char *what)
 {
     fmi2Status st = fmi2OK;
+    OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *r = call(f, log, m, NULL, what, &st);
     st = finish(f, s, log, r, st);
@@ -389,6 +428,7 @@ fmi2Status slave_setup(Front *f, Slave *s, LogFn log, double start, int has_stop
                        int has_tol, double tol)
 {
     fmi2Status st = fmi2OK;
+    OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *args = py.PyTuple_New(3);
     if (args != NULL) {
@@ -411,6 +451,7 @@ fmi2Status slave_setup(Front *f, Slave *s, LogFn log, double start, int has_stop
 fmi2Status slave_do_step(Front *f, Slave *s, LogFn log, double t, double h)
 {
     fmi2Status st = fmi2OK;
+    OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *args = py.PyTuple_New(2);
     if (args != NULL) {
@@ -460,11 +501,73 @@ static const char *const GET_NAME[4] = {"fmi2GetReal", "fmi2GetInteger", "fmi2Ge
 static const char *const SET_NAME[4] = {"fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
                                         "fmi2SetString"};
 
+/* Every Real output in one call into the slave (the GIL held): 1 when out_values hold them, 0
+   when the slave raised, logged something or returned something else.  Nothing of a failed
+   fetch is kept or forwarded (its messages are dropped): the call that asked is then answered
+   by the slave itself, exactly as without the cache. */
+static int fetch_outputs(Slave *s)
+{
+    PyObject *args = py.PyTuple_New(1), *r = NULL;
+    if (args != NULL) {
+        py.Py_IncRef(s->out_vrs);
+        py.PyTuple_SetItem(args, 0, s->out_vrs);
+        r = py.PyObject_CallObject(s->m_get[VAR_REAL], args);
+        decref(args);
+    }
+    int ok = r != NULL && py.PySequence_Size(r) == (Py_ssize_t)s->n_out;
+    for (size_t i = 0; ok && i < s->n_out; i++) {
+        PyObject *item = py.PySequence_GetItem(r, (Py_ssize_t)i);
+        s->out_values[i] = item ? py.PyFloat_AsDouble(item) : 0.0;
+        ok = item != NULL && !py.PyErr_Occurred();
+        decref(item);
+    }
+    decref(r);
+    if (py.PyErr_Occurred())
+        py.PyErr_Clear();
+    Py_ssize_t queued = s->queue ? py.PySequence_Size(s->queue) : 0;
+    if (queued != 0) { /* it logged (a NaN output, ...): empty the queue, ask again per call */
+        PyObject *fn = bridge_fn("drain"), *q = py.PyTuple_New(1);
+        if (fn != NULL && q != NULL) {
+            py.Py_IncRef(s->queue);
+            py.PyTuple_SetItem(q, 0, s->queue);
+            decref(py.PyObject_CallObject(fn, q));
+        }
+        decref(q);
+        if (py.PyErr_Occurred())
+            py.PyErr_Clear();
+        ok = 0;
+    }
+    return ok;
+}
+
+/* fmi2GetReal answered from out_values (fetched first if stale): 1, or 0 when the values
+   asked for are not all outputs or the fetch failed. */
+static int cached_outputs(Slave *s, const fmi2ValueReference vr[], size_t nvr, double *values)
+{
+    if (s->n_out == 0 || s->out_fresh < 0 || s->m_get[VAR_REAL] == NULL)
+        return 0;
+    for (size_t i = 0; i < nvr; i++) /* (fmi2_front.c checked vr[i] < n_vars) */
+        if (s->out_slot[vr[i]] < 0)
+            return 0;
+    if (s->out_fresh == 0) {
+        GIL_TAKE();
+        s->out_fresh = fetch_outputs(s) ? 1 : -1;
+        GIL_GIVE();
+        if (s->out_fresh < 0)
+            return 0;
+    }
+    for (size_t i = 0; i < nvr; i++)
+        values[i] = s->out_values[s->out_slot[vr[i]]];
+    return 1;
+}
+
 fmi2Status slave_get(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueReference vr[],
-                     size_t nvr, void *values)
+                     size_t nvr, void *values, int cacheable)
 {
     fmi2Status st = fmi2OK;
     char msg[256];
+    if (kind == VAR_REAL && cacheable && cached_outputs(s, vr, nvr, (double *)values))
+        return fmi2OK;
     GIL_TAKE();
     PyObject *args = py.PyTuple_New(1);
     PyObject *vrs = vr_tuple(s, vr, nvr, kind == VAR_REAL);
@@ -523,6 +626,7 @@ fmi2Status slave_set(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueRef
                      size_t nvr, const void *values)
 {
     fmi2Status st = fmi2OK;
+    OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *vals = py.PyTuple_New((Py_ssize_t)nvr);
     for (size_t i = 0; vals != NULL && i < nvr; i++) {
@@ -563,6 +667,7 @@ fmi2Status slave_set(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueRef
 PyObject *slave_get_state(Front *f, Slave *s, LogFn log)
 {
     fmi2Status st = fmi2OK;
+    OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *state = call(f, log, s->m_get_state, NULL, "fmi2GetFMUstate", &st);
     if (drain(f, s, log) >= fmi2Error) {
@@ -576,6 +681,7 @@ PyObject *slave_get_state(Front *f, Slave *s, LogFn log)
 fmi2Status slave_set_state(Front *f, Slave *s, LogFn log, PyObject *state)
 {
     fmi2Status st = fmi2OK;
+    OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *args = py.PyTuple_New(1);
     py.Py_IncRef(state);
@@ -590,6 +696,7 @@ fmi2Status slave_state_bytes(Front *f, Slave *s, LogFn log, PyObject *state, cha
                              size_t *size)
 {
     fmi2Status st = fmi2OK;
+    OUTPUTS_STALE(s);
     char *buf = NULL;
     Py_ssize_t n = 0;
     GIL_TAKE();
@@ -620,6 +727,7 @@ fmi2Status slave_state_bytes(Front *f, Slave *s, LogFn log, PyObject *state, cha
 PyObject *slave_state_from(Front *f, Slave *s, LogFn log, const char *data, size_t size)
 {
     fmi2Status st = fmi2OK;
+    OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *args = py.PyTuple_New(2);
     py.Py_IncRef(s->slave);

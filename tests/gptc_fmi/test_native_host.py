@@ -160,9 +160,9 @@ def _one_line_per_instantiate(err, rounds, *named):
 
 
 def test_missing_libpython_makes_instantiate_return_null_with_one_line(host, unpacked, tmp_path):
-    """An FMU whose recorded libpython is nowhere (path and soname): fmi2Instantiate logs one
-    line naming both and what the loader said, and returns NULL; no crash, and the next
-    fmi2Instantiate tries again (and says so again)."""
+    """An FMU whose recorded Python is nowhere (3.99: path, soname, python3.99 on PATH, pyenv,
+    conda, uv): fmi2Instantiate logs one line naming them and what the loader said, and returns
+    NULL; no crash, and the next fmi2Instantiate tries again (and says so again)."""
     u = unpacked["PTObserver"]
     copy = tmp_path / "fmu"
     shutil.copytree(u.dir, copy)
@@ -171,12 +171,14 @@ def test_missing_libpython_makes_instantiate_return_null_with_one_line(host, unp
     text = re.sub(r"^libpython=.*$", f"libpython={tmp_path}/gone/libpython3.99.so.1.0", text,
                   flags=re.M)
     text = re.sub(r"^soname=.*$", "soname=libpython3.99-nowhere.so.1.0", text, flags=re.M)
+    text = re.sub(r"^version=.*$", "version=3.99", text, flags=re.M)
     record.write_text(text)
     proc, err = _run(host, ["-e", "instantiate", f"{copy}:{u.id}:{u.guid}"])
     assert proc.returncode == 0, proc.stdout + proc.stderr
     lines = _one_line_per_instantiate(err, 2, f"{tmp_path}/gone/libpython3.99.so.1.0",
                                       "libpython3.99-nowhere.so.1.0",
-                                      "cannot open shared object file")
+                                      "cannot open shared object file", "Python 3.99",
+                                      "python3.99 on PATH", ".pyenv/versions/3.99.*/lib")
     assert "GPTC_LIBPYTHON" in lines[0]
 
 
