@@ -88,6 +88,30 @@ def test_only_the_fmi_functions_are_exported(cplant, tmp_path):
     assert {"fmi2DoStep", "fmi2GetFMUstate", "fmi2SerializeFMUstate"} <= symbols
 
 
+def test_the_declared_c_code_platform_builds_from_the_sources_alone(cplant, tmp_path):
+    """fmpy info lists "c-code" (the FMU carries its sources): fmpy's own build
+    (fmpy.build.build_platform_binary, CMake) of the FMU without its binary gives an FMU whose
+    run equals the shipped binary's bit for bit."""
+    import shutil
+
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake is not installed (pip install cmake): fmpy builds c-code FMUs with it")
+    from fmpy.build import build_platform_binary
+
+    unzipped = tmp_path / "sources_only"
+    with zipfile.ZipFile(cplant) as z:
+        for item in z.namelist():
+            if not item.startswith("binaries/"):
+                z.extract(item, unzipped)
+    (tmp_path / "build").mkdir()
+    build_platform_binary(str(unzipped.resolve()), build_dir=str(tmp_path / "build"))
+    rebuilt = Path(shutil.make_archive(str(tmp_path / "rebuilt"), "zip", unzipped))
+    shipped, built = (simulate_fmu(str(f), stop_time=0.2, output_interval=1e-3)
+                      for f in (cplant, rebuilt))
+    assert shipped.dtype.names == built.dtype.names and len(shipped) == 201
+    assert all(np.array_equal(shipped[n], built[n]) for n in shipped.dtype.names)
+
+
 def test_the_c_plant_builds_into_any_folder(tmp_path):
     """build_cplant.build (what ``gptc build`` calls for it) writes CChainPlant.fmu into the
     folder it is given, an FMU fmpy reads as a co-simulation FMU."""
