@@ -12,6 +12,12 @@ DIR/metrics.md (per controller and channel, see :mod:`gptc_studies.metrics`) and
 Three co-simulations: about 6 s for Sec. 4.1 (10 s, 3 FMUs) and 25 s for the aircraft (20 s, 8
 FMU instances) on an idle core here.  On a terminal a progress bar shows the controller and the
 simulated time; one line per controller (on stderr) says how its run went and how long it took.
+
+Files: the three are checked before the runs (not the scenario or an FMU of the runs, in a
+folder files can be created in) and written atomically; one that cannot be written (a full
+disk) goes to a fallback file, named.  Exit status: 0 written; 1 a file not written where
+asked; 2 invalid input (the scenario, one without a GPTController.fmu or without the baseline
+FMUs next to it, the output folder; one line per problem, nothing run).
 """
 
 from __future__ import annotations
@@ -25,12 +31,14 @@ from pathlib import Path
 from typing import Dict, List
 
 
-from master import cli, cosim, progress, scenario
+from master import cli, cosim, outputs, progress, scenario
+from master.errors import ProblemsError
 from gptc_studies.metrics import TrackingMetrics, perturbation_time, tracking_metrics
 
 VARIANTS = {"GPT (proposed)": "GPTController.fmu", "FAPTC": "FAPTCController.fmu",
             "NATCC": "NATCCController.fmu"}
 METRIC_VARS = ("delta1", "rho", "u", "u_cmd")
+FILES = ("metrics.csv", "metrics.md", "overlay.png")
 
 
 def controllers_of(data: dict) -> List[str]:
@@ -65,24 +73,55 @@ def variant(data: dict, fmu_name: str, base: Path) -> tuple[dict, Dict[str, List
     return new, dropped
 
 
-def compare(path: Path, out_dir: Path) -> List[dict]:
-    """Run the scenario at ``path`` once per controller of VARIANTS and write metrics.csv,
-    metrics.md and overlay.png into ``out_dir``; returns the rows (one per controller and
-    channel).  ScenarioError when the scenario is invalid or has no GPTController.fmu."""
-    data = scenario.read_json(path)  # ScenarioError for a missing or malformed file
-    base = path.parent
+def variants(data: dict, base: Path, path: Path) -> Dict[str, tuple]:
+    """{label: (scenario, dropped parameters)} of every controller of VARIANTS, all built (and
+    so checked) before anything runs; ScenarioError when the scenario is invalid, has no
+    GPTController.fmu or lacks a baseline FMU next to it.
+
+    data: the scenario dict; base: the folder its relative paths start from; path: its file."""
     scenario.from_dict(data, base=base, path=path)  # every problem of the scenario, one per line
-    names = controllers_of(data)
-    if not names:
+    if not controllers_of(data):
         raise scenario.ScenarioError([f"components: no component uses "
                                       f"{VARIANTS['GPT (proposed)']}"])
+    out = {}
+    for label, fmu in VARIANTS.items():
+        vdata, dropped = variant(data, fmu, base)
+        out[label] = (scenario.from_dict(vdata, base=base, path=path), dropped)
+    return out
+
+
+def inputs(path: Path, scenarios) -> List[tuple]:
+    """(what, path) of every file the runs read: the scenario and the FMUs of each variant's
+    scenario (master.outputs.problems).  path: the scenario file; scenarios: the variants'."""
+    seen = {}
+    for sc in scenarios:
+        for what, file in outputs.inputs_of(path, sc):
+            seen.setdefault(file, what)
+    return [(what, file) for file, what in seen.items()]
+
+
+def compare(path: Path, out_dir: Path) -> tuple[List[dict], List[Path], List[str]]:
+    """Run the scenario at ``path`` once per controller of VARIANTS and write metrics.csv,
+    metrics.md and overlay.png into ``out_dir``; returns the rows (one per controller and
+    channel), the files written and one line per file not written where asked
+    (master.outputs.write_all).  ProblemsError before any run: ScenarioError when the
+    scenario is invalid (see :func:`variants`), else an output that cannot be written.
+
+    path: the scenario file; out_dir: the output folder (both absolute: an FMU may change
+    the current folder)."""
+    data = scenario.read_json(path)  # ScenarioError for a missing or malformed file
+    base = path.parent
+    built = variants(data, base, path)
+    outputs.check({f"--output-dir ({name})": out_dir / name for name in FILES},
+                  inputs(path, [sc for sc, _ in built.values()]),
+                  folders={"--output-dir": out_dir}, suffixes={"--output-dir (overlay.png)":
+                                                               ".png"})
+    names = controllers_of(data)
     t0 = perturbation_time(data)
     rows, runs = [], {}
     outer = progress.bar(len(VARIANTS), "compare", unit="controller", leave=False)
-    for label, fmu in VARIANTS.items():
+    for label, (sc, dropped) in built.items():
         outer.set_description(f"compare: {label}")
-        vdata, dropped = variant(data, fmu, base)
-        sc = scenario.from_dict(vdata, base=base, path=path)
         failure = None
         started = time.perf_counter()
         try:
@@ -104,14 +143,13 @@ def compare(path: Path, out_dir: Path) -> List[dict]:
                 row.update(m.as_dict())
             rows.append(row)
     outer.close()
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_tables(rows, out_dir)
     from gptc_studies.plotting import plot_comparison
 
-    plot_comparison(runs, names, out_dir / "overlay.png", title=data.get("description", ""),
-                    units=plot_units(sc, names),
-                    T={name: float(sc.components[name].start("T")) for name in names})
-    return rows
+    files = tables(rows, out_dir)
+    files[out_dir / "overlay.png"] = (lambda tmp: plot_comparison(
+        runs, names, tmp, title=data.get("description", ""), units=plot_units(sc, names),
+        T={name: float(sc.components[name].start("T")) for name in names}), None)
+    return (rows, *outputs.write_all(files))
 
 
 def plot_units(sc: scenario.Scenario, names: List[str]) -> Dict[str, tuple]:
@@ -142,19 +180,26 @@ def _fmt(v) -> str:
     return str(v)
 
 
-def write_tables(rows: List[dict], out_dir: Path) -> None:
-    """metrics.csv and metrics.md (the failures as notes below the table) of the ``rows``
-    :func:`compare` made, in ``out_dir``."""
-    with open(out_dir / "metrics.csv", "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=FIELDS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: r.get(k, "") for k in FIELDS})
+def markdown(rows: List[dict]) -> str:
+    """metrics.md: the table of the ``rows`` :func:`compare` made, the failures as notes below
+    it."""
     cols = [c for c in FIELDS if c not in ("failure", "dropped_parameters")]
     lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
     lines += ["| " + " | ".join(_fmt(r.get(c)) for c in cols) + " |" for r in rows]
     notes = [f"- {r['controller']} / {r['channel']}: {r['failure']}" for r in rows if r["failure"]]
-    (out_dir / "metrics.md").write_text("\n".join(lines + ([""] + notes if notes else [])) + "\n")
+    return "\n".join(lines + ([""] + notes if notes else [])) + "\n"
+
+
+def tables(rows: List[dict], out_dir: Path) -> dict:
+    """{path: (write, binary)} of metrics.csv and metrics.md in ``out_dir``, for
+    master.outputs.write_all.  rows: those :func:`compare` made."""
+    def write_csv(f):
+        w = csv.DictWriter(f, fieldnames=FIELDS)
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: r.get(k, "") for k in FIELDS})
+    return {out_dir / "metrics.csv": (write_csv, False),
+            out_dir / "metrics.md": (lambda f: f.write(markdown(rows)), False)}
 
 
 def add_arguments(parser) -> None:
@@ -168,16 +213,13 @@ def add_arguments(parser) -> None:
 
 def execute(args) -> int:
     """Command line: see the module docstring.  args: the parsed arguments."""
-    out = args.output_dir or Path("out") / "compare" / args.scenario.stem
+    out = outputs.absolute(args.output_dir or Path("out") / "compare" / args.scenario.stem)
     try:
-        rows = compare(args.scenario, out)
-    except scenario.ScenarioError as exc:
-        for line in exc.problems:
-            print(f"error: {args.scenario}: {line}", file=sys.stderr)
-        return 2
-    print((out / "metrics.md").read_text(), end="")
-    print(f"wrote {out / 'metrics.csv'}, {out / 'metrics.md'}, {out / 'overlay.png'}")
-    return 0 if rows else 1
+        rows, written, failed = compare(outputs.absolute(args.scenario), out)
+    except ProblemsError as exc:
+        return cli.fail(exc.problems, args.scenario)
+    print(markdown(rows), end="")
+    return cli.wrote(written, failed, args.scenario)
 
 
 def main(argv=None) -> int:

@@ -27,23 +27,32 @@ printed), OUT/global_domain.json (the boundaries) and OUT/global_domain.png (the
 between its markers <!-- report:global_domain --> and <!-- /report:global_domain --> (gptc
 report's section "global_domain", rendered from docs/global_domain.json).
 
+Files: every file either writes (with --docs, the two copies and the page too) is checked
+before anything runs (not an input: the scenario, an FMU, the FMUs the study copies, the
+--report-only rows; in a folder files can be created in) and written atomically; one that
+cannot be written (a full disk) goes to a fallback file, named.  The comparison's scenario must
+be the chain loop (a GPTController.fmu component "controller", a "plant") and t0 later than
+its T; every run's scenario is built (and so checked) before the first run; --report-only
+rows are checked row by row (each problem names the row and the field).
+
 Exit status: 0 done, 1 some run of the domain study failed (not: a perturbation that did not
-reconverge, which is a result), 2 invalid options.
+reconverge, which is a result) or a file was not written where asked, 2 invalid input (one
+line per problem, nothing run).
 """
 
 from __future__ import annotations
 
 import copy
 import csv
-import json
-import shutil
+import math
 import sys
 from pathlib import Path
+from typing import List
 
-
-from master import cli, cosim, scenario
-from master.errors import UsageError
-from gptc_studies.compare import VARIANTS, variant
+from master import cli, cosim, outputs, scenario
+from master.errors import ProblemsError, UsageError
+from gptc_studies import compare
+from gptc_studies.compare import VARIANTS
 from gptc_studies.metrics import tracking_metrics
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -57,53 +66,88 @@ PERTURBATIONS = (
 FIELDS = ["perturbation", "size", "controller", "reconvergence", "within_T", "note"]
 
 
-def study(path: Path, t0: float, out: Path) -> list:
-    """Run every perturbation of PERTURBATIONS with each controller through the FMUs; write
-    OUT/global.csv and OUT/global.md and return the rows.
+FILES = ("global.csv", "global.md")
 
-    path: the chain scenario; t0: the perturbation time (s, > T); out: output folder."""
+
+def runs(path: Path, t0: float) -> list:
+    """(perturbation, size, controller label, scenario) of every run of the comparison, built
+    (and so checked) before any run; ScenarioError when the scenario is not the chain loop
+    (a GPTController.fmu component "controller", a "plant"), t0 is not after its T, or a
+    run's scenario is invalid.
+
+    path: the chain scenario (absolute); t0: the perturbation time (s)."""
+    base_data = scenario.read_json(path)
+    sc = scenario.from_dict(base_data, base=path.parent, path=path)
+    problems = [f"components: no component {name!r} (gptc global perturbs the Sec. 4.1 chain "
+                f"loop: its GPTController.fmu 'controller' and its 'plant')"
+                for name in ("controller", "plant") if name not in sc.components]
+    if not problems and "controller" not in compare.controllers_of(base_data):
+        problems.append(f"components.controller.fmu: expected {VARIANTS['GPT (proposed)']} "
+                        f"(the controller the baselines replace), got "
+                        f"{sc.components['controller'].fmu.name}")
+    if problems:
+        raise scenario.ScenarioError(problems)
+    T = float(sc.components["controller"].start("T"))
+    if not (math.isfinite(t0) and t0 > T):
+        raise scenario.ScenarioError([f"--t0: expected a time after the first convergence, "
+                                      f"t0 > T = {T:g} s, got {t0:g}"])
+    out = []
+    for kind, params in PERTURBATIONS:
+        data = copy.deepcopy(base_data)
+        p = data["components"]["plant"].setdefault("parameters", {})
+        p.update(params)
+        p["kick_time"] = t0
+        p["du_pulse_start"] = t0
+        data["experiment"]["stop"] = t0 + T + 1.0
+        size = next(v for k, v in params.items() if k.startswith(("kick_x", "du_pulse_amp")))
+        for label, (vsc, _) in compare.variants(data, path.parent, path).items():
+            out.append((kind, size, label, vsc))
+    return out
+
+
+def study(path: Path, t0: float, out: Path) -> tuple[list, List[Path], List[str]]:
+    """Run every perturbation of PERTURBATIONS with each controller through the FMUs and write
+    OUT/global.csv and OUT/global.md (checked before the runs, written atomically); returns
+    the rows, the files written and one line per file not written where asked.
+    ProblemsError before any run (see :func:`runs`, master.outputs.check).
+
+    path: the chain scenario; t0: the perturbation time (s, > T); out: output folder (both
+    absolute: an FMU may change the current folder)."""
     from master.progress import bar
 
-    base_data = json.loads(path.read_text())
-    ctl = base_data["components"]["controller"]["parameters"]
-    T, rhoT = float(ctl.get("T", 3.0)), float(ctl.get("rhoT", 0.1))
+    planned = runs(path, t0)
+    outputs.check({f"--output-dir ({name})": out / name for name in FILES},
+                  compare.inputs(path, [sc for *_, sc in planned]),
+                  folders={"--output-dir": out})
     rows = []
-    with bar(len(PERTURBATIONS) * len(VARIANTS), "late perturbations") as progress:
-        for kind, params in PERTURBATIONS:
-            data = copy.deepcopy(base_data)
-            p = data["components"]["plant"]["parameters"]
-            p.update(params)
-            p["kick_time"] = t0
-            p["du_pulse_start"] = t0
-            data["experiment"]["stop"] = t0 + T + 1.0
-            size = next(v for k, v in params.items() if k.startswith(("kick_x", "du_pulse_amp")))
-            for label, fmu in VARIANTS.items():
-                vdata, _ = variant(data, fmu, path.parent)
-                sc = scenario.from_dict(vdata, base=path.parent, path=path)
-                row = {"perturbation": kind, "size": size, "controller": label}
-                try:
-                    r = cosim.simulate(sc)
-                except cosim.SimulationError as exc:
-                    row.update(reconvergence="", within_T="no",
-                               note=str(exc).split(": ", 1)[-1])
-                else:
-                    m = tracking_metrics(r, "controller", T, rhoT, t0)
-                    t = r.column("time")
-                    peak = float(abs(r.column("controller.delta1")[t > t0]).max())
-                    row.update(reconvergence="" if m.reconvergence is None
-                               else f"{m.reconvergence:.3f}",
-                               within_T="yes" if m.reconvergence is not None
-                               and m.reconvergence <= T else "no",
-                               note=f"peak |Delta1| after t0 = {peak:.3g}")
-                rows.append(row)
-                progress.update(1)
-    out.mkdir(parents=True, exist_ok=True)
-    with open(out / "global.csv", "w", newline="") as f:
+    with bar(len(planned), "late perturbations") as progress:
+        for kind, size, label, sc in planned:
+            T = float(sc.components["controller"].start("T"))
+            rhoT = float(sc.components["controller"].start("rhoT"))
+            row = {"perturbation": kind, "size": size, "controller": label}
+            try:
+                r = cosim.simulate(sc)
+            except cosim.SimulationError as exc:
+                row.update(reconvergence="", within_T="no", note=str(exc).split(": ", 1)[-1])
+            else:
+                m = tracking_metrics(r, "controller", T, rhoT, t0)
+                t = r.column("time")
+                peak = float(abs(r.column("controller.delta1")[t > t0]).max())
+                row.update(reconvergence="" if m.reconvergence is None
+                           else f"{m.reconvergence:.3f}",
+                           within_T="yes" if m.reconvergence is not None
+                           and m.reconvergence <= T else "no",
+                           note=f"peak |Delta1| after t0 = {peak:.3g}")
+            rows.append(row)
+            progress.update(1)
+
+    def write_csv(f):
         w = csv.DictWriter(f, fieldnames=FIELDS)
         w.writeheader()
         w.writerows(rows)
-    (out / "global.md").write_text(markdown(rows))
-    return rows
+    return (rows, *outputs.write_all({out / FILES[0]: (write_csv, False),
+                                      out / FILES[1]: (lambda f: f.write(markdown(rows)),
+                                                       False)}))
 
 
 def markdown(rows: list) -> str:
@@ -115,36 +159,59 @@ def markdown(rows: list) -> str:
 
 def domain(args) -> int:
     """The --domain study (or its report from --report-only rows); prints the tables.  args:
-    the parsed command line; returns the exit status (1 when a run failed)."""
+    the parsed command line; returns the exit status (1 when a run failed or a file was not
+    written where asked, 2 invalid input)."""
     from gptc_studies import markers
     from gptc_studies.domain import tables as domain_tables
     from gptc_studies.domain import study as domain_study
 
-    out = args.output_dir or Path("out") / "domain"
-    if args.report_only:
-        rows, meta = domain_study.load_rows(args.report_only)
-    else:
-        rows = domain_study.run_study(out, workers=args.workers)
-        meta = domain_study.load_rows(out / "rows.json")[1]
-    failed = [r for r in rows if r.get("status") != "ok"]
-    for r in failed[:10]:
+    out = outputs.absolute(args.output_dir or Path("out") / "domain")
+    rows_file = outputs.absolute(args.report_only)
+    docs = {"--docs (global_domain.json)": ROOT / "docs" / "global_domain.json",
+            "--docs (global_domain.png)": ROOT / "docs" / "global_domain.png"}
+    try:
+        if rows_file is not None:
+            rows, meta = domain_study.load_rows(rows_file, f"--report-only: {args.report_only}")
+        if args.docs:
+            docs["--docs (page)"] = markers.page_of("global_domain")
+        files = {**domain_study.files(out, run=rows_file is None), **(docs if args.docs else {})}
+        inputs = [(f"the FMU {fmu.name} the study copies", fmu)
+                  for fmu in domain_study.source_fmus()]
+        outputs.check(files, inputs + ([("the rows (--report-only)", rows_file)]
+                                       if rows_file is not None else []),
+                      folders={"--output-dir": out},
+                      suffixes={label: ".png" for label in files if label.endswith(".png)")})
+    except ProblemsError as exc:
+        return cli.fail(exc.problems)
+    except KeyError as exc:  # the page's markers
+        return cli.fail([f"--docs: {exc.args[0]}"])
+    failed = []
+    if rows_file is None:
+        rows, meta, failed = domain_study.run_study(out, workers=args.workers)
+    broken = [r for r in rows if r.get("status") != "ok"]
+    for r in broken[:10]:
+        first = (str(r.get("error") or "no message").splitlines() or [""])[0]
         print(f"error: {r['task']} {r['plant']} h={r['h']} eps={r['eps']} "
-              f"{r.get('kind', '')} {r.get('size', '')}: {r.get('error', '').splitlines()[0]}",
-              file=sys.stderr)
-    paths = domain_study.write_report(rows, out)
-    print(paths["table"].read_text(), end="")
+              f"{r.get('kind', '')} {r.get('size', '')}: {first}", file=sys.stderr)
+    data, paths, not_written = domain_study.write_report(rows, out)
+    failed += not_written
+    print(domain_tables.docs_markdown(data=data))
     if meta:
         print(f"\n{meta.get('prefixes')} prefixes + {meta.get('runs')} runs, wall "
               f"{meta.get('wall_time_s', 0):.0f} s, CPU {meta.get('cpu_time_s', 0):.0f} s, "
               f"{meta.get('workers')} worker(s)")
-    if args.docs:
-        shutil.copy2(paths["json"], ROOT / "docs" / "global_domain.json")
-        shutil.copy2(paths["heatmap"], ROOT / "docs" / "global_domain.png")
-        print("wrote docs/global_domain.json, docs/global_domain.png")
-        pages = markers.write({"global_domain": domain_tables.docs_markdown(
-            ROOT / "docs" / "global_domain.json")})
+    if args.docs:  # copies of the two files just written
+        written, lost = outputs.write_all({
+            docs[f"--docs ({path.name})"]: (lambda f, path=path: f.write(path.read_bytes()), True)
+            for path in (paths["json"], paths["heatmap"])})
+        failed += lost
+        if written:
+            print("wrote " + ", ".join(str(p) for p in written))
+        pages, lost = markers.write({"global_domain": domain_tables.docs_markdown(data=data)})
+        failed += lost
         print(f"wrote the tables into {pages['global_domain']}")
-    return 1 if failed else 0
+    cli.fail(failed, code=1)
+    return 1 if broken or failed else 0
 
 
 def add_arguments(parser) -> None:
@@ -179,10 +246,13 @@ def execute(args) -> int:
         raise UsageError("--report-only and --docs go with --domain")
     if args.domain:
         return domain(args)
-    out = args.output_dir or Path("out") / "global"
-    rows = study(args.scenario, args.t0, out)
+    out = outputs.absolute(args.output_dir or Path("out") / "global")
+    try:
+        rows, written, failed = study(outputs.absolute(args.scenario), args.t0, out)
+    except ProblemsError as exc:
+        return cli.fail(exc.problems, args.scenario)
     print(markdown(rows), end="")
-    return 0
+    return cli.wrote(written, failed, args.scenario)
 
 
 def main(argv=None) -> int:

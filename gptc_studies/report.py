@@ -36,9 +36,14 @@ Sections (name, page, cheap or not, what it runs; times on an idle core here):
 
 "Cheap" means deterministic (no timings: the runs are bit-reproducible) and quick enough for the
 test suite.  All sections: about 90 s here.  --figures also redraws the pages' images
-(docs/sec41_case_a.png, sec42_aircraft.png, compare_sec41_case_a.png, sensitivity_T.png) from
-the runs the sections made (~6 s more, the comparison's plot; 27 s alone: --figures-only does
-only that).
+(sec41_case_a.png, sec42_aircraft.png, compare_sec41_case_a.png, sensitivity_T.png in the
+documentation folder) from the runs the sections made (~6 s more, the comparison's plot; 27 s
+alone: --figures-only does only that).
+
+Files: --output-dir must be a folder; every page is read before anything runs (a page that
+is no regular UTF-8 file is named, exit 2), and the pages and images to be written are checked
+then (writable, not folders); each is written atomically, one that cannot be written (a full
+disk) into a fallback file, named (exit 1).
 
 Adding a section: write a function that returns the Markdown (in its own module if it is long),
 register it below with ``@section(NAME, cheap=..., summary=...)``, put the two markers into a
@@ -64,8 +69,8 @@ from typing import Callable, Dict, List, Optional
 import numpy as np
 
 from gptc_studies import markers
-from master import cli, progress
-from master.errors import UsageError
+from master import cli, outputs, progress
+from master.errors import ProblemsError, UsageError
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = ROOT / "scenarios"
@@ -112,20 +117,25 @@ def render(name: str) -> str:
     return SECTIONS[name].render().strip("\n")
 
 
-def update(names: List[str], docs: Path = markers.DOCS, check: bool = False) -> List[str]:
+def update(names: List[str], docs: Path = markers.DOCS, check: bool = False
+           ) -> tuple[List[str], List[str]]:
     """Recompute the sections ``names`` and write them into their pages under ``docs``
     (atomically, only what changed; nothing with check=True, where a timing section is printed
-    and not compared).  Returns the names whose text differed (timings excluded under check).
+    and not compared).  Returns the names whose text differed (timings excluded under check)
+    and one line per page not written where asked (markers.write).  Before a run: KeyError for
+    a block missing or repeated, ProblemsError for a page that cannot be read or written.
 
     names: section names; docs: the documentation folder; check: compare only."""
     pages = {name: markers.page_of(name, docs) for name in names}  # every block, before a run
+    if not check:
+        outputs.check({f"page {page.name}": page for page in sorted(set(pages.values()))}, [])
     fresh: Dict[str, str] = {}
     changed = []
     bar = progress.bar(len(names), "report", unit="section", leave=False)
     for name in names:
         bar.set_description(f"report: {name}")
         fresh[name] = render(name)
-        old = markers.extract(pages[name].read_text(), name)
+        old = markers.extract(markers.text_of(pages[name]), name)
         if check and SECTIONS[name].timing:
             progress.write(f"{name} ({pages[name].name}): a timing, reported, not compared; "
                            f"measured now:\n{fresh[name]}")
@@ -136,8 +146,9 @@ def update(names: List[str], docs: Path = markers.DOCS, check: bool = False) -> 
                            f"{'differs' if name in changed else 'unchanged'}")
         bar.update()
     bar.close()
-    if not check:
-        markers.write({name: fresh[name] for name in names}, docs)
+    if check:
+        return changed, []
+    return changed, markers.write({name: fresh[name] for name in names}, docs)[1]
     return changed
 
 
@@ -390,7 +401,7 @@ def _compare(name: str, stop: Optional[float] = None) -> List[dict]:
     with tempfile.TemporaryDirectory(prefix="gptc_report_") as tmp:
         path = Path(tmp) / f"{name}.json"
         path.write_text(json.dumps(data))
-        return compare.compare(path, Path(tmp) / "out")
+        return compare.compare(path, Path(tmp) / "out")[0]
 
 
 @section("comparison", cheap=True,
@@ -481,34 +492,35 @@ def guarantee() -> str:
 
 # ---- figures ------------------------------------------------------------------------------
 
-def figures(docs: Path = ROOT / "docs") -> List[Path]:
-    """Redraw the pages' images from fresh runs: docs/sec41_case_a.png, sec42_aircraft.png,
-    compare_sec41_case_a.png, sensitivity_T.png.  Returns their paths.
+FIGURES = ("sec41_case_a.png", "sec42_aircraft.png", "compare_sec41_case_a.png",
+           "sensitivity_T.png")
+
+
+def figures(docs: Path = ROOT / "docs") -> tuple[List[Path], List[str]]:
+    """Redraw the pages' images (:data:`FIGURES`) from fresh runs into ``docs``, each
+    atomically (master.outputs.write_all).  Returns the files written and one line per image
+    not written where asked.
 
     docs: the folder of the images (default: docs/ of the project)."""
-    import shutil
+    from gptc_studies import compare, plotting
 
-    from gptc_studies import plotting
-
-    out = []
-    sc, r = _run("sec41_case_a")
-    out.append(plotting.plot_chain_loop(r, docs / "sec41_case_a.png",
-                                        _envelope(sc, "controller"), title=sc.description,
-                                        T1=_start(sc, "observer", "T1")))
-    sc, r = _run("sec42_aircraft")
-    commands = {ch: _start(sc, f"ctl_{ch}", "x1d") for ch in ("alpha", "beta", "bank")}
-    out.append(plotting.plot_aircraft_loop(r, docs / "sec42_aircraft.png",
-                                           _envelope(sc, "ctl_alpha"), commands,
-                                           title=sc.description,
-                                           T1=_start(sc, "obs_alpha", "T1")))
-    from gptc_studies import compare
-
+    a, ra = _run("sec41_case_a")
+    air, rair = _run("sec42_aircraft")
+    commands = {ch: _start(air, f"ctl_{ch}", "x1d") for ch in ("alpha", "beta", "bank")}
+    files = {
+        docs / FIGURES[0]: (lambda tmp: plotting.plot_chain_loop(
+            ra, tmp, _envelope(a, "controller"), title=a.description,
+            T1=_start(a, "observer", "T1")), None),
+        docs / FIGURES[1]: (lambda tmp: plotting.plot_aircraft_loop(
+            rair, tmp, _envelope(air, "ctl_alpha"), commands, title=air.description,
+            T1=_start(air, "obs_alpha", "T1")), None),
+        docs / FIGURES[3]: (lambda tmp: plotting.plot_sensitivity(_sensitivity_runs(), tmp),
+                            None)}
     with tempfile.TemporaryDirectory(prefix="gptc_report_") as tmp:
         compare.compare(SCENARIOS / "sec41_case_a.json", Path(tmp))
-        shutil.copyfile(Path(tmp) / "overlay.png", docs / "compare_sec41_case_a.png")
-    out.append(docs / "compare_sec41_case_a.png")
-    out.append(plotting.plot_sensitivity(_sensitivity_runs(), docs / "sensitivity_T.png"))
-    return out
+        overlay = (Path(tmp) / "overlay.png").read_bytes()
+    files[docs / FIGURES[2]] = (lambda f: f.write(overlay), True)
+    return outputs.write_all(dict(sorted(files.items())))
 
 
 def add_arguments(parser) -> None:
@@ -522,7 +534,8 @@ def add_arguments(parser) -> None:
                              "its page, report the timings without comparing them (default: "
                              "off, the pages are updated)")
     parser.add_argument("--figures", action="store_true",
-                        help="also redraw the pages' images in docs/ (default: off)")
+                        help="also redraw the pages' images in the documentation folder "
+                             "(default: off)")
     parser.add_argument("--figures-only", action="store_true",
                         help="only redraw the images, no tables (default: off)")
     parser.add_argument("--output-dir", type=Path, default=markers.DOCS, metavar="DIR",
@@ -534,40 +547,51 @@ def add_arguments(parser) -> None:
 
 def execute(args) -> int:
     """Command line: see the module docstring.  args: the parsed arguments."""
-    if args.list:
-        for s in SECTIONS.values():
-            try:
-                page = markers.page_of(s.name, args.output_dir).name
-            except KeyError:
-                page = "(no page)"
-            print(f"{s.name:<16} {page:<17} {'cheap' if s.cheap else '     '}  {s.summary}")
-        return 0
+    docs = outputs.absolute(args.output_dir)
+    if not docs.is_dir():
+        return cli.fail([f"--output-dir: {args.output_dir} is not a folder" if docs.exists()
+                         else f"--output-dir: {args.output_dir}: no such folder"])
     unknown = [n for n in args.sections if n not in SECTIONS]
     if unknown:
         raise UsageError(f"unknown section(s) {', '.join(unknown)}; known: {', '.join(SECTIONS)}")
-    if args.figures_only:
-        for path in figures():
-            print(f"wrote {path}")
-        return 0
-    names = args.sections or [n for n, s in SECTIONS.items() if s.cheap or not args.cheap]
     try:
-        changed = update(names, args.output_dir, check=args.check)
+        if args.list:
+            return _list(docs)
+        if (args.figures and not args.check) or args.figures_only:
+            outputs.check({f"--figures ({name})": docs / name for name in FIGURES}, [],
+                          suffixes={f"--figures ({name})": ".png" for name in FIGURES})
+        if args.figures_only:
+            return cli.wrote(*figures(docs))
+        names = args.sections or [n for n, s in SECTIONS.items() if s.cheap or not args.cheap]
+        changed, failed = update(names, docs, check=args.check)
+    except ProblemsError as exc:
+        return cli.fail(exc.problems)
     except KeyError as exc:
-        print(f"error: {exc.args[0]}", file=sys.stderr)
-        return 2
+        return cli.fail([exc.args[0]])
     if args.check:
         compared = [n for n in names if not SECTIONS[n].timing]
         print(f"{args.output_dir}: {len(changed)} of {len(compared)} deterministic section(s) "
               f"differ" + (f": {', '.join(changed)}" if changed else "")
               + (f"; {len(names) - len(compared)} timing(s) reported, not compared"
                  if len(compared) < len(names) else ""))
-    else:
-        print(f"{args.output_dir}: {len(changed)} of {len(names)} section(s) updated"
-              + (f": {', '.join(changed)}" if changed else ""))
-    if args.figures and not args.check:
-        for path in figures():
-            print(f"wrote {path}")
-    return 1 if args.check and changed else 0
+        return 1 if changed else 0
+    print(f"{args.output_dir}: {len(changed)} of {len(names)} section(s) updated"
+          + (f": {', '.join(changed)}" if changed else ""))
+    code = cli.fail(failed, code=1) if failed else 0
+    if args.figures:
+        code = cli.wrote(*figures(docs)) or code
+    return code
+
+
+def _list(docs: Path) -> int:
+    """--list: every section with its page under ``docs`` (ProblemsError: a page unreadable)."""
+    for s in SECTIONS.values():
+        try:
+            page = markers.page_of(s.name, docs).name
+        except KeyError:
+            page = "(no page)"
+        print(f"{s.name:<16} {page:<17} {'cheap' if s.cheap else '     '}  {s.summary}")
+    return 0
 
 
 def main(argv=None) -> int:

@@ -6,19 +6,24 @@ described there) with the paper's additions:
 - --plot draws the closed loop: for the chain (Sec. 4.1), the tracking error Delta1 with the
   performance function rho(t) of Eq. (16), the disturbance and its estimate, the control u; for
   the aircraft (Sec. 4.2), the three attitude angles against their commands, the errors with the
-  envelope, the rudder deflections;
+  envelope, the rudder deflections (an aircraft without its controllers ctl_alpha, ctl_beta,
+  ctl_bank: master/run.py's plot of every recorded variable);
 - --guarantee: after the run, the guarantee report (gptc guarantee), also written as
-  <output stem>.guarantee.md/.json/.png next to the result.
+  <output stem>.guarantee.md/.json/.png next to the result (checked before the run with the
+  other files; a scenario without a GPTController.fmu or PTObserver.fmu component is refused,
+  exit 2: the report would have no channel; a report file that cannot be written gives exit 1).
 """
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Dict
+from typing import Dict, List
 
 from master import cli
 from master import run as master_run
+
+AIRCRAFT_CONTROLLERS = ("ctl_alpha", "ctl_beta", "ctl_bank")
 
 PARENTS = master_run.PARENTS
 
@@ -44,16 +49,29 @@ class PaperRun(master_run.Extension):
         the result file."""
         if not args.guarantee:
             return {}
-        return {f"--guarantee ({ext})": output.with_name(f"{output.stem}.guarantee.{ext}")
-                for ext in ("md", "json", "png")}
+        from gptc_studies.guarantee.cli import report_files
 
-    def after(self, args, sc, result, output: Path) -> None:
-        """With --guarantee, the report of this run.  args: the parsed arguments; sc: the
-        scenario; result: the run's Result; output: the result file."""
-        if args.guarantee:
-            from gptc_studies.guarantee.cli import report_after_run
+        return {f"--guarantee ({path.suffix[1:]})": path
+                for path in report_files(output.parent, f"{output.stem}.guarantee")}
 
-            report_after_run(args.scenario, result, output)
+    def problems(self, args, sc) -> List[str]:
+        """With --guarantee, a scenario without a channel to report on.  args: the parsed
+        arguments; sc: the scenario."""
+        if not args.guarantee:
+            return []
+        from gptc_studies.guarantee.runner import channel_problems
+
+        return [f"--guarantee: {line}" for line in channel_problems(sc)]
+
+    def after(self, args, sc, result, output: Path) -> int:
+        """With --guarantee, the report of this run; returns 1 when a report file could not be
+        written.  args: the parsed arguments; sc: the scenario; result: the run's Result;
+        output: the result file."""
+        if not args.guarantee:
+            return 0
+        from gptc_studies.guarantee.cli import report_after_run
+
+        return report_after_run(args.scenario, result, output)
 
     def units(self, sc, result) -> Dict[str, str]:
         """The declared units and those of the chain quantities, derived from n and the
@@ -67,15 +85,17 @@ class PaperRun(master_run.Extension):
         result: the Result; path: the image file; title: the plot title."""
         from gptc_studies import plotting
 
-        if "plant.alpha" in result.names:
+        if "plant.alpha" not in result.names:
+            comp = sc.components.get("controller")
+            n = int(comp.start("n")) if comp is not None and "n" in comp.variables else 3
+            plotting.plot_chain_loop(result, path, envelope_of(sc), title=title, n=n)
+        elif set(AIRCRAFT_CONTROLLERS) <= set(sc.components):
             commands = {ch: float(sc.components[f"ctl_{ch}"].start("x1d"))
                         for ch in ("alpha", "beta", "bank")}
             plotting.plot_aircraft_loop(result, path, envelope_of(sc, "ctl_alpha"), commands,
                                         title=title)
-        else:
-            comp = sc.components.get("controller")
-            n = int(comp.start("n")) if comp is not None and "n" in comp.variables else 3
-            plotting.plot_chain_loop(result, path, envelope_of(sc), title=title, n=n)
+        else:  # an aircraft without its controllers: no commands to draw against
+            super().plot(sc, result, path, title)
 
 
 def add_arguments(parser) -> None:

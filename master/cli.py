@@ -8,7 +8,10 @@ markup ````code```` and ``:func:`name``` removed, the line breaks kept), ``add_a
 ``PARENTS``, factories of the parent parsers whose shared options it takes (below).  A command
 runs either on its own (:func:`command_main`) or as a subcommand of ``gptc``
 (gptc_studies/cli.py); both build the same parser.  An invalid combination of options raises
-:class:`master.errors.UsageError` in ``execute`` and ends as argparse's usage error (exit 2).
+:class:`master.errors.UsageError` in ``execute`` and ends as argparse's usage error (exit 2);
+any other problem is one line ``error: <subject>: <problem>`` on stderr (:func:`fail`; the
+subject is the scenario or input file), exit 2 for invalid input (nothing run), 1 for a run
+or a write that failed.
 
 One name per concept across the commands: ``--output FILE`` a file, ``--output-dir DIR`` a
 folder, ``--workers N`` processes, ``--no-progress`` no bar.  Every option states its default.
@@ -20,7 +23,7 @@ import argparse
 import re
 import sys
 from types import ModuleType
-from typing import List, Optional
+from typing import Iterable, List, Optional
 
 from master.errors import UsageError
 
@@ -67,6 +70,29 @@ def command_parser(command: ModuleType, prog: Optional[str] = None) -> argparse.
     p = parser(command.__doc__, prog=prog, parents=parents_of(command))
     command.add_arguments(p)
     return p
+
+
+def fail(problems: Iterable[str], subject=None, code: int = 2) -> int:
+    """Print each problem as one line ``error: [SUBJECT: ]PROBLEM`` on stderr; returns
+    ``code`` (the exit status: 2 invalid input, 1 a failed run or write).
+
+    problems: the lines; subject: what they are about (the scenario file; None: nothing)."""
+    head = "error: " if subject is None else f"error: {subject}: "
+    for line in problems:
+        print(head + line, file=sys.stderr)
+    return code
+
+
+def wrote(paths: Iterable, failed: List[str], subject=None) -> int:
+    """Say which files were written ("wrote A, B") and, on stderr, which were not (the lines of
+    master.outputs.write_all); returns the exit status: 1 when one was not written where
+    asked, else 0.
+
+    paths, failed: what write_all returned; subject: as for :func:`fail`."""
+    paths = [str(p) for p in paths]
+    if paths:
+        print("wrote " + ", ".join(paths))
+    return fail(failed, subject, code=1) if failed else 0
 
 
 def run_command(command: ModuleType, p: argparse.ArgumentParser, args) -> int:

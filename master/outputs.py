@@ -13,17 +13,30 @@ name in the target folder (``.<name>.<8 random characters><suffix>``, never some
 (``mkstemp`` makes it 0600), then renamed over the target.  A write that still fails (a full
 disk, a folder removed meanwhile) leaves nothing half-written; :func:`write_with_fallback` then
 writes the result into a fallback file (the current folder, the temporary folder, the home
-folder, whichever works first) and says where.
+folder, whichever works first) and says where; :func:`write_all` does so for every file of a
+command that writes several (the studies' tables and plots), one line per file that did not
+go where asked.
+
+A command makes its paths absolute (:func:`absolute`) before anything runs: an FMU in its
+process that changes the current folder (``os.chdir``) then moves none of its files, and the
+files are written where they were checked.  :func:`check` is :func:`problems` raised as a
+:class:`master.errors.ProblemsError`, with an output folder's own problem said once.  A log
+file (:class:`LogFile`) that cannot be written (a full disk) says so once and drops the
+records after it, instead of a traceback per record.
 """
 
 from __future__ import annotations
 
 import errno
+import logging
 import os
 import stat
+import sys
 import tempfile
 from pathlib import Path
 from typing import Callable, Dict, Iterable, List, Optional, Tuple
+
+from master.errors import ProblemsError
 
 _RANDOM_CHARS = 8  # tempfile's random part
 
@@ -71,23 +84,32 @@ def atomic_write(path: Path, write: Callable, binary: bool = False,
     return path
 
 
-def write_with_fallback(path: Path, write: Callable, binary: bool = False
-                        ) -> Tuple[Optional[Path], Optional[OSError]]:
+def absolute(path: Optional[Path], cwd: Optional[Path] = None) -> Optional[Path]:
+    """``path`` made absolute against ``cwd`` (default: the current folder now), links and
+    ``..`` left as they are (see the module docstring); None stays None."""
+    if path is None:
+        return None
+    path = Path(path)
+    return path if path.is_absolute() else (cwd or Path.cwd()) / path
+
+
+def write_with_fallback(path: Path, write: Callable, binary: bool = False,
+                        suffix: str = ".tmp") -> Tuple[Optional[Path], Optional[OSError]]:
     """Write ``path`` atomically; if that fails, a fallback file (see the module docstring).
     Returns (the file written or None, the error of the first try or None).
 
-    write, binary: as for :func:`atomic_write`."""
+    write, binary, suffix: as for :func:`atomic_write`."""
     try:
-        return atomic_write(path, write, binary), None
+        return atomic_write(path, write, binary, suffix), None
     except OSError as first:
         error = first
-    stem, suffix = Path(path).stem, Path(path).suffix or ".out"
+    stem, extension = Path(path).stem, Path(path).suffix or ".out"
     for folder in (Path.cwd(), Path(tempfile.gettempdir()), Path.home()):
         try:
-            fd, name = tempfile.mkstemp(prefix=f"gptc_{stem[:40]}_", suffix=suffix,
+            fd, name = tempfile.mkstemp(prefix=f"gptc_{stem[:40]}_", suffix=extension,
                                         dir=folder)
             os.close(fd)
-            return atomic_write(Path(name), write, binary), error
+            return atomic_write(Path(name), write, binary, suffix), error
         except OSError:
             try:
                 Path(name).unlink(missing_ok=True)
@@ -187,3 +209,83 @@ def problems(outputs: Dict[str, Path], inputs: Iterable[Tuple[str, Path]],
         if problem:
             found.append(f"{label}: {problem}")
     return found
+
+
+def inputs_of(scenario_path: Path, sc) -> List[Tuple[str, Path]]:
+    """The inputs of a run of the scenario ``sc`` read from ``scenario_path``, for
+    :func:`problems`: the scenario file and the FMU of each component."""
+    return [("the scenario", Path(scenario_path))] + [
+        (f"the FMU of component {c.name!r}", c.fmu) for c in sc.components.values()]
+
+
+def check(outputs: Dict[str, Path], inputs: Iterable[Tuple[str, Path]],
+          folders: Dict[str, Path] = {}, suffixes: Dict[str, str] = {}) -> None:
+    """Raise ProblemsError with the :func:`problems` of ``outputs``, if any; an output folder
+    that cannot hold files (``folders``: {option: folder}, e.g. ``--output-dir``) is said once,
+    instead of once per file in it.
+
+    outputs, inputs, suffixes: as for :func:`problems`."""
+    found = [f"{label}: {problem}" for label, folder in folders.items()
+             if (problem := _folder_problem(Path(folder))) is not None]
+    found = found or problems(outputs, inputs, suffixes)
+    if found:
+        raise ProblemsError(found)
+
+
+def write_all(files: Dict[Path, Tuple[Callable, Optional[bool]]]
+              ) -> Tuple[List[Path], List[str]]:
+    """Write every file of ``files`` ({path: (write, binary)}, as for :func:`atomic_write`; a
+    file written by path (binary None, a plot) keeps its extension on its temporary file) with
+    :func:`write_with_fallback`.  Returns (the files written where asked, one line per other
+    file: the error, and the fallback file that holds it or that it is lost)."""
+    written, lines = [], []
+    for path, (write, binary) in files.items():
+        path = Path(path)
+        where, error = write_with_fallback(path, write, binary,
+                                           path.suffix if binary is None else ".tmp")
+        if error is None:
+            written.append(path)
+            continue
+        why = f"cannot write {path}: {error.strerror or error}"
+        lines.append(f"{why}; kept in {where}" if where is not None else
+                     f"{why}, nor a fallback file in the current, temporary or home folder: "
+                     f"lost")
+    return written, lines
+
+
+class LogFile(logging.FileHandler):
+    """The log file ``path`` (``--log``), written as records come (a stream, not atomically).
+    When it cannot be written (a full disk) ``on_error`` is called once with the line that
+    says so, and the records after it are dropped: logging's default would print a traceback
+    for every record.  ``error``: that OSError (or the exception of a record that could not
+    be written), None while all is well."""
+
+    def __init__(self, path: Path, on_error: Callable[[str], None]):
+        super().__init__(path, mode="w")
+        self.on_error = on_error
+        self.error: Optional[BaseException] = None
+
+    def _failed(self, exc: BaseException) -> None:
+        if self.error is None:
+            self.error = exc
+            self.on_error(f"--log: cannot write {self.baseFilename}: "
+                          f"{getattr(exc, 'strerror', None) or exc}; the log ends there")
+
+    def emit(self, record: logging.LogRecord) -> None:
+        if self.error is None:
+            super().emit(record)
+
+    def handleError(self, record: logging.LogRecord) -> None:
+        self._failed(sys.exc_info()[1])
+
+    def flush(self) -> None:
+        try:
+            super().flush()
+        except OSError as exc:
+            self._failed(exc)
+
+    def close(self) -> None:
+        try:
+            super().close()
+        except OSError as exc:  # the buffer's last bytes, on closing
+            self._failed(exc)

@@ -39,7 +39,10 @@ enough for the temporary file); each is written atomically with the permissions 
 umask.  A failed run never writes the result file (an existing one stays as it was): the rows
 computed before the failure go to the partial file, every value finite; a successful run removes
 a stale partial file of the same output.  If the result cannot be written after the run (a full
-disk), it is written to a fallback file whose name is printed.
+disk), it is written to a fallback file whose name is printed.  A --log that cannot be written
+says so in one line and ends there (the run goes on, exit 1).  The files are written where they
+were checked, against the folder the command started in, even if an FMU in this process
+changes the current folder.
 
 Archives are untrusted input: an FMU or SSP package that unpacks to more than
 --max-unpacked-size, or whose modelDescription.xml / SystemStructure.ssd is larger than
@@ -102,15 +105,15 @@ def default_output(scenario_path: Path) -> Path:
     return Path("out") / f"{scenario_path.stem or 'result'}.csv"
 
 
-def _setup_logging(args) -> List[logging.Handler]:
+def _setup_logging(args, log: Optional[Path], say) -> List[logging.Handler]:
     console = logging.StreamHandler(sys.stderr)
     console.setFormatter(logging.Formatter("%(message)s"))
     console.setLevel(logging.DEBUG if args.verbose else
                      logging.INFO if args.fmi_logging else logging.WARNING)
     handlers: List[logging.Handler] = [console]
-    if args.log:
-        args.log.parent.mkdir(parents=True, exist_ok=True)
-        to_file = logging.FileHandler(args.log, mode="w")
+    if log:
+        log.parent.mkdir(parents=True, exist_ok=True)
+        to_file = outputs.LogFile(log, say)
         to_file.setFormatter(logging.Formatter("%(relativeCreated)9.0f ms %(name)s %(message)s"))
         handlers.append(to_file)
     for name in ("gptc.master", "gptc.fmi"):
@@ -193,9 +196,17 @@ class Extension:
         args: the parsed arguments; output: the result file."""
         return {}
 
-    def after(self, args, sc, result, output: Path) -> None:
-        """Called after the result is written.  args: the parsed arguments; sc: the scenario;
-        result: the run's Result; output: the result file."""
+    def problems(self, args, sc) -> List[str]:
+        """What is wrong with the command's own options for the scenario ``sc``, one line
+        each, checked before the run (exit 2).  args: the parsed arguments."""
+        return []
+
+    def after(self, args, sc, result, output: Path) -> int:
+        """Called after the result is written; returns 0, or 1 when its own files could not
+        be written (said on stderr).  args: the parsed arguments (the scenario's path
+        absolute); sc: the scenario; result: the run's Result; output: the result file
+        (absolute)."""
+        return 0
 
     def units(self, sc, result) -> Dict[str, str]:
         """{column: unit} of the summary and the plot ("" where unknown).  sc: the scenario;
@@ -236,6 +247,7 @@ class _Run:
         self.args, self.extension = args, extension
         self.stop = signals.Stop()
         self.name = args.scenario
+        self.cwd = Path.cwd()  # the files are written here, wherever an FMU moves the process
         self.output: Optional[Path] = None
         self.partial: Optional[Path] = None
         self.ended: Optional[int] = None  # the exit status once the run's files are written
@@ -246,6 +258,11 @@ class _Run:
             print(f"error: {self.name}: {line}", file=sys.stderr, flush=True)
         except (OSError, ValueError):
             pass
+
+    def at(self, path: Path) -> Path:
+        """``path`` (as given, and as the messages name it) absolute against the folder the
+        command started in: the file it is written to."""
+        return outputs.absolute(path, self.cwd)
 
     def main(self) -> int:
         args = self.args
@@ -266,7 +283,7 @@ class _Run:
         self.output = args.output if args.output is not None else default_output(args.scenario)
         self.partial = partial_path(self.output) if self.output.name not in ("", ".", "..") \
             else self.output
-        problems = self.check_outputs(sc)
+        problems = self.check_outputs(sc) + self.extension.problems(args, sc)
         if problems:
             for line in problems:
                 self.say(line)
@@ -274,18 +291,20 @@ class _Run:
         if self.stop.signum:
             return self.stopped_before()
         try:
-            handlers = _setup_logging(args)
+            handlers = _setup_logging(args, self.at(args.log) if args.log else None, self.say)
         except OSError as exc:
             self.say(f"--log: cannot write {args.log}: {exc.strerror}")
             return 2
         try:
-            return self.simulate(sc)
+            code = self.simulate(sc)
         finally:
             for name in ("gptc.master", "gptc.fmi"):
                 for h in handlers:
                     logging.getLogger(name).removeHandler(h)
             for h in handlers[1:]:
                 h.close()
+        lost_log = any(getattr(h, "error", None) is not None for h in handlers)
+        return 1 if code == 0 and lost_log else code
 
     def check_outputs(self, sc) -> List[str]:
         args = self.args
@@ -297,9 +316,7 @@ class _Run:
             files["--plot"] = args.plot
             suffixes["--plot"] = args.plot.suffix
         files.update(self.extension.files(args, self.output))
-        inputs = [("the scenario", args.scenario)] + [
-            (f"the FMU of component {c.name!r}", c.fmu) for c in sc.components.values()]
-        found = outputs.problems(files, inputs, suffixes)
+        found = outputs.problems(files, outputs.inputs_of(args.scenario, sc), suffixes)
         if any(line.startswith("--output:") for line in found):  # the same cause, said once
             found = [line for line in found if not line.startswith("partial file:")]
         return found
@@ -327,8 +344,9 @@ class _Run:
                 return self.ended if self.ended is not None else self.failed(exc)
         code = self.ended
         if code == 0:
-            self.extension.after(args, sc, result, self.output)
-            code = self.plot(sc, result)
+            args.scenario = self.at(args.scenario)
+            code = self.extension.after(args, sc, result, self.at(self.output))
+            code = self.plot(sc, result) or code
         if self.stop.signum:  # a signal while the files were written: they are complete
             self.say(f"stopped by {signal_name(self.stop.signum)} after the run had ended "
                      f"(the files above are complete)")
@@ -344,9 +362,10 @@ class _Run:
         return 128 + getattr(exc, "signum", 2)
 
     def write_result(self, result) -> int:
-        written, error = outputs.write_with_fallback(self.output, results.csv_writer(result))
+        written, error = outputs.write_with_fallback(self.at(self.output),
+                                                     results.csv_writer(result))
         if error is None:
-            self.partial.unlink(missing_ok=True)  # a stale partial file of an earlier failed run
+            self.at(self.partial).unlink(missing_ok=True)  # a stale one of an earlier failed run
             default = "" if self.args.output is not None else \
                 " (the default output; --output FILE to choose)"
             print(f"wrote {self.output} ({result.data.shape[0]} rows, "
@@ -363,7 +382,8 @@ class _Run:
     def keep_partial(self, kept) -> None:
         if kept is None or not kept.data.shape[0]:
             return
-        written, error = outputs.write_with_fallback(self.partial, results.csv_writer(kept))
+        written, error = outputs.write_with_fallback(self.at(self.partial),
+                                                     results.csv_writer(kept))
         where = self.partial if error is None else written
         if where is None:
             self.say(f"cannot write the {kept.data.shape[0]} row(s) computed to {self.partial}: "
@@ -383,7 +403,7 @@ class _Run:
         def draw(path):
             self.extension.plot(sc, result, path, title)
         try:
-            outputs.atomic_write(args.plot, draw, binary=None, suffix=args.plot.suffix)
+            outputs.atomic_write(self.at(args.plot), draw, binary=None, suffix=args.plot.suffix)
         except (OSError, ValueError, RuntimeError) as exc:
             self.say(f"--plot: cannot write {args.plot}: {type(exc).__name__}: "
                      f"{getattr(exc, 'strerror', None) or exc} (the result is in "

@@ -192,13 +192,14 @@ def tradeoff_table(trade: List[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def docs_markdown(path: Path = DEFAULT_JSON) -> str:
+def docs_markdown(path: Path = DEFAULT_JSON, data: Optional[dict] = None) -> str:
     """The tables of docs/global-domain.md (the section "global_domain" of gptc report), from
     the boundaries file alone (so that a report command can render them without running the
     study): a table per plant, then the (h, eps) trade-off.
 
-    path: docs/global_domain.json or another file written by :func:`write_json`."""
-    data = json.loads(Path(path).read_text())
+    path: docs/global_domain.json or another file with the content of :func:`domain_json`;
+    data: that content instead of reading ``path``."""
+    data = json.loads(Path(path).read_text()) if data is None else data
     entries = data["entries"]
     parts = [f"**{plant}**\n\n" + markdown_table(entries, plant) for plant in grid.PLANTS
              if any(e["plant"] == plant for e in entries)]
@@ -283,13 +284,4 @@ def heatmap(rows: List[dict], path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    return path
-
-
-def write_json(entries: List[dict], prefixes: List[dict], path: Path) -> Path:
-    """Write :func:`domain_json` of the ``entries`` and ``prefixes`` to path (indented, keys in
-    order)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(domain_json(entries, prefixes), indent=1) + "\n")
     return path

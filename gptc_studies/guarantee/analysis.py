@@ -45,7 +45,10 @@ deg (servo command limit delta, --limits)": the peak as the actuator table shows
 
 Verdict per channel: "applies and is met" (no condition violated, outcome met); "applies and is
 violated (a bug)" (no condition violated, outcome not met); "does not apply" (a condition
-violated: named, earliest onset first, whatever the outcome).  Unknown conditions are listed
+violated: named, earliest onset first, whatever the outcome); "not assessed (the run is too
+short to judge)" (no condition violated, and the run ended, without a failure, before the time
+its outcome is judged at: T, T1 for an observer, t0 + T after a late perturbation; the line
+names that time and the run's end).  Unknown conditions are listed
 with their lines, a domain condition that is met (a study's verdict carried over) too.  Every
 verdict states the conditions it was established under (``ChannelReport.under``: the law and
 envelope, the plant, the observer, h, tol).
@@ -78,6 +81,9 @@ APPLIES_MET = "applies and is met"
 APPLIES_VIOLATED = "applies and is violated (a bug)"
 DOES_NOT_APPLY = "does not apply"
 NOT_ASSESSED = "not assessed (the run gave no samples)"
+TOO_SHORT = "not assessed (the run is too short to judge)"
+#: the verdicts that make ``gptc guarantee`` exit 1
+UNSETTLED = (APPLIES_VIOLATED, NOT_ASSESSED, TOO_SHORT)
 DEFAULT_TOL = 1e-6
 DOMAIN = "late perturbation inside the measured domain"  # the condition a study decides
 PERTURBATION_WINDOW = 0.2  # s after t0 in which the largest V_n is taken
@@ -111,6 +117,7 @@ class ChannelReport:
     because: str = ""                           # the verdict's reasons
     sampled: bool = True                        # False: the run gave no sample of the channel
     under: str = ""                             # the conditions the verdict was established under
+    too_short: bool = False                     # the run ended (no failure) before the judgement
 
 
 @dataclass
@@ -516,6 +523,9 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
         ran_to_end = rep.failure is None or (rep.failure_time or 0.0) >= end
         if not ran_to_end:
             in_rhoT = t_tol = None
+        kicked = pert is not None and pert.t0 > 0.0  # judged at t0 + T, else at T
+        judged_at = pert.t0 + T if kicked else T
+        short = _ends_before(rep, judged_at)
         achieved["t_in_rhoT"], achieved["t_tol"] = in_rhoT, t_tol
         ratio = np.abs(d) / rho
         k = int(np.argmax(ratio))
@@ -537,7 +547,11 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
             outcome.append(f"the run stopped at t = {rep.failure_time:.4g} s "
                            f"({rep.failure.split(': ', 1)[-1][:120]})")
             met = False
-        if ran_to_end:
+        if short:
+            met = False
+            outcome.append(_too_short(rep, judged_at, f"t0 + T = {pert.t0:g} + {T:g} s"
+                                      if kicked else "T"))
+        elif ran_to_end:
             if t_tol is None or t_tol > T:
                 met = False
                 outcome.append(f"|Delta1| not below {tol:g} for good by T = {T:g} s" + (
@@ -545,7 +559,8 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
             if (t_tol is not None and t_tol <= T) and (in_rhoT is None or in_rhoT > T):
                 met = False
                 outcome.append("not inside rhoT from T on")
-        if pert is not None and (rep.failure is None or rep.failure_time > pert.t0):
+        if pert is not None and not short and (rep.failure is None or
+                                               rep.failure_time > pert.t0):
             after = t >= pert.t0
             below = stays_below(t[after], d[after], tol) if after.any() else None
             envelope_after = envelope_hit and rep.failure_time >= pert.t0
@@ -576,7 +591,8 @@ def _controller(ch: Channel, rep: GuaranteeReport, result, sc, shared, pert,
         outcome.append(f"below {tol:g} from {achieved['t_tol']:.4g} s <= T = {T:g} s"
                        + (f", reconverged {achieved['reconvergence']:.3g} s after t0"
                           if achieved.get("reconvergence") is not None else ""))
-    return ChannelReport(ch.name, "controller", theory, achieved, conds, met, "; ".join(outcome))
+    return ChannelReport(ch.name, "controller", theory, achieved, conds, met, "; ".join(outcome),
+                         too_short=short)
 
 
 def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelReport:
@@ -620,6 +636,10 @@ def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelRe
                            f"({o.name}: the amplitude of beta e_tilde's 2-cycle, a design "
                            f"value), needs <= tol = {tol:g}"))
     err = P["beta"] * np.abs(et)
+    short = _ends_before(rep, T1)
+    if short:
+        return ChannelReport(o.name, "observer", theory, achieved, conds, False,
+                             _too_short(rep, T1, "T1"), too_short=True)
     t_tol = stays_below(t, err, tol)
     t_floor = stays_below(t, np.abs(et), 2.0 * floor) if floor > 0 else None
     achieved["t_tol"], achieved["t_floor"] = t_tol, t_floor
@@ -633,6 +653,18 @@ def _observer(o: ObserverChannel, rep: GuaranteeReport, result, sc) -> ChannelRe
     if rep.failure is not None:  # e_tilde does not depend on the plant: valid up to the stop
         outcome.append(f"(run stopped at t = {rep.failure_time:.4g} s)")
     return ChannelReport(o.name, "observer", theory, achieved, conds, met, "; ".join(outcome))
+
+
+def _ends_before(rep: GuaranteeReport, judged_at: float) -> bool:
+    """Whether the run ended without a failure before ``judged_at`` (s): too short to judge."""
+    return rep.failure is None and rep.reached < judged_at - 1e-9 * max(1.0, abs(judged_at))
+
+
+def _too_short(rep: GuaranteeReport, judged_at: float, name: str) -> str:
+    """The outcome of a run too short to judge: its end against the time ``name`` it needs."""
+    what = name if name.startswith("t0") else f"{name} = {judged_at:g} s"
+    return (f"the run ends at t = {rep.reached:.4g} s, before {what} (experiment.stop >= "
+            f"{judged_at:g} s is needed to judge it)")
 
 
 def _verdict(c: ChannelReport) -> None:
@@ -649,6 +681,9 @@ def _verdict(c: ChannelReport) -> None:
             f", from t = {x.onset:.4g} s" if x.onset is not None and
             f"t = {x.onset:.4g} s" not in (x.short or "") else "") + ")" for x in bad)
         c.because += "; outcome " + ("met anyway" if c.outcome_met else "not met: " + c.outcome)
+    elif c.too_short:
+        c.verdict = TOO_SHORT
+        c.because = c.outcome + relies
     elif c.outcome_met:
         c.verdict = APPLIES_MET
         c.because = c.outcome + relies + (f"; not checked: {', '.join(unknown)}"

@@ -25,18 +25,18 @@ found none), optionally ``domain`` (the largest size below every failure) and th
 ``timing`` ("step" or "sample").  Kinds as ``gptc_studies/domain/grid.py`` names them: "kick x1" ...
 "kick x3", "unmatched pulse in x1'", "matched pulse" (chain), "kick alpha", "kick wz", "moment
 pulse Mdz" (aircraft).  Sizes are in the plant parameter's unit (an entry may say ``"unit":
-"deg"`` for an angle in degrees).  Missing file: the condition says "no domain study available".
+"deg"`` for an angle in degrees).  Missing file: the condition says "no domain study available"
+(the default file); a file the user names (``--domain``) must be usable (:func:`problem`).
 """
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import List, Optional
 
-from master.scenario import Scenario
+from master.scenario import Scenario, ScenarioError, read_json
 
 from gptc_studies import units
 
@@ -106,22 +106,38 @@ def _boundary(entry: dict, word: str):
     return None
 
 
+def _read(path: Path) -> tuple[Optional[List[dict]], str]:
+    """(entries, why not): entries None when the file gives no usable study (a missing file,
+    one that is no small regular file, not JSON, no list of entries)."""
+    if not path.exists():
+        return None, f"{path.name} not found"
+    try:
+        data = read_json(path, what=path.name)  # a bounded read of a regular file
+    except ScenarioError as exc:
+        return None, exc.problems[0]
+    if isinstance(data, dict):
+        data = next((data[k] for k in _ENTRY_LISTS if isinstance(data.get(k), list)), None)
+    if not isinstance(data, list) or not all(isinstance(e, dict) for e in data):
+        return None, f"{path.name}: no list of entries"
+    return data, ""
+
+
 def load(path: Path = DEFAULT_PATH) -> tuple[Optional[List[dict]], str]:
     """(entries, note): entries None when there is no usable study (note says why).
 
     Parameters: path, the study file."""
     path = Path(path)
-    if not path.is_file():
-        return None, f"no domain study available ({path.name} not found)"
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, ValueError) as exc:
-        return None, f"domain study unreadable ({path.name}: {exc})"
-    if isinstance(data, dict):
-        data = next((data[k] for k in _ENTRY_LISTS if isinstance(data.get(k), list)), None)
-    if not isinstance(data, list) or not all(isinstance(e, dict) for e in data):
-        return None, f"domain study unreadable ({path.name}: no list of entries)"
-    return data, f"domain study {path.name} ({len(data)} entries)"
+    entries, why = _read(path)
+    if entries is None:
+        return None, (f"no domain study available ({why})" if not path.exists()
+                      else f"domain study unreadable ({why})")
+    return entries, f"domain study {path.name} ({len(entries)} entries)"
+
+
+def problem(path: Path) -> Optional[str]:
+    """Why the study file at ``path`` cannot be used, or None (``--domain`` names a file that
+    must be usable).  Parameters: path, the study file."""
+    return _read(Path(path))[1] or None
 
 
 def _matching(entries: List[dict], plant_kind: str, pert: Perturbation, h: float,

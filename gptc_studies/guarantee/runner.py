@@ -15,7 +15,8 @@ from master import cosim, scenario
 
 from . import domain
 from .analysis import DEFAULT_TOL, GuaranteeReport, checked_inputs, report_of
-from .channels import actuators, controllers, observers, plant_of, record_list
+from .channels import (CONTROLLER_FMU, OBSERVER_FMU, actuators, controllers, observers,
+                       plant_of, record_list)
 
 class _Warnings(logging.Handler):
     """Collects the master's WARNING lines (FMU warnings: '[WARNING] plant t=0: dx: ...')."""
@@ -39,10 +40,27 @@ def load_data(path: Path) -> tuple[dict, Path]:
     return copy.deepcopy(scenario.read_json(path)), path.parent
 
 
+def channel_problems(sc) -> List[str]:
+    """What keeps the report from judging the scenario ``sc``: no controller or observer
+    channel, a controller input x_i that no component feeds.  Parameters: sc, the Scenario."""
+    chans, obs = controllers(sc), observers(sc)
+    if not chans and not obs:
+        return [f"components: no component uses {CONTROLLER_FMU} or {OBSERVER_FMU}: the report "
+                f"has no channel to judge"]
+    return [f"connections: {ch.name}.x{i} is not connected: the report reads the channel's "
+            f"states from the component that feeds them" for ch in chans
+            for i, state in enumerate(ch.states, start=1) if state is None]
+
+
 def prepare(data: dict, base: Path, path: Optional[Path] = None):
     """(scenario with the report's variables recorded, controller channels, observers,
-    actuators).  Parameters: data, base, path: the scenario dict, its FMU base folder and file."""
+    actuators); ScenarioError for a scenario that is invalid or gives the report nothing to
+    judge (:func:`channel_problems`).  Parameters: data, base, path: the scenario dict, its FMU
+    base folder and file."""
     sc0 = scenario.from_dict(data, base=base, path=path)
+    problems = channel_problems(sc0)
+    if problems:
+        raise scenario.ScenarioError(problems)
     chans, obs = controllers(sc0), observers(sc0)
     act = actuators(sc0, plant_of(sc0, chans))
     data2 = copy.deepcopy(data)
@@ -71,7 +89,7 @@ def simulate(sc) -> tuple[object, Optional[str], List[str]]:
 
 def analyse(path: Path, limits_text: Optional[str] = None, tol: float = DEFAULT_TOL,
             domain_path: Path = domain.DEFAULT_PATH, data: Optional[dict] = None,
-            base: Optional[Path] = None, result=None) -> GuaranteeReport:
+            base: Optional[Path] = None, result=None, prepared=None) -> GuaranteeReport:
     """Run the scenario (with what the report needs recorded) and build its report.
 
     Parameters: path, the scenario file (JSON, .ssp, .ssd); limits_text, a ``--limits``
@@ -79,13 +97,15 @@ def analyse(path: Path, limits_text: Optional[str] = None, tol: float = DEFAULT_
     settling tolerance on |Delta1| (chain units) and on beta |e_tilde|; domain_path, the
     global-claim domain study; data, base: the scenario dict and FMU folder instead of reading
     ``path``; result: an existing run of the scenario to analyse instead of running it (it
-    must have recorded the report's variables, see :func:`needed_columns`).
+    must have recorded the report's variables, see :func:`needed_columns`); prepared: what
+    :func:`prepare` gave for ``data`` (its inputs already checked), not to prepare it again.
     Raises ScenarioError (invalid scenario), LimitsError (invalid limits), ValueError (tol)."""
     path = Path(path)
     if data is None:
         data, base = load_data(path)
-    prepared = prepare(data, base, path)
-    checked_inputs(data, prepared, limits_text, tol)  # bad input is refused before the run
+    if prepared is None:
+        prepared = prepare(data, base, path)
+        checked_inputs(data, prepared, limits_text, tol)  # bad input is refused before the run
     failure, warnings = None, []
     if result is None:
         result, failure, warnings = simulate(prepared[0])

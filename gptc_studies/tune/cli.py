@@ -12,12 +12,15 @@ within them: saturation never acts), settling before T and the guarantee's sampl
 worst case over a sample of the initial-error range and the stated mismatch.  optuna's
 constrained multi-objective TPE proposes candidates, their runs go to the Dask cluster of
 gptc sweep.  Writes DIR/trials.csv, trials.md, pareto.png, summary.json and the scenario
-with the chosen parameters (DIR/tuned.json or --write-scenario), which master/run.py runs.
-The library is the package gptc_studies/tune/.
+with the chosen parameters (DIR/tuned.json or --write-scenario; its FMU paths relative to the
+folder it is written in), which master/run.py runs.  Every one of them is checked before the
+cluster starts (not the scenario or an FMU, not one another, in a folder files can be created
+in) and written atomically; one that cannot be written (a full disk) goes to a fallback file,
+named.  The library is the package gptc_studies/tune/.
 
 Exit status: 0 gains found (the scenario written), 1 no feasible candidate (the diagnosis says
-which constraint makes it impossible and by how much), 2 invalid input (one line per problem
-naming the option and the value).
+which constraint makes it impossible and by how much) or a file not written where asked, 2
+invalid input (one line per problem naming the option and the value, nothing run).
 """
 
 from __future__ import annotations
@@ -27,25 +30,31 @@ import math
 import sys
 from pathlib import Path
 
-from master import cli, scenario
+from master import cli, outputs, scenario
+from master.errors import ProblemsError
 from gptc_studies.sweep.cli import cluster_options
 from gptc_studies.guarantee.runner import load_data
 from gptc_studies.guarantee.channels import actuators, controllers, observers, plant_of
-from gptc_studies.guarantee.limits import LimitsError, merge, parse_limits, scenario_limits
+from gptc_studies.guarantee.limits import merge, parse_limits, scenario_limits
 
 from . import output
 from . import space as space_mod
-from .cases import CasesError, nominal_defaults, parse_mismatch, parse_ranges, sample
+from .cases import nominal_defaults, parse_mismatch, parse_ranges, sample
 from .driver import RunsFailed, Setup, run
 from .objective import choose, pareto
 
 
 
-def build_setup(args) -> tuple[Setup, dict, Path, dict]:
-    """(setup, original scenario dict, its FMU folder, the scenario's own parameters) from the
-    parsed options ``args``; raises ScenarioError, LimitsError, CasesError, SpaceError."""
-    data, base = load_data(args.scenario)
-    sc0 = scenario.from_dict(data, base=base, path=args.scenario)
+FILES = ("trials.csv", "trials.md", "pareto.png", "summary.json")
+
+
+def build_setup(args, path: Path) -> tuple[Setup, dict, Path, dict, scenario.Scenario]:
+    """(setup, original scenario dict, its FMU folder, the scenario's own parameters, the
+    scenario) from the parsed options ``args`` and the scenario file ``path`` (absolute);
+    raises ScenarioError, LimitsError, CasesError, SpaceError (ProblemsError, one line per
+    problem)."""
+    data, base = load_data(path)
+    sc0 = scenario.from_dict(data, base=base, path=path)
     chans, obs = controllers(sc0), observers(sc0)
     if not chans:
         raise scenario.ScenarioError(["components: no component uses GPTController.fmu"])
@@ -66,10 +75,20 @@ def build_setup(args) -> tuple[Setup, dict, Path, dict]:
         fmu = Path(comp["fmu"])
         comp["fmu"] = str(fmu if fmu.is_absolute() else (base / fmu).resolve())
     nominal = nominal_defaults(data, act.plant, sc0) if act.plant and act.servos else {}
-    setup = Setup(absolute, base, args.scenario, [c.name for c in chans], [o.name for o in obs],
+    setup = Setup(absolute, base, path, [c.name for c in chans], [o.name for o in obs],
                   chans, act.plant, limits, cases, nominal, dims, args.tol, args.objective,
                   args.after, args.margin)
-    return setup, data, base, own
+    return setup, data, base, own, sc0
+
+
+def files(out: Path, target: Path) -> dict:
+    """{label: path} of what a tuning run writes: the four files of OUT and the scenario.
+
+    out: the output folder; target: the tuned scenario's file."""
+    found = {f"--output-dir ({name})": out / name for name in FILES}
+    found["--output-dir (tuned.json)" if target == out / "tuned.json"
+          else "--write-scenario"] = target
+    return found
 
 
 def _check_numbers(args) -> list:
@@ -140,16 +159,20 @@ def execute(args) -> int:
     input (one line per problem naming the option and the value).  args: the parsed arguments."""
 
     def fail(lines, code=2):
-        for line in lines:
-            print(f"error: {args.scenario}: {line}", file=sys.stderr)
-        return code
+        return cli.fail(lines, args.scenario, code)
 
     problems = _check_numbers(args)
     if problems:
         return fail(problems)
+    path = outputs.absolute(args.scenario)
+    out = outputs.absolute(args.output_dir or Path("out") / "tune" / args.scenario.stem)
+    target = outputs.absolute(args.write_scenario) or out / "tuned.json"
     try:
-        setup, data, base, own = build_setup(args)
-    except (scenario.ScenarioError, LimitsError, CasesError, space_mod.SpaceError) as exc:
+        setup, data, base, own, sc0 = build_setup(args, path)
+        outputs.check(files(out, target), outputs.inputs_of(path, sc0),
+                      folders={"--output-dir": out},
+                      suffixes={"--output-dir (pareto.png)": ".png"})
+    except ProblemsError as exc:
         return fail(exc.problems)
     client = None
     if args.scheduler:
@@ -158,8 +181,6 @@ def execute(args) -> int:
         client, problems = connect(args.scheduler, setup.data, args.worker_timeout)
         if problems:
             return fail(problems, code=1)
-    out = args.output_dir or Path("out") / "tune" / args.scenario.stem
-    out.mkdir(parents=True, exist_ok=True)
     print(f"tuning {args.scenario}: {len(setup.cases)} run(s) per candidate "
           f"({'; '.join(c.label() for c in setup.cases)}), limits: "
           f"{', '.join(f'{lim.name} <= {lim.display()}' for lim in setup.limits) or 'none'}; "
@@ -178,7 +199,7 @@ def execute(args) -> int:
             from gptc_studies.sweep.driver import close_cluster
 
             close_cluster(client, None, args.worker_timeout)
-    return report(args, setup, data, base, res, out)
+    return report(args, setup, data, base, res, out, target)
 
 
 def main(argv=None) -> int:
@@ -187,19 +208,22 @@ def main(argv=None) -> int:
     return cli.command_main(sys.modules[__name__], argv)
 
 
-def report(args, setup: Setup, data: dict, base: Path, res, out: Path) -> int:
-    """Write the table, plot, summary and (if feasible) the scenario; print them.  Returns the
-    exit status.  Parameters: args, the options; setup; data, base: the original scenario and
-    its FMU folder; res, the driver's outcome; out, the output folder."""
+def report(args, setup: Setup, data: dict, base: Path, res, out: Path, target: Path) -> int:
+    """Write the table, plot, summary and (if feasible) the scenario, each atomically
+    (master.outputs.write_all); print them.  Returns the exit status.  Parameters: args, the
+    options; setup; data, base: the original scenario and its FMU folder; res, the driver's
+    outcome; out, the output folder; target, the tuned scenario's file."""
     evals = res.evaluations
     chosen = choose(evals, setup.objective)
     servos = any(lim.kind.startswith("deflection") for lim in setup.limits) or bool(
         setup.plant and setup.nominal)
-    output.write_csv(evals, out / "trials.csv")
     table = output.markdown(evals, chosen, setup.limits, servos)
-    (out / "trials.md").write_text(table)
-    output.plot_pareto(evals, chosen, setup.limits, out / "pareto.png", servos,
-                       title=f"tuning {args.scenario.name}: {len(evals)} candidates")
+    csv_path, md, png, js = (out / name for name in FILES)
+    files = {csv_path: (lambda f: output.write_csv(evals, f), False),
+             md: (lambda f: f.write(table), False),
+             png: (lambda tmp: output.plot_pareto(
+                 evals, chosen, setup.limits, tmp, servos,
+                 title=f"tuning {args.scenario.name}: {len(evals)} candidates"), None)}
     summary = {"scenario": str(args.scenario), "candidates": len(evals), "runs": res.runs,
                "wall_s": res.wall_s, "workers": res.workers, "rounds": res.rounds,
                "batch": args.batch, "seed": args.seed,
@@ -221,18 +245,19 @@ def report(args, setup: Setup, data: dict, base: Path, res, out: Path) -> int:
             print(f"- {line}")
         code = 1
     else:
-        target = args.write_scenario or out / "tuned.json"
         note = (f"tuned by gptc tune (trial {chosen.number} of {len(evals)}; limits "
                 + (", ".join(f"{lim.name} <= {lim.display()}" for lim in setup.limits) or "none")
                 + f"; worst case over {len(setup.cases)} runs)")
-        path = output.write_scenario(data, base, chosen.params, setup.controllers,
-                                     setup.observers, setup.plant, setup.limits, target, note)
-        summary["written"] = str(path)
+        tuned = output.tuned_scenario(data, base, chosen.params, setup.controllers,
+                                      setup.observers, setup.plant, setup.limits, note)
+        files[target] = (lambda tmp: Path(tmp).write_text(
+            output.scenario_text(tuned, Path(tmp).parent)), None)
+        summary["written"] = str(target)
         print("chosen: " + ", ".join(f"{k} = {v:.4g}" for k, v in chosen.params.items())
               + f"; settling {chosen.settle:.3f} s (worst case), effort "
               f"{chosen.effort * output.effort_unit(servos)[0]:.4g}")
-        print(f"wrote {path} (run it: python master/run.py {path})")
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=str) + "\n")
-    print(f"wrote {out / 'trials.csv'}, {out / 'trials.md'}, {out / 'pareto.png'}, "
-          f"{out / 'summary.json'}")
-    return code
+    files[js] = (lambda f: f.write(json.dumps(summary, indent=1, default=str) + "\n"), False)
+    written, failed = outputs.write_all(files)
+    if target in written:
+        print(f"wrote {target} (run it: python master/run.py {target})")
+    return cli.wrote([p for p in written if p != target], failed, args.scenario) or code

@@ -28,27 +28,26 @@ def effort_unit(has_servos: bool) -> tuple[float, str]:
     return (1.0 / DEG, "peak deflection command (deg)") if has_servos else (1.0, "peak |u|")
 
 
-def write_csv(evals: Sequence[Evaluation], path: Path) -> None:
+def write_csv(evals: Sequence[Evaluation], f) -> None:
     """Every candidate: parameters, objectives, worst-case numbers, constraints, feasible.
 
-    Parameters: evals, the candidates; path, the CSV file."""
+    Parameters: evals, the candidates; f, the open text file (trials.csv)."""
     cons = sorted({k for e in evals for k in e.constraints})
     worst = sorted({k for e in evals for k in e.worst})
     fields = ["trial"] + list(PARAMS) + ["settle_s", "effort", "peak_deflection", "feasible",
                                          "violation"] + [f"c:{k}" for k in cons] + worst + \
         ["runs", "run_time_s", "failures"]
-    with open(path, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=fields)
-        w.writeheader()
-        for e in evals:
-            row = {"trial": e.number, "settle_s": e.settle, "effort": e.effort,
-                   "peak_deflection": e.peak_deflection, "feasible": e.feasible,
-                   "violation": e.violation, "runs": e.runs, "run_time_s": e.run_time_s,
-                   "failures": " | ".join(e.failures)[:500]}
-            row.update({k: e.params.get(k) for k in PARAMS})
-            row.update({f"c:{k}": v for k, v in e.constraints.items()})
-            row.update(e.worst)
-            w.writerow(row)
+    w = csv.DictWriter(f, fieldnames=fields)
+    w.writeheader()
+    for e in evals:
+        row = {"trial": e.number, "settle_s": e.settle, "effort": e.effort,
+               "peak_deflection": e.peak_deflection, "feasible": e.feasible,
+               "violation": e.violation, "runs": e.runs, "run_time_s": e.run_time_s,
+               "failures": " | ".join(e.failures)[:500]}
+        row.update({k: e.params.get(k) for k in PARAMS})
+        row.update({f"c:{k}": v for k, v in e.constraints.items()})
+        row.update(e.worst)
+        w.writerow(row)
 
 
 def _g(v, fmt=".3g") -> str:
@@ -236,23 +235,29 @@ def read_csv(path: Path) -> List[Evaluation]:
     return out
 
 
-def write_scenario(data: dict, base: Path, values: Dict[str, float], controllers, observers,
-                   plant: Optional[str], limits: Sequence[Limit], target: Path,
-                   note: str) -> Path:
+def tuned_scenario(data: dict, base: Path, values: Dict[str, float], controllers, observers,
+                   plant: Optional[str], limits: Sequence[Limit], note: str) -> dict:
     """The scenario with the chosen parameters (and the plant enforcing the deflection and rate
-    limits on every servo), FMU paths relative to the written file.
+    limits on every servo), FMU paths absolute (:func:`scenario_text` writes it).
 
     Parameters: data, base: the original scenario dict and its FMU folder; values, the chosen
-    candidate; controllers, observers, plant: component names; limits; target, the file to
-    write; note, appended to the description."""
+    candidate; controllers, observers, plant: component names; limits; note, appended to the
+    description."""
     out = space_mod.apply(copy.deepcopy(data), controllers, observers, values)
-    target = Path(target).resolve()
     for comp in out["components"].values():
         fmu = Path(comp["fmu"])
-        absolute = fmu if fmu.is_absolute() else (Path(base) / fmu).resolve()
-        comp["fmu"] = os.path.relpath(absolute, target.parent)
+        comp["fmu"] = str(fmu if fmu.is_absolute() else (Path(base) / fmu).resolve())
     enforce_in_plant(out, plant, limits)
     out["description"] = (out.get("description", "") + "; " + note).strip("; ")
-    target.parent.mkdir(parents=True, exist_ok=True)
-    target.write_text(json.dumps(out, indent=2) + "\n")
-    return target
+    return out
+
+
+def scenario_text(tuned: dict, folder: Path) -> str:
+    """The JSON text of a :func:`tuned_scenario` written into ``folder``: its FMU paths
+    relative to that folder (wherever the file lands, a fallback folder too).
+
+    Parameters: tuned, the scenario; folder, the folder of the file."""
+    out = copy.deepcopy(tuned)
+    for comp in out["components"].values():
+        comp["fmu"] = os.path.relpath(comp["fmu"], Path(folder).resolve())
+    return json.dumps(out, indent=2) + "\n"

@@ -173,9 +173,12 @@ def test_a_task_reports_its_failure_as_a_row():
 @pytest.fixture(scope="module")
 def small_study(built_fmus, tmp_path_factory):
     out = tmp_path_factory.mktemp("domain")
-    rows = study.run_study(out, workers=0, plants=("chain",), steps=(1e-3, grid.CONTINUOUS),
-                           epsilons=(1e-3,), kinds=["kick x1"], sizes={"kick x1": (0.05, 0.095)})
-    return out, rows, study.write_report(rows, out)
+    rows, _, failed = study.run_study(out, workers=0, plants=("chain",),
+                                      steps=(1e-3, grid.CONTINUOUS), epsilons=(1e-3,),
+                                      kinds=["kick x1"], sizes={"kick x1": (0.05, 0.095)})
+    _, paths, not_written = study.write_report(rows, out)
+    assert failed == not_written == []
+    return out, rows, paths
 
 
 def test_small_study_writes_rows_table_json_and_heatmap(small_study):
