@@ -82,6 +82,15 @@ def controllers(sc: Scenario) -> List[Channel]:
     return out
 
 
+def unfed(chans: List[Channel]) -> List[str]:
+    """One line per controller input x_i that no component feeds (the report and the tuning
+    aid read a channel's states from the component that feeds them).  Parameters: chans, the
+    controller channels."""
+    return [f"connections: {ch.name}.x{i} is not connected: the channel's states are read from "
+            f"the component that feeds them" for ch in chans
+            for i, state in enumerate(ch.states, start=1) if state is None]
+
+
 def observers(sc: Scenario) -> List[ObserverChannel]:
     """The observer channels, each with the controller its d_hat feeds (if any).
 

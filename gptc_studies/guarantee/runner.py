@@ -16,7 +16,7 @@ from master import cosim, scenario
 from . import domain
 from .analysis import DEFAULT_TOL, GuaranteeReport, checked_inputs, report_of
 from .channels import (CONTROLLER_FMU, OBSERVER_FMU, actuators, controllers, observers,
-                       plant_of, record_list)
+                       plant_of, record_list, unfed)
 
 class _Warnings(logging.Handler):
     """Collects the master's WARNING lines (FMU warnings: '[WARNING] plant t=0: dx: ...')."""
@@ -47,9 +47,7 @@ def channel_problems(sc) -> List[str]:
     if not chans and not obs:
         return [f"components: no component uses {CONTROLLER_FMU} or {OBSERVER_FMU}: the report "
                 f"has no channel to judge"]
-    return [f"connections: {ch.name}.x{i} is not connected: the report reads the channel's "
-            f"states from the component that feeds them" for ch in chans
-            for i, state in enumerate(ch.states, start=1) if state is None]
+    return unfed(chans)
 
 
 def prepare(data: dict, base: Path, path: Optional[Path] = None):

@@ -34,7 +34,7 @@ from master import cli, outputs, scenario
 from master.errors import ProblemsError
 from gptc_studies.sweep.cli import cluster_options
 from gptc_studies.guarantee.runner import load_data
-from gptc_studies.guarantee.channels import actuators, controllers, observers, plant_of
+from gptc_studies.guarantee.channels import actuators, controllers, observers, plant_of, unfed
 from gptc_studies.guarantee.limits import merge, parse_limits, scenario_limits
 
 from . import output
@@ -56,8 +56,9 @@ def build_setup(args, path: Path) -> tuple[Setup, dict, Path, dict, scenario.Sce
     data, base = load_data(path)
     sc0 = scenario.from_dict(data, base=base, path=path)
     chans, obs = controllers(sc0), observers(sc0)
-    if not chans:
-        raise scenario.ScenarioError(["components: no component uses GPTController.fmu"])
+    if not chans or unfed(chans):
+        raise scenario.ScenarioError(unfed(chans) or
+                                     ["components: no component uses GPTController.fmu"])
     act = actuators(sc0, plant_of(sc0, chans))
     limits = merge(scenario_limits(data, act), parse_limits(args.limits, act, chans))
     ranges = parse_ranges(args.initial_errors, chans, data)

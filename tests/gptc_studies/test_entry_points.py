@@ -325,6 +325,18 @@ def _short_T(data):
     data["components"]["controller"]["parameters"]["T"] = 0.01
 
 
+def _project(ctx: Ctx) -> Path:
+    """A project folder whose fmus/ holds the FMUs the domain study copies (two of them)."""
+    from gptc_studies.domain import study
+
+    fmus = ctx.tmp / "proj" / "fmus"
+    fmus.mkdir(parents=True)
+    for name in ("ChainPlant.fmu", "PTObserver.fmu"):
+        shutil.copy2(ctx.fmus / name, fmus / name)
+    ctx.mp.setattr(study, "source_fmus", lambda: sorted(fmus.glob("*.fmu")))
+    return fmus.parent
+
+
 def _stub_heatmap(ctx: Ctx) -> list:
     """The heat map drawn as a small file (matplotlib's 3 s are not what is tested here)."""
     from gptc_studies.domain import tables
@@ -370,6 +382,10 @@ GLOBAL = {
     "--report-only rows are the table it writes": Case(
         lambda c: ["--domain", "--report-only", _rows(c, "o/table.md"), "--output-dir", "o"], 2,
         ("--output-dir (table.md):", "is the rows (--report-only), an input of the run")),
+    "--domain into the folder of the FMUs it copies": Case(
+        lambda c: ["--domain", "--workers", "0", "--output-dir", _project(c)], 2,
+        ("--output-dir (fmus/ChainPlant.fmu):", "proj/fmus/ChainPlant.fmu is the FMU "
+         "ChainPlant.fmu the study copies, an input of the run"), lines=2),
     "--domain output folder is a file": Case(
         lambda c: ["--domain", "--report-only", _rows(c), "--output-dir", c.file("o")], 2,
         ("--output-dir:", "/o is not a folder")),
@@ -476,6 +492,8 @@ TUNE = {
     **_scenario_cases("trials.csv"),
     "no controller": Case(lambda c: [c.scenario(edit=_drop_controllers)], 2,
                           ("components: no component uses GPTController.fmu",)),
+    "a controller input nobody feeds": Case(lambda c: [c.scenario(edit=_unfed)], 2,
+                                            ("connections: controller.x1 is not connected",)),
     "--limits garbage": Case(lambda c: [c.scenario(), "--limits", "u=lots"], 2,
                              ("--limits: 'u=lots'",)),
     "--budget 0": Case(lambda c: [c.scenario(), "--budget", "0"], 2,
