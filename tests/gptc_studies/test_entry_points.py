@@ -13,7 +13,9 @@ writes of the output folder raise ENOSPC, simulated in master.outputs.atomic_wri
 goes to a fallback file in the current folder, named), ``--log`` on a full disk (/dev/full); an
 FMU that changes the current folder during the run (simulated: cosim.simulate calls os.chdir
 first), after which relative outputs still land where they were checked.  Runs are 0.02 s of
-Sec. 4.1 (a); the studies' grids are cut to one point where a case runs them.
+Sec. 4.1 (a); the studies' grids are cut to one point where a case runs them, tune's cluster
+is replaced by its outcome (one feasible candidate), and where a full-disk case is about where
+a plot goes, not about the plot, it is drawn as a small file.
 """
 
 from __future__ import annotations
@@ -157,6 +159,16 @@ def _fallback(ctx: Ctx, name: str, lines: int = 1) -> None:
     assert found[0].stat().st_size > 0
 
 
+def _stub(ctx: Ctx, module: str, name: str, at: int = 1) -> list:
+    """The plot ``module.name`` (its file the argument ``at``) writes a small file instead:
+    where a case is about the file, not about matplotlib's second of drawing."""
+    import importlib
+
+    ctx.mp.setattr(importlib.import_module(module), name,
+                   lambda *args, **kwargs: Path(args[at]).write_bytes(b"png"))
+    return []
+
+
 def _written(*names: str) -> Callable[[Ctx], None]:
     def then(ctx: Ctx) -> None:
         for name in names:
@@ -232,9 +244,10 @@ COMPARE = {
     "overlay.png is a directory": Case(
         lambda c: [c.scenario(), "--output-dir", c.file("o/overlay.png/x").parent.parent], 2,
         ("--output-dir (overlay.png):", "o/overlay.png is a directory")),
-    "a full disk": Case(lambda c: [c.scenario(), "--output-dir", "o"] + c.full_disk(c.tmp / "o"),
-                        1, ("cannot write", "o/metrics.csv: No space left on device; kept in",
-                            "gptc_metrics_"), lines=3,
+    "a full disk": Case(lambda c: [c.scenario(), "--output-dir", "o"] + c.full_disk(c.tmp / "o")
+                        + _stub(c, "gptc_studies.plotting", "plot_comparison", 2), 1,
+                        ("cannot write", "o/metrics.csv: No space left on device; kept in",
+                         "gptc_metrics_"), lines=3,
                         then=lambda c: [_fallback(c, n) for n in ("metrics.csv", "overlay.png")]),
     "an FMU changes the current folder": Case(
         lambda c: [c.scenario(), "--output-dir", "o"] + c.chdir_during(cosim, "simulate"),
@@ -337,12 +350,6 @@ def _project(ctx: Ctx) -> Path:
     return fmus.parent
 
 
-def _stub_heatmap(ctx: Ctx) -> list:
-    """The heat map drawn as a small file (matplotlib's 3 s are not what is tested here)."""
-    from gptc_studies.domain import tables
-
-    ctx.mp.setattr(tables, "heatmap", lambda rows, path: Path(path).write_bytes(b"png"))
-    return []
 
 
 GLOBAL = {
@@ -391,7 +398,7 @@ GLOBAL = {
         ("--output-dir:", "/o is not a folder")),
     "--domain on a full disk": Case(
         lambda c: ["--domain", "--report-only", _rows(c), "--output-dir", "o"]
-        + c.full_disk(c.tmp / "o") + _stub_heatmap(c), 1,
+        + c.full_disk(c.tmp / "o") + _stub(c, "gptc_studies.domain.tables", "heatmap"), 1,
         ("cannot write", "o/table.md: No space left on device; kept in"), lines=3,
         then=lambda c: _fallback(c, "global_domain.json")),
 }
