@@ -5,8 +5,8 @@ crashes or hangs, no buffer is overrun, and every call FMI 2.0 does not allow re
 with a message naming the function (tests/boundary_fuzz.py has the oracle).
 
 The FMUs are extracted into a folder named with 'é', '#', '%' and a space, so every resource URI
-is one a careless host gets wrong.  The budget here is ``GPTC_FUZZ_EXAMPLES`` sequences per FMU
-(default 200, derandomized: the same sequences every run); benchmarks/fuzz_boundary.py runs
+is one a careless host gets wrong.  The budget here is tests/fuzz_budget.py's, sequences per FMU
+(100 in the README's test command, 400 in CI; derandomized: the same sequences every run); benchmarks/fuzz_boundary.py runs
 longer, random ones."""
 
 import os
@@ -15,8 +15,9 @@ import sys
 import pytest
 
 import boundary_fuzz
+from fuzz_budget import budget
 
-EXAMPLES = int(os.environ.get("GPTC_FUZZ_EXAMPLES", "200"))
+EXAMPLES = budget("boundary")
 
 pytestmark = pytest.mark.skipif(sys.platform != "linux" or os.uname().machine != "x86_64",
                                 reason="the FMUs' binaries are built for linux64 only")

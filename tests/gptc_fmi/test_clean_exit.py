@@ -10,12 +10,16 @@ with "corrupted double-linked list" (SIGABRT).  The FMUs now run on the front li
 
 Twenty-four processes: with pythonfmu's library 2 of 40 idle processes aborted and 13 of 24 on a
 loaded machine (the suite's other worker keeps it loaded), so 24 processes would have caught it
-with probability 1 - (1 - 13/24)^24 > 0.9999 (and 0.71 at the idle rate)."""
+with probability 1 - (1 - 13/24)^24 > 0.9999 (and 0.71 at the idle rate).  Marked slow (a soak
+of 24 processes, about 15 s of CPU): CI runs it (``pytest -m slow``), the README's test command
+does not."""
 
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PROCESSES = 24
@@ -40,6 +44,7 @@ def _one(script):
                           timeout=300, cwd=ROOT)
 
 
+@pytest.mark.slow
 def test_processes_that_ran_cosimulations_and_simulate_fmu_exit_normally(built_fmus):
     script = SCRIPT.format(root=str(ROOT), fmus=str(built_fmus))
     with ThreadPoolExecutor(max_workers=2) as pool:

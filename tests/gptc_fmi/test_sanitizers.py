@@ -5,7 +5,9 @@ AddressSanitizer runtime preloaded) against that build.  Any invalid read or wri
 leak of the C code (in the C host) or undefined behaviour stops the process with a report and a
 non-zero status, which fails the test.
 
-Skipped with the reason when the compiler cannot build with the sanitizers (no libasan)."""
+Skipped with the reason when the compiler cannot build with the sanitizers (no libasan).  Marked
+slow (the instrumented build and runs take about 20 s of CPU): CI runs it (``pytest -m slow``),
+the README's test command does not."""
 
 import os
 import subprocess
@@ -18,13 +20,14 @@ from fmpy import extract
 import boundary_fuzz as bf  # noqa: E402
 import shared
 
+from fuzz_budget import budget  # noqa: E402
 from gptc_studies import build  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 from cplant_fmu import build_cplant
 
 SANITIZE = ["-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-g"]
-EXAMPLES = int(os.environ.get("GPTC_FUZZ_EXAMPLES_SANITIZED", "15"))
+EXAMPLES = budget("sanitized")
 REPORTS = ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error:")
 
 
@@ -36,6 +39,7 @@ def _runtime(name: str):
 
 
 pytestmark = [
+    pytest.mark.slow,
     pytest.mark.skipif(sys.platform != "linux" or os.uname().machine != "x86_64",
                        reason="the FMUs' binaries are built for linux64 only"),
     pytest.mark.skipif(_runtime("libasan.so") is None,

@@ -25,6 +25,9 @@ in-process and proxy, within 1.5e-11 / 6.7e-11 (it accumulates t += h); simulate
 to the first step (the controller's first step sees x = 0, so the runs part, and the claims
 still hold for the chain; for the aircraft an attitude of 0 is 15 deg from the alpha command,
 outside rho0 = 5 deg, and the run stops at t = 0).
+
+The aircraft's runs in the hosts (about 25 s of CPU) are marked slow: CI runs them (``pytest -m
+slow``), the README's test command runs the chain in every host.
 """
 
 import importlib.util
@@ -148,7 +151,7 @@ def host_runs(built_fmus):
 
 @pytest.mark.parametrize("host, name", [
     *[(h, "sec41_case_a") for h in ["container", *JACOBI_HOSTS] if h != "fmpy-ssp"],
-    *[(h, "sec42_aircraft") for h in AIRCRAFT_HOSTS]])
+    *[pytest.param(h, "sec42_aircraft", marks=pytest.mark.slow) for h in AIRCRAFT_HOSTS]])
 def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name):
     r = _ok(*host_runs(host, name))
     ref = _head(cosim_run(name, algorithm=hosts.HOST_ALGORITHM[host]), r)
@@ -175,6 +178,7 @@ def test_the_paper_claims_hold_in_every_host_chain(host_runs, host):
     chain_claims(r, hosts.HOST_ALGORITHM[host] or "gauss-seidel")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("host", AIRCRAFT_HOSTS)
 def test_the_paper_claims_hold_in_every_host_aircraft(host_runs, host):
     r = _ok(*host_runs(host, "sec42_aircraft"))

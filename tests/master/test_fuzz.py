@@ -13,9 +13,9 @@ on stderr is an "error: ..." line (or a warning an FMU logged, "[WARNING] compon
 the output CSV does not exist; on 0 the CSV exists, its times increase and every value in it is
 finite.
 
-Derandomized (the same examples in every run).  The budget of the scenario fuzzer is
-``GPTC_FUZZ_SCENARIOS`` examples (default 300, a few seconds; 3000, the budget it had before the
-suite was made fast, in the CI run: .ci/run).  One parameter is kept in a fast range: the plant's
+Derandomized (the same examples in every run).  The budgets are tests/fuzz_budget.py's: a
+developer's for the README's test command (150 scenarios, 150 SSP packages, 200 sweep files, 250
+command lines) and the CI's (3000, 600, 800, 500; ``GPTC_FUZZ=ci``, set by .ci/run).  One parameter is kept in a fast range: the plant's
 ``substeps`` costs linear time (up to 10000 are valid, 1000 times the default's work per step), so
 values between 100 and 2**31 are not generated.
 
@@ -39,7 +39,6 @@ The same property is checked for three more inputs:
 
 import copy
 import json
-import os
 import re
 import shutil
 from pathlib import Path
@@ -48,6 +47,8 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 from hypothesis import HealthCheck, event, given, settings
+
+from fuzz_budget import budget
 from hypothesis import strategies as st
 
 from master import run
@@ -57,7 +58,7 @@ FMUS = ROOT / "fmus"
 # A message an FMU logged with status Warning or worse (the master shows them on stderr), e.g.
 # the aircraft's servo limits or a block's own error: "[WARNING] plant t=0.25: ...",
 # "[ERROR] controller t=0: ...", or the master's own warning ("[WARNING] master: ...")
-SCENARIO_EXAMPLES = int(os.environ.get("GPTC_FUZZ_SCENARIOS", "300"))
+SCENARIO_EXAMPLES = budget("scenarios")
 FMU_LOG_LINE = re.compile(r"\[(WARNING|DISCARD|ERROR|FATAL)\] ([A-Za-z_][A-Za-z0-9_]* t=|"
                           r"master: )")
 
@@ -399,7 +400,7 @@ def _check_cli_result(code, captured, out):
 
 
 def test_malformed_ssp_packages_fail_cleanly(ssp_base, workdir, capsys, built_fmus):
-    @settings(max_examples=300, deadline=None, derandomize=True, database=None,
+    @settings(max_examples=budget("ssp"), deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
                                      HealthCheck.data_too_large])
     @given(case=ssp_packages(ssp_base))
@@ -476,7 +477,7 @@ def test_malformed_sweep_files_fail_cleanly(workdir, capsys, built_fmus, monkeyp
         return []
     monkeypatch.setattr(sweep_cli, "run_sweep", stub)  # the name main() calls
 
-    @settings(max_examples=400, deadline=None, derandomize=True, database=None,
+    @settings(max_examples=budget("sweeps"), deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
     @given(text=sweep_files())
     def check(text):
@@ -530,7 +531,7 @@ def test_command_line_paths_fail_cleanly(tmp_path, capsys, built_fmus, monkeypat
     inputs = {p: hashlib.sha256(p.read_bytes()).hexdigest() for p in (scen, fmu)}
     keep = {"DIR", "FILE", "PTObserver.fmu", "scenario.json"}
 
-    @settings(max_examples=250, deadline=None, derandomize=True, database=None,
+    @settings(max_examples=budget("paths"), deadline=None, derandomize=True, database=None,
               suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
     @given(args=command_lines())
     def check(args):

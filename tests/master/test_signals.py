@@ -48,8 +48,9 @@ def scenario_file(folder: Path, stop=1000.0, plant=None, **plant_parameters) -> 
 
 
 def wait_until_stepping(proc: subprocess.Popen, busy: float, idle: bool) -> None:
-    """Until the run has used `busy` CPU seconds (start-up takes about 0.6 s: then the run
-    is stepping, at about 6 steps per CPU ms), or, with idle,
+    """Until the run (the master and its worker processes) has used `busy` CPU seconds
+    (start-up takes about 0.6 s in the master's process, about 0.4 s more per isolated worker;
+    then the run is stepping, at about 6 steps per CPU ms), or, with idle,
     until the FMU sleeps in its endless pause()."""
     if idle:
         wait_for(lambda: in_pause(proc.pid), "the FMU to sleep in pause()", TIMEOUT,
@@ -95,7 +96,8 @@ def check_partial(out: Path, at_least: int):
                                          (signal.SIGTERM, ["--isolate"]),
                                          (signal.SIGHUP, ["--isolate", "plant"])])
 def test_a_signal_stops_the_run_with_the_partial_rows(tmp_path, built_fmus, sig, isolate):
-    code, err, out = run_and_signal(tmp_path, scenario_file(tmp_path), sig, *isolate)
+    code, err, out = run_and_signal(tmp_path, scenario_file(tmp_path), sig, *isolate,
+                                    busy=3.0 if isolate else 1.5)
     name = signal.Signals(sig).name
     assert code == 128 + sig, err
     assert "Traceback" not in err and f"interrupted by {name} at t = " in err
@@ -107,7 +109,7 @@ def test_two_sigterms_at_once_are_one_stop(tmp_path, built_fmus, isolate):
     """One message, at a communication point, exit 143: the run stopped itself and freed its
     FMUs (the watcher's way out, which does not, ends the process by the signal: -15)."""
     code, err, out = run_and_signal(tmp_path, scenario_file(tmp_path), signal.SIGTERM, *isolate,
-                                    busy=2.0, times=2)
+                                    busy=3.0 if isolate else 1.5, times=2)
     assert code == 143, err
     lines = err.strip().splitlines()
     assert len(lines) == 2 and "interrupted by SIGTERM at t = " in lines[0], lines
