@@ -245,12 +245,20 @@ def write_all(files: Dict[Path, Tuple[Callable, Optional[bool]]]
                                            path.suffix if binary is None else ".tmp")
         if error is None:
             written.append(path)
-            continue
-        why = f"cannot write {path}: {error.strerror or error}"
-        lines.append(f"{why}; kept in {where}" if where is not None else
-                     f"{why}, nor a fallback file in the current, temporary or home folder: "
-                     f"lost")
+        else:
+            lines.append(unwritten(path, error, where))
     return written, lines
+
+
+def unwritten(path: Path, error: OSError, kept: Optional[Path], what: str = "") -> str:
+    """The line that says the output ``path`` could not be written there (``error``, the
+    :func:`write_with_fallback` error) and where it is ``kept`` instead (None: nowhere, lost);
+    ``what``: the thing kept, e.g. "the result (21 rows)" (default: nothing said)."""
+    why = f"cannot write {path}: {error.strerror or error}"
+    it = f"{what} is " if what else ""
+    if kept is not None:
+        return f"{why}; {it}kept in {kept}"
+    return f"{why}, nor a fallback file in the current, temporary or home folder: {it}lost"
 
 
 class LogFile(logging.FileHandler):

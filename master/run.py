@@ -371,12 +371,8 @@ class _Run:
             print(f"wrote {self.output} ({result.data.shape[0]} rows, "
                   f"{len(result.names) - 1} variables){default}")
             return 0
-        why = f"cannot write {self.output}: {error.strerror or error}"
-        if written is not None:
-            self.say(f"{why}; the result ({result.data.shape[0]} rows) is kept in {written}")
-        else:
-            self.say(f"{why}, nor a fallback file in the current, temporary or home folder: "
-                     f"the result is lost")
+        self.say(outputs.unwritten(self.output, error, written,
+                                   f"the result ({result.data.shape[0]} rows)"))
         return 1
 
     def keep_partial(self, kept) -> None:

@@ -445,9 +445,8 @@ def write_outputs(sweep: Sweep, rows: List[dict], out: Path) -> dict:
     table = out / "table.csv"
     kept, error = outputs.write_with_fallback(table, table_writer(sweep, rows))
     if error is not None:
-        where = f"the table ({len(rows)} rows) is kept in {kept}" if kept is not None else \
-            "nor a fallback file in the current, temporary or home folder: the table is lost"
-        raise UnwrittenError(f"cannot write {table}: {error.strerror or error}; {where}", rows)
+        raise UnwrittenError(outputs.unwritten(table, error, kept,
+                                               f"the table ({len(rows)} rows)"), rows)
     parquet, name = None, "table.parquet"
     try:
         parquet = write_parquet(sweep, rows, out / name)

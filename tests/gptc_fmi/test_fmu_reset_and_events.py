@@ -12,22 +12,12 @@
 import math
 
 import pytest
-from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
 
+from fmu_slaves import instantiate
 from gptc_studies import build
-from master import cosim
 
 NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
 H = 1e-3
-
-
-def _open(path, name):
-    md = read_model_description(str(path))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=cosim._extracted(path), instanceName=name,
-                    modelIdentifier=md.coSimulation.modelIdentifier)
-    fmu.instantiate()
-    return md, fmu
 
 
 def _start(fmu, params=None):
@@ -69,7 +59,7 @@ def _close(fmu):
 @pytest.mark.parametrize("name", NAMES)
 def test_reset_returns_to_a_fresh_instance(built_fmus, name):
     path = built_fmus / f"{name}.fmu"
-    md, used = _open(path, f"reset_{name}")
+    md, used = instantiate(path, f"reset_{name}")
     changed = {v.valueReference: 1.05 * float(v.start) for v in md.modelVariables
                if v.causality == "parameter" and v.type == "Real" and v.start is not None
                and float(v.start) != 0.0 and math.isfinite(float(v.start))}
@@ -82,7 +72,7 @@ def test_reset_returns_to_a_fresh_instance(built_fmus, name):
     _start(used)
     after_reset = _steps(used, md, 0, 20)
     _close(used)
-    md, fresh = _open(path, f"fresh_{name}")
+    md, fresh = instantiate(path, f"fresh_{name}")
     _start(fresh)
     expected = _steps(fresh, md, 0, 20)
     _close(fresh)
@@ -110,7 +100,7 @@ def test_a_state_saved_before_an_event_replays_it_after_a_restore(built_fmus, na
     run again (also through a serialised copy): identical; without the kick: different."""
     params, inputs = EVENTS[name]
     path = built_fmus / f"{name}.fmu"
-    md, fmu = _open(path, f"event_{name}")
+    md, fmu = instantiate(path, f"event_{name}")
     _start(fmu, _by_name(md, params))
     ins = _by_name(md, inputs) or None
     _steps(fmu, md, 0, 50, ins)
@@ -126,7 +116,7 @@ def test_a_state_saved_before_an_event_replays_it_after_a_restore(built_fmus, na
     assert again == first
     assert third == first
     quiet = {k: v for k, v in params.items() if not k.startswith("kick_")}
-    md, plain = _open(path, f"plain_{name}")
+    md, plain = instantiate(path, f"plain_{name}")
     _start(plain, _by_name(md, quiet))
     no_kick = _steps(plain, md, 0, 150, ins, "output")[50:]
     _close(plain)

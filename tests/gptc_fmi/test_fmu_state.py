@@ -8,23 +8,12 @@ import xml.etree.ElementTree as ET
 import zipfile
 
 import pytest
-from fmpy import read_model_description
-from fmpy.fmi2 import FMU2Slave
 
-from master import cosim
-
+from fmu_slaves import instantiate
 from gptc_studies import build
 
 NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
 H, SPLIT, END = 1e-3, 150, 300
-
-
-def _instance(path, name):
-    md = read_model_description(str(path))
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=cosim._extracted(path), instanceName=name,
-                    modelIdentifier=md.coSimulation.modelIdentifier)
-    fmu.instantiate()
-    return md, fmu
 
 
 def _init(fmu):
@@ -62,7 +51,7 @@ def test_capability_flags_are_declared(built_fmus, name):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_state_restore_is_bit_identical(built_fmus, name):
-    md, fmu = _instance(built_fmus / f"{name}.fmu", f"state_{name}")
+    md, fmu = instantiate(built_fmus / f"{name}.fmu", f"state_{name}")
     _init(fmu)
     first = _run(fmu, md, 0, SPLIT)
     state = fmu.getFMUstate()
