@@ -81,29 +81,23 @@ class PTObserver:
         [t_(k-1), t_k] of length h (ignored at the first sample).  Returns d_hat_k."""
         if not self.started:
             self.started = True
-            self.xhat = x_n if self.xhat0 is None else float(self.xhat0)
-            self.d_hat, self.e_tilde = self.first_sample(x_n)
-            self.e = x_n - self.xhat
+            self.xhat, self.e, self.d_hat, self.e_tilde = start(x_n, self.xhat0, self.e_hat0)
             return self.d_hat
-        self.pending_h += h
-        self.pending_drive += h * (F + u)
+        self.pending_h, self.pending_drive = accumulate(self.pending_h, self.pending_drive,
+                                                        h, F, u)
         if self.pending_h < self.min_interval:
             return self.d_hat  # joins the next interval (module docstring)
         h, drive = self.pending_h, self.pending_drive
         self.pending_h = self.pending_drive = 0.0
-        e_prev = self.e
-        self.e = (x_n - self.xhat - drive) / (1.0 + h * self.beta)
-        self.xhat = x_n - self.e
-        self.e_tilde += h * self.law(self.e_tilde)
-        self.d_hat = (self.e - e_prev) / h + self.beta * (self.e - self.e_tilde)
+        self.e, self.xhat, self.e_tilde, self.d_hat = close_interval(
+            self.law, self.beta, x_n, self.xhat, self.e, self.e_tilde, h, drive)
         return self.d_hat
 
     def first_sample(self, x_n: float) -> Tuple[float, float]:
         """(d_hat, e_tilde) at the first sample x_n (what :meth:`update` sets there), without
         updating: e = x_n - xhat_n(t0) (0 when xhat0 is None), e_tilde = e - e_hat0, d_hat = 0
         (no increment seen yet)."""
-        xhat = x_n if self.xhat0 is None else float(self.xhat0)
-        return 0.0, (x_n - xhat) - self.e_hat0
+        return start(x_n, self.xhat0, self.e_hat0)[2:]
 
     def state(self) -> dict:
         """The observer's memory (for the FMU state)."""
@@ -120,3 +114,32 @@ class PTObserver:
     @property
     def e_hat(self) -> float:
         return self.e - self.e_tilde
+
+
+def start(x_n: float, xhat0: Optional[float], e_hat0: float) \
+        -> Tuple[float, float, float, float]:
+    """The memory at the first sample x_n: (xhat, e, d_hat, e_tilde) with xhat = xhat0 (None:
+    x_n), e = x_n - xhat, d_hat = 0 (no increment seen yet), e_tilde = e - e_hat0.  Pure
+    arithmetic (traced into the native observer's C: :mod:`gptc.ccode`)."""
+    xhat = x_n if xhat0 is None else float(xhat0)
+    return xhat, x_n - xhat, 0.0, (x_n - xhat) - e_hat0
+
+
+def accumulate(pending_h: float, pending_drive: float, h: float, F: float, u: float) \
+        -> Tuple[float, float]:
+    """The interval not processed yet (length ``pending_h``, integral of F1 + u1 over it
+    ``pending_drive``) grown by a sample interval of length h with F + u held: (its length, its
+    integral).  Pure arithmetic (the native observer's C is
+    traced from it: :mod:`gptc.ccode`)."""
+    return pending_h + h, pending_drive + h * (F + u)
+
+
+def close_interval(law, beta: float, x_n: float, xhat: float, e: float, e_tilde: float,
+                   h: float, drive: float) -> Tuple[float, float, float, float]:
+    """The update of the module docstring for the interval of length h, drive the integral of
+    F1 + u1 over it: (e_k, xhat_k, e_tilde_k, d_hat_k) from x_n(t_k) and the memory xhat, e,
+    e_tilde of t_(k-1).  law: u_pt1 (a callable); beta: the gain of eq. 9.  Pure arithmetic (traced into the native
+    observer's C: :mod:`gptc.ccode`)."""
+    e_k = (x_n - xhat - drive) / (1.0 + h * beta)
+    e_tilde_k = e_tilde + h * law(e_tilde)
+    return e_k, x_n - e_k, e_tilde_k, (e_k - e) / h + beta * (e_k - e_tilde_k)

@@ -46,13 +46,9 @@ class PerformanceFunction:
             # t < 0: the envelope is only defined from the start of the run; hold rho0.
             value = self.rhoT if t >= self.T else self.rho0
             return jets.const(value, degree)
-        tau = self.T - t
-        mu0 = self.T * t / tau
+        mu0, out = smooth_jet(self.rho0, self.rhoT, self.T, t, degree)
         if mu0 > _MU_UNDERFLOW:
             return jets.const(self.rhoT, degree)
-        minus_mu = [-mu0] + [-self.T * self.T / tau ** (k + 1) for k in range(1, degree + 1)]
-        out = jets.scale(jets.exp(minus_mu), self.rho0 - self.rhoT)
-        out[0] += self.rhoT
         return out
 
     def derivatives(self, t: float, order: int) -> list[float]:
@@ -61,6 +57,18 @@ class PerformanceFunction:
 
     def __call__(self, t: float) -> float:
         return self.jet(t, 0)[0]
+
+
+def smooth_jet(rho0: float, rhoT: float, T: float, t: float, degree: int):
+    """(mu(t), the jet of rho of degree ``degree`` at t) for 0 <= t < T by eqs. 16-17 (module
+    docstring; rho0, rhoT, T as in :class:`PerformanceFunction`), whatever mu(t): :meth:`PerformanceFunction.jet` uses rhoT instead beyond mu = 745, where exp(-mu)
+    underflows.  Pure arithmetic (traced into the native controller's C: :mod:`gptc.ccode`)."""
+    tau = T - t
+    mu0 = T * t / tau
+    minus_mu = [-mu0] + [-T * T / tau ** (k + 1) for k in range(1, degree + 1)]
+    out = jets.scale(jets.exp(minus_mu), rho0 - rhoT)
+    out[0] += rhoT
+    return mu0, out
 
 
 class EnvelopeViolation(ArithmeticError):

@@ -31,6 +31,17 @@ from .slave import GptcSlave
 N_MAX = 5
 
 
+def chain_units(unit_scale: float, values):
+    """Plant-unit inputs ``values`` (x_i, x1d and its derivatives) in chain units: times
+    ``unit_scale`` (module docstring)."""
+    return [unit_scale * v for v in values]
+
+
+def plant_input(u: float, b: float, unit_scale: float) -> float:
+    """u_cmd = u1 / (b unit_scale): the plant input of the chain input ``u`` = u1."""
+    return u / (b * unit_scale)
+
+
 class ChainControllerSlave(GptcSlave):
     """Subclasses declare their own gains in ``declare_gains`` and build ``self.model`` (an object
     with ``control(t, x, ref, F, d_hat) -> gptc.backstepping.ControlResult``) in ``build``."""
@@ -107,8 +118,9 @@ class ChainControllerSlave(GptcSlave):
         except ValueError:  # reported by the first step
             return
         for name, value in DelayCompensator.first_sample(
-                self.model, self.t0, [k * getattr(self, v) for v in self.states],
-                [k * getattr(self, v) for v in self.refs], self.F, self.d_hat).items():
+                self.model, self.t0, chain_units(k, [getattr(self, v) for v in self.states]),
+                chain_units(k, [getattr(self, v) for v in self.refs]), self.F,
+                self.d_hat).items():
             setattr(self, name, value)
 
     def internal_state(self):
@@ -123,10 +135,10 @@ class ChainControllerSlave(GptcSlave):
         rho and e1 (delta1 and rho of the sample)."""
         self.finite_inputs(*self.states, *self.refs, "F", "d_hat")
         k = self.unit_scale
-        x = [k * getattr(self, v) for v in self.states]
-        ref = [k * getattr(self, v) for v in self.refs]
+        x = chain_units(k, [getattr(self, v) for v in self.states])
+        ref = chain_units(k, [getattr(self, v) for v in self.refs])
         result = self.compensator.control(self.model, current_time, x, ref, self.F,
                                           self.d_hat, step_size)
         self.u = result.u
-        self.u_cmd = result.u / (self.b * k)
+        self.u_cmd = plant_input(result.u, self.b, k)
         self.delta1, self.rho, self.e1 = result.delta1, result.rho, result.errors[0]

@@ -48,7 +48,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 
-PACKAGES = ("gptc", "gptc_fmi", "master", "gptc_studies")
+PACKAGES = ("gptc", "gptc_fmi", "master", "gptc_studies", "native_fmu")
 
 #: modules that may be skipped because they cannot be imported here, each with the reason
 #: (none at present: every module imports in the project's environment)

@@ -1,0 +1,143 @@
+"""What each native block computes, traced from the Python functions its Python FMU runs.
+
+Each ``*_functions`` returns the block's :class:`Traced` functions: a C name, the Python function
+it is traced from (:func:`gptc.ccode.function`), its C arguments and the modules whose ``math``
+that function calls.  :func:`header` prints them into the block's generated header, which the
+block's C glue (``native_fmu/blocks/*.c``) includes: the glue holds the branches and the FMU's
+bookkeeping, mirroring the Python method it names; every floating-point operation of a law is in
+the generated functions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Callable, Dict, List, Sequence, Tuple
+
+from gptc import _backstepping_generated, backstepping_codegen, ccode, jets, laws, observer
+from gptc import performance, timing
+from gptc_fmi import chain_controller
+
+
+@dataclass(frozen=True)
+class Traced:
+    """One generated C function: ``name``, traced from ``fn`` called with ``args`` (see
+    :func:`gptc.ccode.function`), ``doc`` above it, ``modules`` whose math it calls."""
+
+    name: str
+    fn: Callable
+    args: Sequence[Tuple[str, object]]
+    doc: str
+    modules: Sequence = ()
+
+    def c(self) -> Tuple[str, int]:
+        """(its C text, its number of outputs)."""
+        return ccode.function(self.name, self.fn, self.args, self.doc,
+                              (jets, laws, *self.modules))
+
+
+def _law(a, b, c, alpha, eps: float):
+    """u_pt of :class:`gptc.laws.PTLaw` with the coefficients a, b, c computed once (the
+    properties compute the same doubles on every call)."""
+    ns = SimpleNamespace(a=a, b=b, c=c, alpha=alpha, eps=eps)
+    return lambda e: laws.PTLaw.__call__(ns, e)
+
+
+def _coefficients(N: int):
+    """(a, b, c) of gptc.laws.PTLaw for N squared errors, from alpha, T, p, q, mu."""
+    def coefficients(alpha, T, p, q, mu):
+        ns = SimpleNamespace(alpha=alpha, T=T, p=p, q=q, mu=mu, N=N)
+        return [getattr(laws.PTLaw, k).fget(ns) for k in ("a", "b", "c")]
+    return coefficients
+
+
+def SCALARS(*names: str) -> List[Tuple[str, None]]:
+    """The C arguments ``names``, each a double."""
+    return [(n, None) for n in names]
+
+
+def observer_functions() -> List[Traced]:
+    """The PTObserver's laws (gptc/observer.py, eps = 0, N = 1)."""
+    return [
+        Traced("obs_coefficients", lambda *p: _coefficients(1)(*p) + [observer.MIN_INTERVAL
+                                                                       * p[1]],
+               SCALARS("alpha1", "T1", "p1", "q1", "mu1"),
+               "a, b, c of u_pt1 (gptc.laws.PTLaw, N = 1) and the shortest interval processed "
+               "on its own, MIN_INTERVAL T1 (gptc.observer.PTObserver)"),
+        Traced("obs_start", lambda x_n, e_hat0: observer.start(x_n, None, e_hat0),
+               SCALARS("x_n", "e_hat0"),
+               "xhat, e, d_hat, e_tilde at the first sample (gptc.observer.start, xhat0 None)"),
+        Traced("obs_accumulate", observer.accumulate,
+               SCALARS("pending_h", "pending_drive", "h", "F", "u"),
+               "the pending interval and its integral of F + u (gptc.observer.accumulate)"),
+        Traced("obs_close",
+               lambda a, b, c, alpha1, beta, *rest: observer.close_interval(
+                   _law(a, b, c, alpha1, 0.0), beta, *rest),
+               SCALARS("a", "b", "c", "alpha1", "beta", "x_n", "xhat", "e", "e_tilde", "h",
+                       "drive"),
+               "e_k, xhat_k, e_tilde_k, d_hat_k of an interval (gptc.observer.close_interval, "
+               "eqs. 9-12 sampled; u_pt1 without regularisation)"),
+    ]
+
+
+def controller_functions(n: int) -> List[Traced]:
+    """The GPTController's laws for chain order n (1 .. gptc.backstepping_codegen.N_MAX): the
+    code the Python block runs for that n."""
+    control = _backstepping_generated.FUNCTIONS[n]
+    return [
+        Traced(f"gpt_coefficients_n{n}", _coefficients(n), SCALARS("alpha", "T", "p", "q", "mu"),
+               f"a, b, c of u_pt (gptc.laws.PTLaw, N = {n})"),
+        Traced(f"envelope_n{n}", lambda rho0, rhoT, T, t: performance.smooth_jet(
+                   rho0, rhoT, T, t, n), SCALARS("rho0", "rhoT", "T", "t"),
+               f"mu(t) and the jet of rho of degree {n} for 0 <= t < T (eqs. 16-17, "
+               f"gptc.performance.smooth_jet)", (performance,)),
+        Traced(f"control_n{n}", control,
+               [("x", n), ("r", n + 1), ("rho", n + 1)] + SCALARS(
+                   "F", "d_hat", "a", "b", "c", "alpha", "eps"),
+               f"u1, e1..e{n}, x2d..x{n}d (eqs. 18-34: gptc/_backstepping_generated.py "
+               f"control_n{n})", (_backstepping_generated,)),
+        Traced(f"chain_step_n{n}", lambda x, F, u, d_hat, h: timing.chain_step(
+                   x, F + u + d_hat, h), [("x", n)] + SCALARS("F", "u", "d_hat", "h"),
+               "the chain state after h with F + u + d_hat held (gptc.timing.chain_step, as "
+               "gptc.timing.DelayCompensator.predict calls it)", (timing,)),
+        Traced(f"shift_reference_n{n}", timing.shift_reference, [("ref", n + 1), ("tau", None)],
+               "the reference derivatives at t + tau (gptc.timing.shift_reference)", (timing,)),
+        Traced(f"chain_units_n{n}", chain_controller.chain_units,
+               [("unit_scale", None), ("values", 2 * n + 1)],
+               "x1..xn, x1d..x1d^(n) in chain units (gptc_fmi.chain_controller.chain_units)"),
+    ]
+
+
+def controller_common() -> List[Traced]:
+    """What the GPTController computes whatever n."""
+    return [
+        Traced("plant_input", chain_controller.plant_input, SCALARS("u", "b", "unit_scale"),
+               "u_cmd = u1 / (b unit_scale) (gptc_fmi.chain_controller.plant_input)"),
+        Traced("acts_at", lambda t, m, h: t + m * h, SCALARS("t", "m", "h"),
+               "t + m h: when the control of the sample at t acts "
+               "(gptc.timing.DelayCompensator.control)"),
+    ]
+
+
+def header(guard: str, functions: Sequence[Traced], doc: str,
+           defines: Dict[str, object] = {}) -> str:
+    """The C header of ``functions`` (see :func:`gptc.ccode.header`: ``guard``, ``doc`` and
+    ``defines`` as there)."""
+    return ccode.header(guard, [f.c()[0] for f in functions], doc, defines)
+
+
+def controller_header() -> str:
+    """native_fmu's generated header of the GPTController, n = 1 .. N_MAX."""
+    fns = controller_common() + [f for n in range(1, backstepping_codegen.N_MAX + 1)
+                                 for f in controller_functions(n)]
+    return header("GPTC_CONTROLLER_GENERATED_H", fns,
+                  "Generated by native_fmu/traced.py from gptc (do not edit): the "
+                  "GPTController's laws", {"GPT_N_MAX": backstepping_codegen.N_MAX,
+                                           "MU_UNDERFLOW": performance._MU_UNDERFLOW})
+
+
+def observer_header() -> str:
+    """native_fmu's generated header of the PTObserver."""
+    return header("GPTC_OBSERVER_GENERATED_H", observer_functions(),
+                  "Generated by native_fmu/traced.py from gptc (do not edit): the PTObserver's "
+                  "laws")
