@@ -1,78 +1,47 @@
 """Build the native C chain plant FMU (``gptc build`` calls :func:`build`).
 
-Compiles ``cplant_fmu/cchainplant.c`` (with ``fmu_front/crc32.h``, the checksum of serialised
-states it shares with the front library) against the standard FMI 2.0 headers that fmpy ships
+``cplant_fmu/cchainplant.c`` is the plant's glue on the shared native runtime
+(``native_fmu/runtime.h``); native_fmu/build_native.py generates its variables header from the
+committed ``modelDescription.xml`` (whose GUID it compiles in), makes the one translation unit
+(:func:`source_text`), compiles it against the standard FMI 2.0 headers that fmpy ships
 (``fmpy/c-code``) with the system C compiler into ``binaries/linux64/CChainPlant.so`` and zips it
-with ``modelDescription.xml`` and the sources (``sources/cchainplant.c``, ``sources/crc32.h``)
-into ``DEST/CChainPlant.fmu`` (default DEST: ``fmus/``).  The binary is a build output, not
-committed.
+with ``modelDescription.xml`` and the sources (``sources/cchainplant.c``, that translation unit,
+and ``sources/crc32.h``) into ``DEST/CChainPlant.fmu`` (default DEST: ``fmus/``).  The binary is
+a build output, not committed.
 
-Compiler flags: ``-shared -fPIC -O2`` plus ``-ffp-contract=off`` (no fused multiply-add, so the
-RK4 arithmetic is the same IEEE sequence as the Python plant's and the two agree bit for bit on
-any processor) and ``-fvisibility=hidden`` (only the fmi2* functions are exported).  ``CC`` in
-the environment overrides the compiler (default ``gcc``, else ``cc``).
+Compiler flags: those of native_fmu/build_native.py (``-ffp-contract=off``: no fused
+multiply-add, so the RK4 arithmetic is the same IEEE sequence as the Python plant's and the two
+agree bit for bit on any processor; ``-fvisibility=hidden``: only the fmi2* functions are
+exported).  ``CC`` in the environment overrides the compiler (default ``gcc``, else ``cc``).
 """
 
 from __future__ import annotations
 
-import re
-import tempfile
-import zipfile
 from pathlib import Path
 from typing import Sequence
 
 HERE = Path(__file__).resolve().parent
 
 # the project's C build helpers (compiler and fmi2_headers are used by tests/faulty_fmus.py too)
-from fmu_front.build_front import (BuildError, compile_shared, compiler,  # noqa: E402,F401
-                                   fmi2_headers, replace_atomically)
+from fmu_front.build_front import BuildError, compiler, fmi2_headers  # noqa: E402,F401
+from native_fmu import build_native  # noqa: E402
 
-ROOT = HERE.parent
 SOURCE = HERE / "cchainplant.c"
-CRC32 = ROOT / "fmu_front" / "crc32.h"
+CRC32 = build_native.CRC32
 MODEL_DESCRIPTION = HERE / "modelDescription.xml"
 MODEL_IDENTIFIER = "CChainPlant"
-CFLAGS = ["-shared", "-fPIC", "-O2", "-ffp-contract=off", "-fvisibility=hidden",
-          "-std=c99", "-Wall", "-Wextra", "-pthread"]
+CFLAGS = build_native.CFLAGS
 
 
-def _check_guid() -> str:
-    xml = MODEL_DESCRIPTION.read_text()
-    m = re.search(r'\bguid="([^"]+)"', xml)
-    c = re.search(r'#define MODEL_GUID "([^"]+)"', SOURCE.read_text())
-    if not m or not c or m.group(1) != c.group(1):
-        raise BuildError(f"GUID of {MODEL_DESCRIPTION.name} ({m and m.group(1)}) differs from "
-                         f"MODEL_GUID in {SOURCE.name} ({c and c.group(1)})")
-    if f'modelIdentifier="{MODEL_IDENTIFIER}"' not in xml:
-        raise BuildError(f"{MODEL_DESCRIPTION.name} does not declare modelIdentifier "
-                         f"{MODEL_IDENTIFIER!r}")
-    return m.group(1)
-
-
-def compile_library(out: Path, extra_flags: Sequence[str] = ()) -> Path:
-    """Compile the shared library to ``out`` (extra_flags: more compiler flags, e.g. the
-    sanitizers of the tests); raises BuildError with the compiler's output."""
-    return compile_shared("the C chain plant", [*CFLAGS, *extra_flags, f"-I{CRC32.parent}",
-                                                str(SOURCE), "-lm"], out)
+def source_text() -> str:
+    """The plant's one translation unit (the glue with its variables header and the runtime
+    inlined): what the FMU ships as sources/cchainplant.c and is compiled."""
+    return build_native.sources(MODEL_IDENTIFIER, SOURCE,
+                                model_description=MODEL_DESCRIPTION.read_text())[SOURCE.name]
 
 
 def build(dest: Path, extra_flags: Sequence[str] = ()) -> Path:
     """Compile (with ``extra_flags``) and zip ``dest/CChainPlant.fmu``; returns its path."""
-    dest = Path(dest)
-    dest.mkdir(parents=True, exist_ok=True)
-    _check_guid()
-    fmu = dest / f"{MODEL_IDENTIFIER}.fmu"
-    with tempfile.TemporaryDirectory(prefix="cplant_build_") as tmp:
-        lib = compile_library(Path(tmp) / f"{MODEL_IDENTIFIER}.so", extra_flags)
-        partial = Path(tmp) / fmu.name
-        members = [("modelDescription.xml", MODEL_DESCRIPTION),
-                   (f"binaries/linux64/{MODEL_IDENTIFIER}.so", lib),
-                   (f"sources/{SOURCE.name}", SOURCE), (f"sources/{CRC32.name}", CRC32)]
-        with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as z:
-            for arcname, path in members:
-                info = zipfile.ZipInfo(arcname, date_time=(2020, 1, 1, 0, 0, 0))
-                info.compress_type = zipfile.ZIP_DEFLATED
-                info.external_attr = 0o755 << 16 if arcname.endswith(".so") else 0o644 << 16
-                z.writestr(info, path.read_bytes())
-        replace_atomically(partial, fmu)
-    return fmu
+    return build_native.build(MODEL_IDENTIFIER, SOURCE, dest,
+                              model_description=MODEL_DESCRIPTION.read_text(),
+                              extra_flags=extra_flags)

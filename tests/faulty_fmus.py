@@ -54,7 +54,7 @@ _ANCHORS = {
 
 
 def _patched_source(function: str, fault: str, at: float) -> str:
-    src = build_cplant.SOURCE.read_text()
+    src = build_cplant.source_text()
     src = src.replace('#include <string.h>\n', '#include <string.h>\n#include <unistd.h>\n', 1)
     if fault == "null":
         body = "return NULL;"
@@ -104,7 +104,7 @@ def build(dest: Path, fault: str, function: str = "fmi2DoStep", at: float = 0.5,
     work = dest / f"{name}.build"
     work.mkdir(exist_ok=True)
     source = work / "cchainplant.c"
-    source.write_text(build_cplant.SOURCE.read_text() if fault == "guid" else
+    source.write_text(build_cplant.source_text() if fault == "guid" else
                       _patched_source(function, fault, at))
     lib = work / "CChainPlant.so"
     cmd = [build_cplant.compiler(), *build_cplant.CFLAGS, "-Wno-unused-parameter",

@@ -58,7 +58,8 @@ def test_nothing_leaves_without_interpreter_finalisation():
     """No os._exit in the project's code: every process ends normally (the signal exits of
     master/run.py included)."""
     users = [str(p.relative_to(ROOT)) for folder in ("master", "gptc_studies", "tests", "benchmarks",
-                                                     "gptc", "gptc_fmi", "fmu_front", "cplant_fmu")
+                                                     "gptc", "gptc_fmi", "fmu_front", "native_fmu",
+                                                     "cplant_fmu")
              for p in (ROOT / folder).rglob("*.py")
              if "os." + "_exit(" in p.read_text()]
     assert users == []
