@@ -1,4 +1,5 @@
-"""Build the project's FMUs from source into fmus/:  ``gptc build [--dest DIR] [--force]``
+"""Build the project's FMUs from source into fmus/:
+``gptc build [--dest DIR] [--native | --python] [--force]``
 
 First the aircraft's feedback linearisation is derived symbolically into
 ``gptc/_aircraft_generated.py`` and the controller's jet arithmetic is compiled into
@@ -21,6 +22,12 @@ step says what was generated or built and how long it took.  From cold (no gener
 no FMUs) the build takes 5-7 s here (2 cores, shared; 2.5-3 s of it generate the controller
 code for n = 1..4, 1-2 s the aircraft's F and B, with gptc/cse.py); with every FMU fresh, under
 1 s.
+
+Last, the native FMUs (issue 21, :mod:`native_fmu.catalog`) go to ``DIR/native/``: each is C
+generated from the same Python functions (:mod:`gptc.ccode`) on the shared runtime, with the
+variables and annotations of the Python FMU of its name (so those must be built first); they are
+always rebuilt (about 1 s each).  ``--native`` builds only them (and CChainPlant), ``--python``
+only the Python FMUs; the default, both.
 """
 
 from __future__ import annotations
@@ -40,6 +47,7 @@ from typing import Dict, List, Optional
 ROOT = Path(__file__).resolve().parent.parent
 from cplant_fmu import build_cplant  # the C chain plant (issue 5), compiled with the system C compiler
 from fmu_front import build_front  # the front library
+from native_fmu import catalog  # the native FMUs (issue 21)
 
 from master import cli
 
@@ -163,6 +171,12 @@ def add_arguments(parser) -> None:
     """The command line's arguments (see the module docstring), added to ``parser``."""
     parser.add_argument("--dest", type=Path, default=ROOT / "fmus", metavar="DIR",
                         help="folder the FMUs are written to (default: fmus/ of the project)")
+    kinds = parser.add_mutually_exclusive_group()
+    kinds.add_argument("--native", action="store_true",
+                       help="build only the native FMUs (DIR/native/, from the Python FMUs in "
+                            "DIR, which must be built) and CChainPlant")
+    kinds.add_argument("--python", action="store_true",
+                       help="build only the Python FMUs (default: both kinds)")
     parser.add_argument("--force", action="store_true",
                         help="rebuild every FMU, also those already built from the current "
                              "sources (default: off, only missing or stale ones are built)")
@@ -181,7 +195,14 @@ def execute(args) -> int:
          "aircraft F, B and vector field (sympy, eq. 7)"),
         (backstepping_codegen, backstepping_codegen.ensure,
          f"controller code, n = 1..{backstepping_codegen.N_MAX} (sympy cse)"))
-    steps = len(generators) + 1 + len(BLOCKS) + 1  # generators, front library, FMUs, C plant
+    python, native = not args.native, not args.python
+    if not python and stale_fmus(args.dest):
+        print(f"error: --native: the native FMUs copy the variables of the Python FMUs in "
+              f"{args.dest}, which are missing or stale: {'; '.join(stale_fmus(args.dest).values())}"
+              f" (run gptc build)", file=sys.stderr)
+        return 1
+    # generators, front library, FMUs, C plant, native FMUs
+    steps = (len(generators) + 1 + len(BLOCKS)) * python + 1 + len(catalog.BLOCKS) * native
     built = 0
     with tqdm(total=steps, desc="build", unit="step", disable=None, leave=False) as bar:
         def done(message: str, since: Optional[float] = None) -> None:
@@ -189,7 +210,7 @@ def execute(args) -> int:
             tqdm.write(message + took)
             bar.update()
 
-        for module, make, what in generators:
+        for module, make, what in generators if python else ():
             name = module.TARGET.relative_to(ROOT)
             t0 = time.perf_counter()
             if _generated_is_fresh(module):
@@ -198,11 +219,13 @@ def execute(args) -> int:
             bar.set_description(f"generating {name}")
             make()
             done(f"generated {name}: {what}", t0)
-        todo = [b for b in BLOCKS if args.force or not fresh(b, args.dest)]
+        todo = [b for b in BLOCKS if python and (args.force or not fresh(b, args.dest))]
         with tempfile.TemporaryDirectory(prefix="gptc_front_") as tmp:
             t0 = time.perf_counter()
             front = None
-            if todo:
+            if not python:
+                pass
+            elif todo:
                 bar.set_description("compiling the front library")
                 try:
                     front = build_front.compile_library(Path(tmp) / "front.so")
@@ -212,7 +235,7 @@ def execute(args) -> int:
                 done("compiled  fmu_front/*.c (the FMUs' linux64 library)", t0)
             else:
                 done("skipped   fmu_front/*.c (every FMU is fresh)")
-            for block in BLOCKS:
+            for block in BLOCKS if python else ():
                 t0 = time.perf_counter()
                 if block not in todo:
                     done(f"fresh     {args.dest / block.name}.fmu (--force rebuilds it)")
@@ -224,7 +247,18 @@ def execute(args) -> int:
         bar.set_description("building CChainPlant.fmu")
         done(f"built     {build_cplant.build(args.dest)}", t0)
         built += 1
-    print(f"{built} FMU(s) built, {len(BLOCKS) + 1 - built} fresh, in {args.dest} "
+        for block in catalog.BLOCKS if native else ():
+            t0 = time.perf_counter()
+            bar.set_description(f"building native/{block.name}.fmu")
+            try:
+                fmu = catalog.build(block, args.dest, args.dest / "native")
+            except build_front.BuildError as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 1
+            done(f"built     {fmu} (native)", t0)
+            built += 1
+    total = (len(BLOCKS) * python + 1 + len(catalog.BLOCKS) * native)
+    print(f"{built} FMU(s) built, {total - built} fresh, in {args.dest} "
           f"({time.perf_counter() - start:.1f} s)")
     return 0
 

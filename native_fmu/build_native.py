@@ -11,9 +11,10 @@ The model description is either derived from the block's Python FMU (``python_fm
 variables, the GUID :func:`native_guid` of the sources, see :mod:`native_fmu.variables`) or
 given (``model_description``: used as it is, its GUID compiled in; CChainPlant's).
 
-Compiler flags: ``-shared -fPIC -O2 -ffp-contract=off -fvisibility=hidden -std=c99 -Wall
--Wextra -pthread ... -lm`` (no fused multiply-add, so the arithmetic is the IEEE sequence of the
-Python core's; only the fmi2* functions exported); ``extra_flags`` adds flags (the sanitizer
+Compiler flags: ``-shared -fPIC -O2 -ffp-contract=off -fno-builtin-pow -fvisibility=hidden
+-std=c99 -Wall -Wextra -pthread ... -lm`` (:data:`gptc.ccode.CFLAGS`: no fused multiply-add and
+libm's pow, so the arithmetic is the IEEE sequence of the Python core's; only the fmi2*
+functions exported); ``extra_flags`` adds flags (the sanitizer
 build of the tests); ``CC`` in the environment overrides the compiler.
 """
 
@@ -27,14 +28,15 @@ from pathlib import Path
 from typing import Dict, Mapping, Optional, Sequence
 
 from fmu_front.build_front import BuildError, compile_shared, replace_atomically
+from gptc import ccode
 from native_fmu import variables
 
 HERE = Path(__file__).resolve().parent
 RUNTIME_H = HERE / "runtime.h"
 RUNTIME_C = HERE / "runtime.c"
 CRC32 = HERE.parent / "fmu_front" / "crc32.h"
-CFLAGS = ["-shared", "-fPIC", "-O2", "-ffp-contract=off", "-fvisibility=hidden",
-          "-std=c99", "-Wall", "-Wextra", "-pthread"]
+CFLAGS = ["-shared", "-fPIC", "-O2", *ccode.CFLAGS, "-fvisibility=hidden", "-std=c99",
+          "-Wall", "-Wextra", "-pthread"]
 LINUX64 = "linux64"
 _INCLUDE = re.compile(r'^#include "([^"]+)"[^\n]*\n', re.M)
 

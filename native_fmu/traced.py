@@ -116,6 +116,8 @@ def controller_common() -> List[Traced]:
         Traced("acts_at", lambda t, m, h: t + m * h, SCALARS("t", "m", "h"),
                "t + m h: when the control of the sample at t acts "
                "(gptc.timing.DelayCompensator.control)"),
+        Traced("delay_span", lambda m, h: m * h, SCALARS("m", "h"),
+               "m h: the span the reference is shifted by (gptc.timing.DelayCompensator.predict)"),
         Traced("envelope_value", lambda rho0, rhoT, T, t: performance.smooth_jet(
                    rho0, rhoT, T, t, 0), SCALARS("rho0", "rhoT", "T", "t"),
                "mu(t) and rho(t) for 0 <= t < T (eq. 16, gptc.performance.smooth_jet, degree 0: "

@@ -57,13 +57,15 @@ def mono_run(name: str, **overrides) -> results.Result:
 
 def load(name: str, **overrides) -> scenario.Scenario:
     """The scenario file ``name`` with the overrides (algorithm, record, stop, step, parameters:
-    ((component, parameter, value), ...))."""
+    ((component, parameter, value), ...), fmus: ((component, FMU path), ...))."""
     return scenario.from_dict(_data(name, **overrides), base=SCENARIOS)
 
 
 def _data(name: str, algorithm: str = None, record: tuple = None, stop: float = None,
-          step: float = None, parameters: tuple = ()) -> dict:
+          step: float = None, parameters: tuple = (), fmus: tuple = ()) -> dict:
     data = json.loads((SCENARIOS / f"{name}.json").read_text())
+    for component, fmu in fmus:
+        data["components"][component]["fmu"] = fmu
     for component, parameter, value in parameters:
         data["components"][component]["parameters"][parameter] = value
     if stop:

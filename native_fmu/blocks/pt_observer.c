@@ -15,6 +15,8 @@
  */
 
 #include <math.h>
+#include <stddef.h>
+#include <string.h>
 
 #include "ptobserver_variables.h"
 #include "ptobserver_laws.h"

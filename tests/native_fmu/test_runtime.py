@@ -12,9 +12,9 @@ from pathlib import Path
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE, free)
+from fmpy.fmi2 import FMU2Slave
+
+from fmu_slaves import logging_callbacks
 from fmpy.validation import validate_fmu
 
 from native_fmu import build_native, variables
@@ -90,16 +90,8 @@ def _instantiated(fmu, tmp_path):
     """(model description, an instantiated FMU2Slave, the list its log messages go to)."""
     md, s = _slave(fmu, tmp_path)
     messages = []
-
-    def logger(env, name, status, category, message):
-        messages.append(message.decode())
-
-    callbacks = fmi2CallbackFunctions()
-    callbacks.logger = fmi2CallbackLoggerTYPE(logger)
-    callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-    callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-    s.instantiate(callbacks=callbacks)
-    s._keep = callbacks  # (the callbacks live as long as the instance)
+    s._keep = logging_callbacks(messages)  # (the callbacks live as long as the instance)
+    s.instantiate(callbacks=s._keep)
     return md, s, messages
 
 
