@@ -11,6 +11,14 @@ Compiler flags: ``-shared -fPIC -O2`` plus ``-ffp-contract=off`` (no fused multi
 RK4 arithmetic is the same IEEE sequence as the Python plant's and the two agree bit for bit on
 any processor) and ``-fvisibility=hidden`` (only the fmi2* functions are exported).  ``CC`` in
 the environment overrides the compiler (default ``gcc``, else ``cc``).
+
+win64: when a win64 C compiler is there (``ziglang``, a dependency, else mingw-w64's gcc;
+native_fmu/cross.py), :func:`build` also cross-builds ``binaries/win64/CChainPlant.dll`` from
+the FMU's sources and adds it (0.3 s more; the first zig build on a machine also compiles its
+Windows C runtime once, ~100 s).  Tested means: tests/native_fmu/test_win64.py checks its
+exports and imports and, when Wine is installed, runs it in a win64 C host against the linux64
+binary; the FMU records nothing more (no file in it claims a test).  Without such a compiler
+the FMU is linux64 only.
 """
 
 from __future__ import annotations
@@ -26,6 +34,7 @@ HERE = Path(__file__).resolve().parent
 # the project's C build helpers (compiler and fmi2_headers are used by tests/faulty_fmus.py too)
 from fmu_front.build_front import (BuildError, compile_shared, compiler,  # noqa: E402,F401
                                    fmi2_headers, replace_atomically)
+from native_fmu import cross  # noqa: E402  (the win64 cross-build)
 
 ROOT = HERE.parent
 SOURCE = HERE / "cchainplant.c"
@@ -34,6 +43,7 @@ MODEL_DESCRIPTION = HERE / "modelDescription.xml"
 MODEL_IDENTIFIER = "CChainPlant"
 CFLAGS = ["-shared", "-fPIC", "-O2", "-ffp-contract=off", "-fvisibility=hidden",
           "-std=c99", "-Wall", "-Wextra", "-pthread"]
+WIN64_FLAGS = ["-std=c99", "-Wall", "-Wextra"]  # after cross.FLAGS
 
 
 def _check_guid() -> str:
@@ -57,7 +67,8 @@ def compile_library(out: Path, extra_flags: Sequence[str] = ()) -> Path:
 
 
 def build(dest: Path, extra_flags: Sequence[str] = ()) -> Path:
-    """Compile (with ``extra_flags``) and zip ``dest/CChainPlant.fmu``; returns its path."""
+    """Compile (with ``extra_flags``) and zip ``dest/CChainPlant.fmu``, with a win64 DLL when
+    a win64 compiler is there (built without ``extra_flags``); returns its path."""
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     _check_guid()
@@ -75,4 +86,6 @@ def build(dest: Path, extra_flags: Sequence[str] = ()) -> Path:
                 info.external_attr = 0o755 << 16 if arcname.endswith(".so") else 0o644 << 16
                 z.writestr(info, path.read_bytes())
         replace_atomically(partial, fmu)
+    if cross.win64_compiler():
+        cross.add_win64(fmu, WIN64_FLAGS)
     return fmu

@@ -1,22 +1,33 @@
-/* A minimal FMI 2.0 co-simulation host that is not Python (tests/test_native_host.py).
+/* A minimal FMI 2.0 co-simulation host that is not Python (tests/gptc_fmi/test_native_host.py,
+   tests/native_fmu/test_win64.py).
 
    It loads each FMU's binary with dlopen(RTLD_NOW | RTLD_LOCAL), as FMI Library, the FMU
-   Compliance Checker and OMSimulator do, and runs ROUNDS rounds in one process: instantiate
-   every FMU, set the -i/-d start values, set up, initialise, take STEPS steps of 1 ms,
-   terminate, free.  Every message an FMU logs goes to stderr as one line
+   Compliance Checker and OMSimulator do (on Windows: binaries/win64/<id>.dll with LoadLibraryA
+   and GetProcAddress; it cross-builds with native_fmu/cross.py), and runs ROUNDS rounds in one
+   process: instantiate every FMU, set the -i/-d start values, set up, initialise, take STEPS
+   steps of 1 ms, terminate, free.  Every message an FMU logs goes to stderr as one line
    "[STATUS] instance: category: message".
 
    native_host [-r ROUNDS] [-s STEPS] [-i VR=INT]... [-d VR=REAL]... [-e init|instantiate]
-               EXTRACTED_DIR:MODEL_IDENTIFIER:GUID...
+               [-k VR=GAIN... -u VR] [-o VR]... EXTRACTED_DIR:MODEL_IDENTIFIER:GUID...
 
    -e init         the first round must fail at fmi2ExitInitializationMode with fmi2Error (the
                    instance is then freed without fmi2Terminate); later rounds run without the
                    -i/-d values and must succeed.
    -e instantiate  fmi2Instantiate must return NULL in every round.
+   -k VR=GAIN, -u VR  a linear state feedback computed here: before every step the Real input
+                   -u VR of each FMU is set to -(sum of GAIN * the Real output VR).
+   -o VR           after the last step of each round print "ID VR %.17g" for the Real VR of
+                   each FMU.
+   DIR:ID:GUID is split at its last two colons (DIR may start with a drive letter).
    Exit status 0 when everything went as expected ("ok" on stdout). */
 
+#ifdef _WIN32
+#include <windows.h>
+#else
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -52,12 +63,17 @@ static void logger(void *env, const char *name, Status s, const char *category,
 typedef struct {
     const char *dir, *id, *guid;
     char uri[4200];
+#ifdef _WIN32
+    HMODULE lib;
+#else
     void *lib;
+#endif
     Component (*instantiate)(const char *, int, const char *, const char *, const Callbacks *,
                              int, int);
     Status (*setup)(Component, int, double, double, int, double);
     Status (*enter)(Component);
     Status (*exit_init)(Component);
+    Status (*get_real)(Component, const unsigned *, size_t, double *);
     Status (*set_real)(Component, const unsigned *, size_t, const double *);
     Status (*set_integer)(Component, const unsigned *, size_t, const int *);
     Status (*do_step)(Component, double, double, int);
@@ -70,17 +86,46 @@ typedef struct {
 static unsigned int_vr[MAX_SETS], real_vr[MAX_SETS];
 static int int_value[MAX_SETS], n_int, n_real;
 static double real_value[MAX_SETS];
+static unsigned gain_vr[MAX_SETS], out_vr[MAX_SETS], u_vr;
+static double gain[MAX_SETS];
+static int n_gain, n_out, has_u;
+
+/* The symbol `name` of the FMU's library, NULL if there is none. */
+static void *symbol(Fmu *f, const char *name)
+{
+#ifdef _WIN32
+    return (void *)GetProcAddress(f->lib, name);
+#else
+    return dlsym(f->lib, name);
+#endif
+}
 
 static int load(Fmu *f, char *spec)
 {
     char path[4200];
-    f->dir = strtok(spec, ":");
-    f->id = strtok(NULL, ":");
-    f->guid = strtok(NULL, "");
-    if (!f->dir || !f->id || !f->guid) {
+    char *guid = strrchr(spec, ':'), *id = NULL;
+    if (guid) {
+        *guid++ = '\0';
+        id = strrchr(spec, ':');
+    }
+    if (!id || id == spec || !id[1] || !*guid) {
         fprintf(stderr, "bad FMU spec (DIR:ID:GUID)\n");
         return 0;
     }
+    *id++ = '\0';
+    f->dir = spec, f->id = id, f->guid = guid;
+#ifdef _WIN32
+    snprintf(path, sizeof path, "%s\\binaries\\win64\\%s.dll", f->dir, f->id);
+    snprintf(f->uri, sizeof f->uri, "file:///%s/resources", f->dir);
+    for (char *c = f->uri; *c; c++)
+        if (*c == '\\')
+            *c = '/';
+    f->lib = LoadLibraryA(path);
+    if (!f->lib) {
+        fprintf(stderr, "LoadLibraryA %s: error %lu\n", path, (unsigned long)GetLastError());
+        return 0;
+    }
+#else
     snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", f->dir, f->id);
     snprintf(f->uri, sizeof f->uri, "file://%s/resources", f->dir);
     f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
@@ -88,16 +133,30 @@ static int load(Fmu *f, char *spec)
         fprintf(stderr, "dlopen: %s\n", dlerror());
         return 0;
     }
+#endif
 #define SYM(field, name)                                                                        \
-    if (!(*(void **)&f->field = dlsym(f->lib, name))) {                                         \
+    if (!(*(void **)&f->field = symbol(f, name))) {                                             \
         fprintf(stderr, "%s: no %s\n", path, name);                                            \
         return 0;                                                                              \
     }
     SYM(instantiate, "fmi2Instantiate") SYM(setup, "fmi2SetupExperiment")
     SYM(enter, "fmi2EnterInitializationMode") SYM(exit_init, "fmi2ExitInitializationMode")
-    SYM(set_real, "fmi2SetReal") SYM(set_integer, "fmi2SetInteger") SYM(do_step, "fmi2DoStep")
+    SYM(get_real, "fmi2GetReal") SYM(set_real, "fmi2SetReal")
+    SYM(set_integer, "fmi2SetInteger") SYM(do_step, "fmi2DoStep")
     SYM(terminate, "fmi2Terminate") SYM(free_instance, "fmi2FreeInstance")
     return 1;
+}
+
+/* Set the input -u of f to -(sum of the gains * the outputs -k); the status of the calls. */
+static Status feedback(Fmu *f)
+{
+    double y[MAX_SETS], u = 0.0;
+    Status s = f->get_real(f->c, gain_vr, (size_t)n_gain, y);
+    if (s > 1)
+        return s;
+    for (int j = 0; j < n_gain; j++)
+        u -= gain[j] * y[j];
+    return f->set_real(f->c, &u_vr, 1, &u);
 }
 
 int main(int argc, char **argv)
@@ -106,7 +165,7 @@ int main(int argc, char **argv)
     const char *expect = "";
     Callbacks cb = {logger, calloc, free, NULL, NULL};
 
-    while ((opt = getopt(argc, argv, "r:s:i:d:e:")) != -1) {
+    while ((opt = getopt(argc, argv, "r:s:i:d:e:k:u:o:")) != -1) {
         char *eq = optarg ? strchr(optarg, '=') : NULL;
         switch (opt) {
         case 'r': rounds = atoi(optarg); break;
@@ -122,13 +181,24 @@ int main(int argc, char **argv)
             real_value[n_real++] = strtod(eq + 1, NULL);
             break;
         case 'e': expect = optarg; break;
+        case 'k':
+            if (!eq || n_gain == MAX_SETS) return 2;
+            gain_vr[n_gain] = (unsigned)strtoul(optarg, NULL, 10);
+            gain[n_gain++] = strtod(eq + 1, NULL);
+            break;
+        case 'u': u_vr = (unsigned)strtoul(optarg, NULL, 10), has_u = 1; break;
+        case 'o':
+            if (n_out == MAX_SETS) return 2;
+            out_vr[n_out++] = (unsigned)strtoul(optarg, NULL, 10);
+            break;
         default: return 2;
         }
     }
     int n = argc - optind;
-    if (n < 1) {
+    if (n < 1 || (n_gain > 0) != has_u) {
         fprintf(stderr, "usage: native_host [-r R] [-s N] [-i VR=INT] [-d VR=REAL] "
-                        "[-e init|instantiate] DIR:ID:GUID...\n");
+                        "[-e init|instantiate] [-k VR=GAIN... -u VR] [-o VR]... "
+                        "DIR:ID:GUID...\n");
         return 2;
     }
     Fmu *fmus = calloc((size_t)n, sizeof *fmus);
@@ -191,7 +261,13 @@ int main(int argc, char **argv)
         }
         for (int i = 0; i < steps; i++)
             for (int k = 0; k < n; k++) {
-                Status s = fmus[k].c ? fmus[k].do_step(fmus[k].c, i * 1e-3, 1e-3, 1) : 0;
+                Status s = fmus[k].c && has_u ? feedback(&fmus[k]) : 0;
+                if (s > 1) {
+                    fprintf(stderr, "%s: the feedback returned %s at step %d (round %d)\n",
+                            fmus[k].id, label(s), i, round);
+                    return 6;
+                }
+                s = fmus[k].c ? fmus[k].do_step(fmus[k].c, i * 1e-3, 1e-3, 1) : 0;
                 if (s > 1) {
                     fprintf(stderr, "%s: fmi2DoStep returned %s at step %d (round %d)\n",
                             fmus[k].id, label(s), i, round);
@@ -200,8 +276,15 @@ int main(int argc, char **argv)
             }
         for (int k = 0; k < n; k++) {
             Fmu *f = &fmus[k];
+            double y[MAX_SETS];
             if (!f->c)
                 continue;
+            if (n_out && f->get_real(f->c, out_vr, (size_t)n_out, y) > 1) {
+                fprintf(stderr, "%s: fmi2GetReal failed (round %d)\n", f->id, round);
+                return 7;
+            }
+            for (int j = 0; j < n_out; j++)
+                printf("%s %u %.17g\n", f->id, out_vr[j], y[j]);
             if (f->terminate(f->c) > 1) {
                 fprintf(stderr, "%s: fmi2Terminate failed (round %d)\n", f->id, round);
                 return 7;

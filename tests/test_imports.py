@@ -1,8 +1,8 @@
 """The direction of dependency between the packages, and no import circles.
 
 - ``master`` is a generic FMI 2.0 master: it imports nothing of the paper (``gptc``,
-  ``gptc_fmi``, ``gptc_studies``) nor the FMU build helpers (``fmu_front``, ``cplant_fmu``),
-  at module level or inside a function;
+  ``gptc_fmi``, ``gptc_studies``) nor the FMU build helpers (``fmu_front``, ``cplant_fmu``,
+  ``native_fmu``), at module level or inside a function;
 - ``gptc`` (the mathematics) imports no other package of the project; ``gptc_fmi`` (the FMU
   adapters) only ``gptc``;
 - ``gptc_studies`` may import all of them and nothing imports it;
@@ -18,10 +18,13 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-PROJECT = ("master", "gptc", "gptc_fmi", "gptc_studies", "fmu_front", "cplant_fmu")
+PROJECT = ("master", "gptc", "gptc_fmi", "gptc_studies", "fmu_front", "cplant_fmu",
+           "native_fmu")
 ALLOWED = {"master": set(), "gptc": set(), "gptc_fmi": {"gptc"},
-           "fmu_front": set(), "cplant_fmu": {"fmu_front"},
-           "gptc_studies": {"master", "gptc", "gptc_fmi", "fmu_front", "cplant_fmu"}}
+           "fmu_front": set(), "native_fmu": {"fmu_front"},
+           "cplant_fmu": {"fmu_front", "native_fmu"},
+           "gptc_studies": {"master", "gptc", "gptc_fmi", "fmu_front", "cplant_fmu",
+                            "native_fmu"}}
 
 
 def modules(package):
