@@ -18,7 +18,7 @@ plant's Sec. 4.1 loop: no difference, measured).
 What a win64 binary in an FMU means ("the FMU declares only tested platforms"): the build adds
 ``binaries/win64/<id>.dll`` only when a win64 compiler is there, and the test suite
 (tests/native_fmu/test_win64.py) checks its PE exports and imports and, when Wine is installed,
-runs it in a win64 C host (tests/native_host.c cross-built by :func:`compile_win64`) against the
+runs it in a win64 C host (native_fmu/native_host.c cross-built by :func:`compile_win64`) against the
 linux64 binary.  Without Wine the DLL is built and checked but not run; nothing in the FMU says
 otherwise.
 """

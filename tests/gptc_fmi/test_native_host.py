@@ -1,7 +1,7 @@
 """Our Python FMUs in host processes that are not Python, as they are: no LD_PRELOAD, no
 PYTHONPATH (issue 10, items 4 and 5).
 
-``tests/native_host.c`` is a minimal FMI 2.0 co-simulation host in C, compiled here with the
+``native_fmu/native_host.c`` is a minimal FMI 2.0 co-simulation host in C, compiled here with the
 system C compiler; it loads each FMU's binary with dlopen(RTLD_NOW | RTLD_LOCAL), as FMI Library,
 the FMU Compliance Checker and OMSimulator do.  The binary is the FMU's front library
 (fmu_front/): it loads the shared libpython the FMU was built with, runs the block's pythonfmu
@@ -44,7 +44,7 @@ def host(tmp_path_factory):
         pytest.fail("no C compiler (gcc or cc) found: it also builds the FMUs")
     exe = tmp_path_factory.mktemp("native_host") / "native_host"
     proc = subprocess.run([cc, "-O1", "-Wall", "-Wextra", "-o", str(exe),
-                           str(ROOT / "tests" / "native_host.c"), "-ldl"],
+                           str(ROOT / "native_fmu" / "native_host.c"), "-ldl"],
                           capture_output=True, text=True)
     assert proc.returncode == 0 and not proc.stderr.strip(), proc.stderr
     return exe

@@ -1,7 +1,7 @@
 """Folders named as users' folders are (issue 18): a temporary folder and an FMU folder whose
 names hold 'é', '#', '%' and a space.  master/run.py extracts its FMUs into the temporary
 folder, fmpy (``python -m fmpy simulate``) too, and hands the FMUs a percent-encoded URI
-("%C3%A9", "%23", "%25"); the C host (tests/native_host.c) hands them the raw path.  Every Python
+("%C3%A9", "%23", "%25"); the C host (native_fmu/native_host.c) hands them the raw path.  Every Python
 FMU crashed there (SIGSEGV in fmi2Instantiate, exit 139): pythonfmu decoded "%20" only."""
 
 import json
@@ -60,10 +60,10 @@ def test_fmpy_simulate_with_an_odd_temporary_folder(name, odd, built_fmus, tmp_p
 
 
 def test_the_c_host_with_fmus_in_an_odd_folder(odd, built_fmus, tmp_path):
-    """The raw path in the URI ("file://" + the folder, as tests/native_host.c writes it)."""
+    """The raw path in the URI ("file://" + the folder, as native_fmu/native_host.c writes it)."""
     cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
     host = tmp_path / "native_host"
-    subprocess.run([cc, "-O1", "-o", str(host), str(ROOT / "tests" / "native_host.c"), "-ldl"],
+    subprocess.run([cc, "-O1", "-o", str(host), str(ROOT / "native_fmu" / "native_host.c"), "-ldl"],
                    check=True)
     specs = []
     for name in NAMES:

@@ -3,7 +3,7 @@ fmu_front/find_libpython.c): beyond the build's recorded path and soname, in the
 ``python3.X`` on PATH (and pyenv, conda and uv folders), never running it; and when there is
 none, one message naming the version and every place looked at.
 
-The C host (tests/native_host.c) runs a copy of ChainPlant.fmu whose record names a libpython
+The C host (native_fmu/native_host.c) runs a copy of ChainPlant.fmu whose record names a libpython
 path and a soname that exist nowhere (the machine's own libpython3.11 is in the ld.so cache: a
 private cache is not possible, so the soname lookup is made to fail by recording a soname no
 library has), with HOME an empty folder (no ~/.pyenv), LD_LIBRARY_PATH, PYTHONHOME and the
@@ -34,7 +34,7 @@ def host(tmp_path_factory):
     if cc is None:
         pytest.skip("no C compiler")
     exe = tmp_path_factory.mktemp("host") / "native_host"
-    subprocess.run([cc, "-O1", "-o", str(exe), str(ROOT / "tests" / "native_host.c"), "-ldl"],
+    subprocess.run([cc, "-O1", "-o", str(exe), str(ROOT / "native_fmu" / "native_host.c"), "-ldl"],
                    check=True)
     return exe
 

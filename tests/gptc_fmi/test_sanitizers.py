@@ -1,5 +1,5 @@
 """The FMU boundary under gcc's sanitizers (issue 18, item 5): the front library and the C plant
-built with ``-fsanitize=address,undefined``, then the C host loop (tests/native_host.c, itself
+built with ``-fsanitize=address,undefined``, then the C host loop (native_fmu/native_host.c, itself
 instrumented) and the boundary fuzzer (tests/boundary_fuzz.py, its child process with the
 AddressSanitizer runtime preloaded) against that build.  Any invalid read or write, double free,
 leak of the C code (in the C host) or undefined behaviour stops the process with a report and a
@@ -88,7 +88,7 @@ def test_the_c_host_loop_runs_clean_under_the_sanitizers(sanitized, tmp_path):
     allocations, and OpenSSL's for its hashlib, are suppressed by library)."""
     cc = build_cplant.compiler()
     host = tmp_path / "native_host"
-    proc = subprocess.run([cc, *SANITIZE, "-o", str(host), str(ROOT / "tests" / "native_host.c"),
+    proc = subprocess.run([cc, *SANITIZE, "-o", str(host), str(ROOT / "native_fmu" / "native_host.c"),
                            "-ldl"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     suppressions = tmp_path / "lsan.supp"

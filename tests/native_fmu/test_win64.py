@@ -5,7 +5,7 @@ win64 C compiler is there (``ziglang`` from the project's dependencies, else min
 tests skip, saying so, when there is none.  The DLL's PE tables (pefile): it exports exactly the
 functions of FMI 2.0 co-simulation and imports only DLLs every Windows has, so it loads on a
 plain Windows 10 or later.  When Wine is installed (CI cannot install it: skipped with the
-reason), tests/native_host.c cross-built into a win64 .exe loads the DLL under Wine and steps
+reason), native_fmu/native_host.c cross-built into a win64 .exe loads the DLL under Wine and steps
 the Sec. 4.1 loop (n = 3, h = 1 ms, 10 s, u = -(8 x1 + 12 x2 + 6 x3) / 100, poles at -2, with
 the default disturbance sin t) and the same host built for linux64 steps the linux64 binary;
 measured: the final x1, x2, x3 and d agree bit for bit (max difference 0.0, with zig's and with
@@ -27,7 +27,7 @@ from fmu_front.build_front import FMI2_FUNCTIONS
 from native_fmu import cross
 
 ROOT = Path(__file__).resolve().parents[2]
-HOST = ROOT / "tests" / "native_host.c"
+HOST = ROOT / "native_fmu" / "native_host.c"
 GUID = "{f853f844-aad1-4c7d-8882-356d5f3c7c7d}"
 #: the C runtime and kernel DLLs of Windows (UCRT's api-ms-win-crt-* forwarders: Windows 10+)
 SYSTEM_DLLS = ("kernel32.dll", "msvcrt.dll", "ucrtbase.dll")
