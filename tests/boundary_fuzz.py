@@ -38,10 +38,12 @@ from typing import Dict, List, Optional
 from hypothesis import strategies as st
 
 from gptc_studies import build
+from native_fmu import catalog
 
 HERE = Path(__file__).resolve().parent
-#: the project's FMUs: the Python blocks and the C plant
-NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
+#: the project's FMUs: the Python blocks, the C plant and the native blocks (paths under fmus/)
+NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"] + [f"native/{b.name}"
+                                                            for b in catalog.BLOCKS]
 TIMEOUT = 120.0  # seconds per sequence: a hang, not a loaded machine (a sequence takes < 1 s)
 
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)

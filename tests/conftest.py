@@ -7,6 +7,7 @@ import shared
 
 ROOT = Path(__file__).resolve().parent.parent
 from gptc_studies import build
+from native_fmu import catalog
 
 
 @pytest.fixture(scope="session", autouse=True)
@@ -20,8 +21,8 @@ def shared_folder(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def built_fmus():
-    """The FMUs in fmus/, which must be built from the current sources."""
-    stale = build.stale_fmus()
+    """The FMUs in fmus/ and fmus/native/, which must be built from the current sources."""
+    stale = {**build.stale_fmus(), **catalog.stale(ROOT / "fmus", ROOT / "fmus" / "native")}
     if stale:
         pytest.fail("FMUs not built from the current sources (run gptc build): "
                     + "; ".join(stale.values()))

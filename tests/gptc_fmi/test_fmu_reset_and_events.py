@@ -14,9 +14,8 @@ import math
 import pytest
 
 from fmu_slaves import instantiate
-from gptc_studies import build
 
-NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
+from boundary_fuzz import NAMES  # every FMU of the project
 H = 1e-3
 
 

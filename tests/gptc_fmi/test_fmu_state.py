@@ -10,9 +10,8 @@ import zipfile
 import pytest
 
 from fmu_slaves import instantiate
-from gptc_studies import build
 
-NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
+from boundary_fuzz import NAMES  # every FMU of the project
 H, SPLIT, END = 1e-3, 150, 300
 
 

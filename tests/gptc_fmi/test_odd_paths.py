@@ -16,11 +16,10 @@ from fmpy import extract, read_model_description
 
 from master import results
 
-from gptc_studies import build
 
 ROOT = Path(__file__).resolve().parents[2]
 ODD = "tmp_é#%20x y"
-NAMES = [b.name for b in build.BLOCKS] + ["CChainPlant"]
+from boundary_fuzz import NAMES  # every FMU of the project
 
 
 @pytest.fixture
