@@ -39,6 +39,7 @@ nav:
   - FMUs:
       - The blocks: fmus.md
       - FMUs in other hosts: interop.md
+      - Native FMUs: native.md
   - The paper:
       - "Sec. 4.1: the chain": sec41.md
       - "Sec. 4.2: the aircraft": aircraft.md
@@ -57,5 +58,6 @@ nav:
       - master: api/master.md
       - gptc: api/gptc.md
       - gptc_fmi: api/gptc_fmi.md
+      - native_fmu: api/native_fmu.md
       - gptc_studies: api/gptc_studies.md
   - Changelog: changelog.md
