@@ -1,4 +1,6 @@
 import os
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -27,3 +29,17 @@ def built_fmus():
         pytest.fail("FMUs not built from the current sources (run gptc build): "
                     + "; ".join(stale.values()))
     return ROOT / "fmus"
+
+
+@pytest.fixture(scope="session")
+def native_host(tmp_path_factory):
+    """native_fmu/native_host.c (a minimal FMI 2.0 C host) compiled for this machine."""
+    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
+    if not cc:
+        pytest.fail("no C compiler (gcc or cc) found: it also builds the FMUs")
+    exe = tmp_path_factory.mktemp("native_host") / "native_host"
+    proc = subprocess.run([cc, "-O1", "-Wall", "-Wextra", "-o", str(exe),
+                           str(ROOT / "native_fmu" / "native_host.c"), "-ldl"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0 and not proc.stderr.strip(), proc.stderr
+    return exe

@@ -38,16 +38,8 @@ def _env(**extra):
 
 
 @pytest.fixture(scope="module")
-def host(tmp_path_factory):
-    cc = os.environ.get("CC") or shutil.which("gcc") or shutil.which("cc")
-    if not cc:
-        pytest.fail("no C compiler (gcc or cc) found: it also builds the FMUs")
-    exe = tmp_path_factory.mktemp("native_host") / "native_host"
-    proc = subprocess.run([cc, "-O1", "-Wall", "-Wextra", "-o", str(exe),
-                           str(ROOT / "native_fmu" / "native_host.c"), "-ldl"],
-                          capture_output=True, text=True)
-    assert proc.returncode == 0 and not proc.stderr.strip(), proc.stderr
-    return exe
+def host(native_host):
+    return native_host
 
 
 class Unpacked:

@@ -5,6 +5,7 @@ errors of theirs too."""
 
 import math
 import random
+import subprocess
 
 import numpy as np
 import pytest
@@ -179,3 +180,21 @@ def test_leaving_the_envelope_is_an_error_at_the_step(built_fmus):
     # ctypes logger cannot read: the native message is checked)
     assert any("EnvelopeViolation: tracking error |Delta1| = 6 reached the envelope rho = 4.9951"
                in m for m in messages), messages
+
+
+def test_every_native_fmu_runs_in_a_c_host_without_python(native_host, built_fmus, tmp_path):
+    """All native FMUs at once, two rounds (instantiate, set up, initialise, 1000 steps of 1 ms,
+    terminate, free) in native_fmu/native_host.c, with no Python on PATH or in the environment:
+    every call OK, nothing logged as an error."""
+    from fmpy import extract
+
+    specs = []
+    for name in NATIVE:
+        fmu = built_fmus / "native" / f"{name}.fmu"
+        md = read_model_description(str(fmu))
+        specs.append(f"{extract(str(fmu), str(tmp_path / name))}:"
+                     f"{md.coSimulation.modelIdentifier}:{md.guid}")
+    proc = subprocess.run([str(native_host), "-r", "2", "-s", "1000", *specs], capture_output=True,
+                          text=True, timeout=60, env={"PATH": "/nonexistent"})
+    assert proc.returncode == 0 and proc.stdout.splitlines()[-1] == "ok", proc.stdout + proc.stderr
+    assert "[ERROR]" not in proc.stderr and "[FATAL]" not in proc.stderr, proc.stderr
