@@ -68,9 +68,9 @@ class AircraftParameters:
         for name in ("S", "L", "Jxx", "Jyy", "Jzz", "qbar", "tau"):
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"parameter {name} must be > 0, got {getattr(self, name)!r}")
-        if self.Jxx * self.Jyy - self.Jxy ** 2 <= 0.0:
-            raise ValueError(f"inertia not positive definite: Jxx*Jyy - Jxy^2 = "
-                             f"{self.Jxx * self.Jyy - self.Jxy ** 2!r} <= 0")
+        det = inertia_determinant(self.Jxx, self.Jxy, self.Jyy)
+        if det <= 0.0:
+            raise ValueError(f"inertia not positive definite: Jxx*Jyy - Jxy^2 = {det!r} <= 0")
         for name in ("Cmx_delta", "Cmy_delta", "Cmz_delta"):
             if getattr(self, name) == 0.0:
                 raise ValueError(f"parameter {name} must be non-zero (no control authority)")
@@ -92,6 +92,12 @@ class AircraftParameters:
                        Cmz_delta=self.Cmz_delta * control)
 
 
+def inertia_determinant(Jxx: float, Jxy: float, Jyy: float) -> float:
+    """Jxx Jyy - Jxy^2: the determinant of the upper 2x2 block of J (eq. 3), > 0 for a positive
+    definite inertia.  Pure arithmetic (traced into the native blocks' C: :mod:`gptc.ccode`)."""
+    return Jxx * Jyy - Jxy ** 2
+
+
 class Aircraft:
     """True-vehicle dynamics: state (sigma, omega, delta), input delta_c, moment Md(t).
 
@@ -103,7 +109,7 @@ class Aircraft:
         self.p = params
         self.md = list(moments)
         self._generated = None
-        det = params.Jxx * params.Jyy - params.Jxy ** 2
+        det = inertia_determinant(params.Jxx, params.Jxy, params.Jyy)
         # J^-1 of [[Jxx, -Jxy, 0], [-Jxy, Jyy, 0], [0, 0, Jzz]]
         self.Jinv = ((params.Jyy / det, params.Jxy / det, 0.0),
                      (params.Jxy / det, params.Jxx / det, 0.0),
@@ -187,21 +193,47 @@ class Aircraft:
         at t + h.
 
         t, h: s; x: the state at t (alpha, beta, bank, wx, wy, wz, dx, dy, dz), rad and rad/s;
-        delta_c: the servo commands (dx, dy, dz), rad; substeps: RK4 steps in h."""
+        delta_c: the servo commands (dx, dy, dz), rad; substeps: RK4 steps in h (each a
+        :func:`rk4_substep` at :func:`substep_times`)."""
         field = self._code().vector_field
-        p, md = self.p, self.md
-        dt = h / substeps
         x = list(x)
-
-        def f(tk, xk):
-            return field(xk, delta_c, [m(tk) for m in md], p)
-
         for k in range(substeps):
-            tk = t + k * dt
-            k1 = f(tk, x)
-            k2 = f(tk + dt / 2, [a + dt / 2 * b for a, b in zip(x, k1)])
-            k3 = f(tk + dt / 2, [a + dt / 2 * b for a, b in zip(x, k2)])
-            k4 = f(tk + dt, [a + dt * b for a, b in zip(x, k3)])
-            x = [a + dt / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
-                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+            dt, *times = substep_times(t, h, substeps, k)
+            x = rk4_substep(field, self.p, dt, x, delta_c,
+                            *([m(tk) for m in self.md] for tk in times))
         return x
+
+
+def substep_times(t: float, h: float, substeps: int, k: int) -> List[float]:
+    """[dt, t_k, t_k + dt/2, t_k + dt] of RK4 sub-step k of :meth:`Aircraft.step` over
+    [t, t + h] (dt = h / substeps, t_k = t + k dt): the sub-step's length and the times at which
+    its stages evaluate the moments.  Pure arithmetic (traced into the native plant's C:
+    :mod:`gptc.ccode`)."""
+    dt = h / substeps
+    tk = t + k * dt
+    return [dt, tk, tk + dt / 2, tk + dt]
+
+
+def rk4_substep(field, p, dt: float, x: Sequence[float], delta_c: Sequence[float],
+                md_start: Sequence[float], md_mid: Sequence[float],
+                md_end: Sequence[float]) -> List[float]:
+    """The classical RK4 step of length dt of :meth:`Aircraft.step` from the state x with the
+    servo commands delta_c held: ``field(x, delta_c, md, p)`` (the generated vector field of
+    eqs. 3-5, vehicle p) evaluated with the moments md_start at t_k, md_mid at t_k + dt/2
+    (stages 2 and 3) and md_end at t_k + dt (:func:`substep_times`).  Pure arithmetic (traced
+    into the native plant's C: :mod:`gptc.ccode`)."""
+    k1 = field(x, delta_c, md_start, p)
+    k2 = field([a + dt / 2 * b for a, b in zip(x, k1)], delta_c, md_mid, p)
+    k3 = field([a + dt / 2 * b for a, b in zip(x, k2)], delta_c, md_mid, p)
+    k4 = field([a + dt * b for a, b in zip(x, k3)], delta_c, md_end, p)
+    return [a + dt / 6 * (b1 + 2 * b2 + 2 * b3 + b4)
+            for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)]
+
+
+def angle_derivatives(angle_jets: Sequence[jets.Jet]) -> List[List[float]]:
+    """[sigma_i, sigma_i', sigma_i'', sigma_i'''] of each angle from its normalised Taylor
+    coefficients c0..c3 (:meth:`Aircraft.angle_jets`): c_k times k! = 1, 1, 2, 6 (what the
+    AircraftPlant FMU publishes).  Pure arithmetic (traced into the native plant's C:
+    :mod:`gptc.ccode`)."""
+    return [[jet[0]] + [factor * jet[k] for k, factor in ((1, 1.0), (2, 2.0), (3, 6.0))]
+            for jet in angle_jets]

@@ -47,21 +47,31 @@ class Disturbance:
         up to the given ``degree``."""
         out = [self(t)] + [0.0] * degree
         for k in range(1, degree + 1):
-            fk = math.factorial(k)
             if self.sin_amp:  # d^k/dt^k sin(w t + p) = w^k sin(w t + p + k pi/2)
-                out[k] += self.sin_amp * self.sin_freq ** k * math.sin(
-                    self.sin_freq * t + self.sin_phase + k * math.pi / 2) / fk
+                out[k] = harmonic(out[k], "sin", self.sin_amp, self.sin_freq, self.sin_phase, t, k)
             if self.cos_amp:
-                out[k] += self.cos_amp * self.cos_freq ** k * math.cos(
-                    self.cos_freq * t + self.cos_phase + k * math.pi / 2) / fk
+                out[k] = harmonic(out[k], "cos", self.cos_amp, self.cos_freq, self.cos_phase, t, k)
         return out
 
     def __call__(self, t: float) -> float:
         d = self.const
         if self.sin_amp:
-            d += self.sin_amp * math.sin(self.sin_freq * t + self.sin_phase)
+            d = harmonic(d, "sin", self.sin_amp, self.sin_freq, self.sin_phase, t, 0)
         if self.cos_amp:
-            d += self.cos_amp * math.cos(self.cos_freq * t + self.cos_phase)
+            d = harmonic(d, "cos", self.cos_amp, self.cos_freq, self.cos_phase, t, 0)
         if self.pulse_amp and self.pulse_start <= t < self.pulse_start + self.pulse_width:
             d += self.pulse_amp
         return d
+
+
+def harmonic(d: float, wave: str, amp: float, freq: float, phase: float, t: float,
+             k: int) -> float:
+    """d plus the normalised Taylor coefficient of degree k at t (k = 0: the value) of the term
+    amp wave(freq t + phase) of the module docstring, wave "sin" or "cos": amp freq^k
+    wave(freq t + phase + k pi/2) / k! (what :meth:`Disturbance.__call__` and
+    :meth:`Disturbance.jet` add).  Pure arithmetic (traced into the native plant's C:
+    :mod:`gptc.ccode`)."""
+    fn = getattr(math, wave)
+    if k == 0:
+        return d + amp * fn(freq * t + phase)
+    return d + amp * freq ** k * fn(freq * t + phase + k * math.pi / 2) / math.factorial(k)

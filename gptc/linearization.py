@@ -57,12 +57,35 @@ class FeedbackLinearization:
 def solve3(A: Sequence[Sequence[float]], b: Sequence[float]) -> List[float]:
     """x with A x = b for a 3x3 A (Cramer's rule); SingularLinearization if A is singular to
     working precision (|det A| <= 1e-12 times the product of its row norms)."""
+    det, bound = determinant3(A)
+    if not abs(det) > bound:
+        raise SingularLinearization(f"B is singular: det B = {det!r}")
+    return cramer3(A, b, det)
+
+
+def _cofactors(A: Sequence[Sequence[float]]) -> Tuple[float, float, float]:
+    """The cofactors of A's first row."""
     (a, b_, c), (d, e, f), (g, h, i) = A
-    co = (e * i - f * h, f * g - d * i, d * h - e * g)
+    return e * i - f * h, f * g - d * i, d * h - e * g
+
+
+def determinant3(A: Sequence[Sequence[float]]) -> Tuple[float, float]:
+    """(det A, 1e-12 times the product of A's row norms) of a 3x3 A: :func:`solve3` refuses A
+    unless |det A| exceeds the second.  Pure arithmetic (traced into the native
+    linearisation's C: :mod:`gptc.ccode`)."""
+    (a, b_, c), _, _ = A
+    co = _cofactors(A)
     det = a * co[0] + b_ * co[1] + c * co[2]
     scale = math.prod(math.sqrt(sum(v * v for v in row)) for row in A)
-    if not abs(det) > 1e-12 * scale:
-        raise SingularLinearization(f"B is singular: det B = {det!r}")
+    return det, 1e-12 * scale
+
+
+def cramer3(A: Sequence[Sequence[float]], b: Sequence[float], det: float) -> List[float]:
+    """x with A x = b by Cramer's rule, det = det A (:func:`determinant3`): the adjugate of A
+    times b, over det.  Pure arithmetic (traced into the native linearisation's C:
+    :mod:`gptc.ccode`)."""
+    (a, b_, c), (d, e, f), (g, h, i) = A
+    co = _cofactors(A)
     inv = ((co[0], c * h - b_ * i, b_ * f - c * e),
            (co[1], a * i - c * g, c * d - a * f),
            (co[2], b_ * g - a * h, a * e - b_ * d))

@@ -14,7 +14,7 @@ state jump (kick) tests the global claim (both :mod:`gptc.events`).
 from pythonfmu import DefaultExperiment
 from pythonfmu.enums import Fmi2Status
 
-from gptc.aircraft import Aircraft
+from gptc.aircraft import Aircraft, angle_derivatives
 from gptc.chain import check_substeps
 from gptc.disturbance import Disturbance
 from gptc.events import Kick, ServoLimits
@@ -108,11 +108,11 @@ class AircraftPlant(GptcSlave):
         self.kick.done, self.limits.limited = state["kicked"], set(state["limited"])
 
     def _publish(self, t):
-        jets = self.model.angle_jets(t, self.x, self.applied)
-        for i, name in enumerate(ANGLES):
-            setattr(self, name, jets[i][0])
-            for k, factor in ((1, 1.0), (2, 2.0), (3, 6.0)):
-                setattr(self, f"{name}_d{k}", factor * jets[i][k])
+        derivatives = angle_derivatives(self.model.angle_jets(t, self.x, self.applied))
+        for name, values in zip(ANGLES, derivatives):
+            setattr(self, name, values[0])
+            for k in (1, 2, 3):
+                setattr(self, f"{name}_d{k}", values[k])
         for i, name in enumerate(RATES + SERVOS):
             setattr(self, name, self.x[3 + i])
         for axis, m in zip("xyz", self.model.md):
