@@ -10,12 +10,14 @@ the generated functions.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Callable, Dict, List, Sequence, Tuple
 
-from gptc import _backstepping_generated, backstepping_codegen, ccode, jets, laws, observer
-from gptc import performance, timing
+from gptc import _backstepping_generated, aircraft, aircraft_symbolic, backstepping_codegen
+from gptc import ccode, chain, disturbance, jets, laws, linearization, observer, performance
+from gptc import timing
 from gptc_fmi import chain_controller
 
 
@@ -123,6 +125,105 @@ def controller_common() -> List[Traced]:
     ]
 
 
+def _vehicle(p):
+    """The vehicle of the C argument p[17] (gptc.aircraft_symbolic.PARAMS order), as the
+    generated aircraft code reads it (attributes p.S, p.L, ...)."""
+    return SimpleNamespace(**dict(zip(aircraft_symbolic.PARAMS, p)))
+
+
+def _rows(B):
+    """The 3x3 matrix of the C argument B[9] (row by row)."""
+    return [B[0:3], B[3:6], B[6:9]]
+
+
+#: the vehicle's parameters as one C argument (gptc.aircraft_symbolic.PARAMS order)
+VEHICLE = ("p", len(aircraft_symbolic.PARAMS))
+
+
+def vehicle_functions() -> List[Traced]:
+    """The vehicle checks both aircraft blocks make (gptc.aircraft.AircraftParameters)."""
+    return [Traced("inertia_determinant", aircraft.inertia_determinant,
+                   SCALARS("Jxx", "Jxy", "Jyy"),
+                   "Jxx Jyy - Jxy^2 (gptc.aircraft.inertia_determinant: "
+                   "AircraftParameters requires > 0)")]
+
+
+def aircraft_functions() -> List[Traced]:
+    """The AircraftPlant's arithmetic (plant_fmu/gptc_aircraft_plant.py over gptc.aircraft,
+    gptc.disturbance and gptc.events)."""
+    code = aircraft_symbolic.load()
+    moments = [
+        Traced(f"md_{wave}_k{k}",
+               lambda d, amp, freq, phase, t, wave=wave, k=k: disturbance.harmonic(
+                   d, wave, amp, freq, phase, t, k),
+               SCALARS("d", "amp", "freq", "phase", "t"),
+               f"d plus the degree-{k} Taylor coefficient of amp {wave}(freq t + phase) "
+               f"(gptc.disturbance.harmonic, wave {wave!r}, k = {k}: Disturbance."
+               f"{'__call__' if k == 0 else 'jet'})", (disturbance,))
+        for k in range(code.JET_DEGREE) for wave in ("sin", "cos")]
+    return vehicle_functions() + moments + [
+        Traced("md_pulse_end", lambda start, width: start + width,
+               SCALARS("pulse_start", "pulse_width"),
+               "the end of the pulse window pulse_start + pulse_width "
+               "(gptc.disturbance.Disturbance.__call__)"),
+        Traced("md_add_pulse", lambda d, amp: d + amp, SCALARS("d", "pulse_amp"),
+               "d + pulse_amp inside the pulse window (gptc.disturbance.Disturbance.__call__)"),
+        Traced("kick_threshold", lambda time, h: time - h / 2, SCALARS("kick_time", "h"),
+               "kick_time - h/2: the step from t kicks when t >= it (gptc.events.Kick.due)"),
+        Traced("kick_apply", lambda x, dx: [a + b for a, b in zip(x, dx)],
+               [("x", 9), ("dx", 9)], "x + dx (gptc.events.Kick.apply)"),
+        Traced("servo_step_max", lambda rate, tau: rate * tau,
+               SCALARS("delta_rate_max", "tau"),
+               "the largest command step delta_rate_max tau (gptc.events.ServoLimits)"),
+        Traced("servo_offset", lambda cmd, delta: cmd - delta, SCALARS("cmd", "delta"),
+               "the command relative to the deflection, cmd - delta, before its rate limit "
+               "(gptc.events.ServoLimits.apply)"),
+        Traced("servo_rate_limited", lambda delta, offset: delta + offset,
+               SCALARS("delta", "offset"),
+               "delta + the limited offset: the rate-limited command "
+               "(gptc.events.ServoLimits.apply)"),
+        Traced("substep_times", aircraft.substep_times, SCALARS("t", "h", "substeps", "k"),
+               "dt, t_k, t_k + dt/2, t_k + dt of RK4 sub-step k (gptc.aircraft.substep_times)"),
+        Traced("rk4_substep",
+               lambda p, dt, x, dc, m1, m2, m4: aircraft.rk4_substep(
+                   code.vector_field, _vehicle(p), dt, x, dc, m1, m2, m4),
+               [VEHICLE, ("dt", None), ("x", 9), ("dc", 3), ("md_start", 3), ("md_mid", 3),
+                ("md_end", 3)],
+               "the state after one RK4 sub-step of eqs. 3-5 (gptc.aircraft.rk4_substep on "
+               "gptc/_aircraft_generated.py vector_field)", (code,)),
+        Traced("step_end", lambda t, h: t + h, SCALARS("t", "h"),
+               "t + h: the communication point a step reaches (the adapter's step publishes "
+               "there)"),
+        Traced("angle_outputs",
+               lambda x, dc, mdj, p: aircraft.angle_derivatives(code.angle_jets(
+                   x, dc, _rows(mdj), _vehicle(p))),
+               [("x", 9), ("dc", 3), ("mdj", 9), VEHICLE],
+               "the angles and their first three derivatives, alpha then beta then bank "
+               "(gptc.aircraft.angle_derivatives of gptc/_aircraft_generated.py angle_jets: "
+               "the plant's _publish); mdj: each moment's jet of degree 2", (code,)),
+    ]
+
+
+def linearization_functions() -> List[Traced]:
+    """The FeedbackLinearization's arithmetic (controller_fmu/gptc_feedback_linearization.py
+    over gptc.linearization)."""
+    code = aircraft_symbolic.load()
+    return vehicle_functions() + [
+        Traced("f_and_b", lambda x, p: code.f_and_b(x, _vehicle(p)), [("x", 9), VEHICLE],
+               "F (3) and B (3x3, row by row) of sigma''' = F + B delta_c (eq. 7: "
+               "gptc/_aircraft_generated.py f_and_b)", (code,)),
+        Traced("determinant3", lambda B: linearization.determinant3(_rows(B)), [("B", 9)],
+               "det B and 1e-12 times the product of B's row norms "
+               "(gptc.linearization.determinant3: solve3's singularity test)", (linearization,)),
+        Traced("servo_commands",
+               lambda B, w, F, det: linearization.cramer3(
+                   _rows(B), [wi - fi for wi, fi in zip(w, F)], det),
+               [("B", 9), ("w", 3), ("F", 3), ("det", None)],
+               "delta_c = B^-1 (w - F) (eq. 8: gptc.linearization.FeedbackLinearization."
+               "delta_c, gptc.linearization.cramer3)", (linearization,)),
+    ]
+
+
 def header(guard: str, functions: Sequence[Traced], doc: str,
            defines: Dict[str, object] = {}) -> str:
     """The C header of ``functions`` (see :func:`gptc.ccode.header`: ``guard``, ``doc`` and
@@ -145,3 +246,17 @@ def observer_header() -> str:
     return header("GPTC_OBSERVER_GENERATED_H", observer_functions(),
                   "Generated by native_fmu/traced.py from gptc (do not edit): the PTObserver's "
                   "laws")
+
+
+def aircraft_header() -> str:
+    """native_fmu's generated header of the AircraftPlant."""
+    return header("GPTC_AIRCRAFT_GENERATED_H", aircraft_functions(),
+                  "Generated by native_fmu/traced.py from gptc (do not edit): the "
+                  "AircraftPlant's arithmetic", {"SUBSTEPS_MAX": chain.SUBSTEPS_MAX})
+
+
+def linearization_header() -> str:
+    """native_fmu's generated header of the FeedbackLinearization."""
+    return header("GPTC_LINEARIZATION_GENERATED_H", linearization_functions(),
+                  "Generated by native_fmu/traced.py from gptc (do not edit): the "
+                  "FeedbackLinearization's arithmetic", {"HALF_PI": math.pi / 2})
