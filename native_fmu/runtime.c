@@ -104,8 +104,8 @@ static void vlog(const Instance *c, fmi2Status status, const char *category, con
     size_t i, j;
     if (c == NULL || c->cb.logger == NULL)
         return;
-    /* errors are always reported; other messages only with logging on */
-    if (status < fmi2Error && !c->logging_on)
+    /* warnings and errors are always reported; other messages only with logging on */
+    if (status < fmi2Warning && !c->logging_on)
         return;
     vsnprintf(raw, sizeof raw, fmt, ap);
     /* the logger treats the message as a printf format: escape '%' */
@@ -124,6 +124,13 @@ static void log_debug(const Instance *c, const char *fmt, ...) {
         return;
     va_start(ap, fmt);
     vlog(c, fmi2OK, "logAll", fmt, ap);
+    va_end(ap);
+}
+
+static void log_warning(const Instance *c, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    vlog(c, fmi2Warning, "logStatusWarning", fmt, ap);
     va_end(ap);
 }
 
@@ -705,6 +712,7 @@ fmi2Status fmi2CancelStep(fmi2Component comp) {
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     const double t = currentCommunicationPoint, h = communicationStepSize;
+    int stepped;
     (void)noSetFMUStatePriorToCurrentPoint;
     ENTER(comp, "fmi2DoStep", MODE_STEPPING);
     if (!isfinite(t) || !(isfinite(h) && h > 0.0))
@@ -714,12 +722,13 @@ fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
         return fail(c, "fmi2DoStep: currentCommunicationPoint = %.17g is not the point the FMU "
                     "reached, %.17g (a step starts where the last one ended, or where "
                     "fmi2SetFMUstate put the FMU)", t, c->s.time);
-    if (block_step(c, &c->s, t, h) != 0) {
+    stepped = block_step(c, &c->s, t, h);
+    if (stepped < 0) {
         c->s.mode = MODE_ERROR;
         return fmi2Error;
     }
     c->s.time = t + h;
-    return fmi2OK;
+    return stepped > 0 ? fmi2Warning : fmi2OK;
 }
 
 static fmi2Status status_call(fmi2Component comp, const char *function, const void *value) {

@@ -55,6 +55,13 @@ typedef struct Instance Instance;
 /* Log an Error (category logStatusError, always delivered) / a debug message (category logAll,
  * only with logging on for it); printf format, '%' in the result is escaped for the logger. */
 static void log_error(const Instance *c, const char *fmt, ...);
+/* Log a Warning (category logStatusWarning, always delivered, as the Python FMUs' front library
+ * forwards a slave's warnings); printf format as log_error.  (Few blocks warn: GCC is told that
+ * the others need not use it.) */
+#if defined(__GNUC__)
+__attribute__((unused))
+#endif
+static void log_warning(const Instance *c, const char *fmt, ...);
 static void log_debug(const Instance *c, const char *fmt, ...);
 
 /* The name of the variable with value reference vr (0 <= vr < N_VR), for messages. */
@@ -83,8 +90,10 @@ static void block_initial_outputs(State *s);
 
 /* fmi2DoStep from t to t + h (the runtime has checked t is the point reached and h > 0; the
  * inputs in s->real are finite): advance s->m and publish the outputs of t + h in s->real.
- * Return 0, or -1 after logging an Error with log_error (the runtime then puts the instance in
- * the error state and returns fmi2Error; the communication point stays at t). */
+ * Return 0; 1 after logging a Warning with log_warning (the step is done: fmi2DoStep returns
+ * fmi2Warning, as the Python FMUs do when their slave logged one); or -1 after logging an Error
+ * with log_error (the runtime then puts the instance in the error state and returns fmi2Error;
+ * the communication point stays at t). */
 static int block_step(const Instance *c, State *s, double t, double h);
 
 /* The range checks of a deserialised state's memory: 1 if s->m is one the block can be in.
