@@ -29,10 +29,20 @@ class NativeBlock:
         return {name: make() for name, make in self.headers.items()}
 
 
+def _vehicle_h() -> str:
+    """native_fmu/blocks/vehicle.h, the aircraft blocks' shared vehicle glue (inlined)."""
+    return (BLOCKS_DIR / "vehicle.h").read_text()
+
+
 BLOCKS: Sequence[NativeBlock] = (
     NativeBlock("PTObserver", "pt_observer.c", {"ptobserver_laws.h": traced.observer_header}),
     NativeBlock("GPTController", "gpt_controller.c",
                 {"gptcontroller_laws.h": traced.controller_header}),
+    NativeBlock("AircraftPlant", "aircraft_plant.c",
+                {"aircraftplant_laws.h": traced.aircraft_header, "vehicle.h": _vehicle_h}),
+    NativeBlock("FeedbackLinearization", "feedback_linearization.c",
+                {"feedbacklinearization_laws.h": traced.linearization_header,
+                 "vehicle.h": _vehicle_h}),
 )
 
 
