@@ -15,6 +15,7 @@ from fmpy.validation import validate_fmu
 import runs
 from fmu_slaves import instantiate
 from native_fmu import catalog
+from native_pairs import entered, pair, side_by_side
 
 NATIVE = [b.name for b in catalog.BLOCKS]
 
@@ -37,46 +38,7 @@ def test_the_model_description_is_the_python_fmus_and_validates(built_fmus, name
 
 def _pair(built_fmus, name, parameters):
     """The Python and the native FMU of ``name``, both initialised with ``parameters``."""
-    pair = []
-    for kind, path in (("python", built_fmus / f"{name}.fmu"),
-                       ("native", built_fmus / "native" / f"{name}.fmu")):
-        md, fmu = instantiate(path, f"{kind}_{name}")
-        vrs = {v.name: v for v in md.modelVariables}
-        fmu.setupExperiment(startTime=0.0)
-        for key, value in parameters.items():
-            if vrs[key].type == "Integer":
-                fmu.setInteger([vrs[key].valueReference], [value])
-            else:
-                fmu.setReal([vrs[key].valueReference], [value])
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
-        pair.append((md, vrs, fmu))
-    return pair
-
-
-def _side_by_side(pair, inputs, steps):
-    """Step both FMUs of ``pair`` with the same inputs(k) -> {name: value} and step sizes
-    (``steps``: a list of h); the largest |difference| of any output after any step (and after
-    initialisation), and how many outputs changed over the run (so the run did something)."""
-    worst, first, last = 0.0, None, None
-    t = 0.0
-    for k, h in enumerate([None] + steps):
-        rows = []
-        values = inputs(k) if h is not None else None
-        for md, vrs, fmu in pair:
-            if h is not None:
-                fmu.setReal([vrs[n].valueReference for n in values], list(values.values()))
-                fmu.doStep(t, h)
-            outs = [v.valueReference for v in md.modelVariables if v.causality == "output"]
-            rows.append(np.array(fmu.getReal(outs)))
-        t = t + h if h is not None else t
-        worst = max(worst, float(np.max(np.abs(rows[0] - rows[1]))))
-        first = rows[0] if first is None else first
-        last = rows[0]
-    for _, _, fmu in pair:
-        fmu.terminate()
-        fmu.freeInstance()
-    return worst, int(np.sum(first != last))
+    return pair(built_fmus / f"{name}.fmu", built_fmus / "native" / f"{name}.fmu", parameters)
 
 
 def _steps(rng, n, pattern):
@@ -93,7 +55,7 @@ def test_the_observer_alone_equals_the_python_observer(built_fmus, u_delay, patt
     rng = random.Random(u_delay)
     pair = _pair(built_fmus, "PTObserver", {"u_delay": u_delay, "unit_scale": 180 / math.pi,
                                             "alpha1": 0.3, "e_hat0": 0.5})
-    worst, changed = _side_by_side(
+    worst, changed = side_by_side(
         pair, lambda k: {"x_n": math.sin(0.01 * k), "F": 0.1 * math.cos(0.03 * k),
                          "u": rng.uniform(-2, 2)}, _steps(rng, 600, pattern))
     assert worst == 0.0 and changed == 2
@@ -117,7 +79,7 @@ def test_the_controller_alone_equals_the_python_controller(built_fmus, n, delay_
                        "x1d_d2": -0.2 * math.sin(t), "F": 0.1 * t, "d_hat": rng.uniform(-1, 1)})
         return values
 
-    worst, changed = _side_by_side(pair, inputs, _steps(rng, 3500, "variable")[:3500])
+    worst, changed = side_by_side(pair, inputs, _steps(rng, 3500, "variable")[:3500])
     assert worst == 0.0 and changed >= 4
 
 
@@ -148,13 +110,7 @@ def test_the_sec41_loop_with_native_blocks_equals_the_python_loop(scenario, algo
     ({"delay_steps": 101}, "parameter delay_steps"), ({"b": 0.0}, "parameter b")])
 def test_a_bad_controller_parameter_is_an_error_naming_it(built_fmus, parameters, words):
     messages = []
-    md, fmu = instantiate(built_fmus / "native" / "GPTController.fmu", "bad", messages)
-    vrs = {v.name: v for v in md.modelVariables}
-    fmu.setupExperiment(startTime=0.0)
-    for key, value in parameters.items():
-        setter = fmu.setInteger if vrs[key].type == "Integer" else fmu.setReal
-        setter([vrs[key].valueReference], [value])
-    fmu.enterInitializationMode()
+    _, _, fmu = entered(built_fmus / "native" / "GPTController.fmu", "bad", parameters, messages)
     with pytest.raises(FMICallException):
         fmu.exitInitializationMode()
     assert any(words in m for m in messages), messages
