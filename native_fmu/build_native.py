@@ -42,7 +42,8 @@ _INCLUDE = re.compile(r'^#include "([^"]+)"[^\n]*\n', re.M)
 
 
 def variables_header_name(block_name: str) -> str:
-    """The file name of a block's generated variables header, as its glue includes it."""
+    """The file name of the generated variables header of the block ``block_name``, as its glue
+    includes it."""
     return f"{block_name.lower()}_variables.h"
 
 
@@ -71,7 +72,8 @@ def compile(sources: Sequence[Path], out: Path, target: Optional[str] = None,
             extra_flags: Sequence[str] = ()) -> Path:
     """Compile the C ``sources`` (with the FMI 2.0 headers, crc32.h and the sources' folders
     on the include path) into the shared library ``out`` for ``target`` (None: this machine,
-    linux64; other platforms are not built here); BuildError with the compiler's output."""
+    linux64; other platforms are not built here), with ``extra_flags`` after the project's;
+    BuildError with the compiler's output."""
     if target not in (None, LINUX64):
         raise BuildError(f"native FMUs are built for {LINUX64} here, not {target}")
     dirs = sorted({str(Path(s).resolve().parent) for s in sources} | {str(CRC32.parent)})
@@ -81,9 +83,10 @@ def compile(sources: Sequence[Path], out: Path, target: Optional[str] = None,
 
 
 def native_guid(block_name: str, glue: str, headers: Mapping[str, str], unsigned_md: str) -> str:
-    """The GUID of a native FMU derived from a Python FMU: uuid5 of the block name and the
-    SHA-256 of the glue, the generated headers, the runtime, crc32.h and the native model
-    description with an empty GUID ``unsigned_md`` (so the same sources give the same GUID)."""
+    """The GUID of a native FMU derived from a Python FMU: uuid5 of the block name
+    ``block_name`` and the SHA-256 of the ``glue``, the generated ``headers``, the runtime,
+    crc32.h and the native model description with an empty GUID ``unsigned_md`` (so the same
+    sources give the same GUID)."""
     digest = hashlib.sha256()
     texts = [glue, *(f"{k}\n{v}" for k, v in sorted(headers.items())), RUNTIME_H.read_text(),
              RUNTIME_C.read_text(), CRC32.read_text(), unsigned_md]
@@ -94,7 +97,7 @@ def native_guid(block_name: str, glue: str, headers: Mapping[str, str], unsigned
 
 
 def python_model_description(python_fmu: Path) -> str:
-    """The modelDescription.xml text of an FMU."""
+    """The modelDescription.xml text of the FMU at ``python_fmu``."""
     with zipfile.ZipFile(python_fmu) as z:
         return z.read("modelDescription.xml").decode()
 
@@ -102,8 +105,9 @@ def python_model_description(python_fmu: Path) -> str:
 def sources(block_name: str, glue_c: Path, generated_headers: Mapping[str, str] = {},
             python_fmu: Optional[Path] = None, model_description: Optional[str] = None
             ) -> Dict[str, str]:
-    """The FMU's modelDescription.xml and its source file: {"modelDescription.xml": text,
-    "<glue file name>": the amalgamated translation unit}.  Exactly one of python_fmu (derive
+    """The modelDescription.xml and the source file of the FMU of block ``block_name`` whose
+    glue is the file ``glue_c`` and generated headers ``generated_headers`` (file name: text):
+    {"modelDescription.xml": text, "<glue file name>": the amalgamated translation unit}.  Exactly one of python_fmu (derive
     the description and GUID) and model_description (use it and its GUID) is given."""
     if (python_fmu is None) == (model_description is None):
         raise BuildError("give either python_fmu or model_description")
@@ -123,7 +127,7 @@ def build(block_name: str, glue_c: Path, dest: Path, generated_headers: Mapping[
           python_fmu: Optional[Path] = None, model_description: Optional[str] = None,
           extra_flags: Sequence[str] = ()) -> Path:
     """Compile (with ``extra_flags``) and zip ``dest/<block_name>.fmu`` (see :func:`sources`
-    for python_fmu / model_description); returns its path."""
+    for glue_c, generated_headers, python_fmu and model_description); returns its path."""
     files = sources(block_name, glue_c, generated_headers, python_fmu, model_description)
     model_id = variables.model_identifier_of(files["modelDescription.xml"])
     dest = Path(dest)

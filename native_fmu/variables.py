@@ -43,13 +43,13 @@ class VariablesError(ValueError):
 class Variable:
     """A ScalarVariable of a model description, its FMI 2.0 defaults resolved."""
 
-    name: str
-    vr: int
+    name: str          # its name (a C identifier)
+    vr: int            # its value reference
     type: str          # "Real" or "Integer"
-    causality: str
-    variability: str
+    causality: str     # FMI 2.0's causality ("parameter", "input", "output", ...)
+    variability: str   # FMI 2.0's variability ("fixed", "continuous", ...)
     initial: str       # "none" where the variable has no initial
-    start: float
+    start: float       # its start value (0 where none is given)
 
 
 def _default_initial(causality: str, variability: str) -> str:
@@ -62,7 +62,8 @@ def _default_initial(causality: str, variability: str) -> str:
 
 
 def variables(md_text: str) -> List[Variable]:
-    """The model variables of a modelDescription.xml text, ordered by value reference; raises
+    """The model variables of the modelDescription.xml text ``md_text``, ordered by value
+    reference; raises
     VariablesError for what the runtime cannot serve."""
     root = ET.fromstring(md_text)
     found = []
@@ -96,12 +97,12 @@ def variables(md_text: str) -> List[Variable]:
 
 
 def guid_of(md_text: str) -> str:
-    """The guid attribute of a modelDescription.xml text."""
+    """The guid attribute of the modelDescription.xml text ``md_text``."""
     return ET.fromstring(md_text).get("guid", "")
 
 
 def model_identifier_of(md_text: str) -> str:
-    """The co-simulation modelIdentifier of a modelDescription.xml text."""
+    """The co-simulation modelIdentifier of the modelDescription.xml text ``md_text``."""
     cs = ET.fromstring(md_text).find("CoSimulation")
     if cs is None or not cs.get("modelIdentifier"):
         raise VariablesError("the model description has no co-simulation modelIdentifier")
@@ -141,8 +142,8 @@ def header(md_text: str, guid: Optional[str] = None) -> str:
 
 
 def native_guid(block_name: str, digest: str) -> str:
-    """The GUID of a native FMU: uuid5 of the block name and the digest of its sources (a
-    rebuild of the same sources keeps it), in braces."""
+    """The GUID of a native FMU: uuid5 of the block name ``block_name`` and the ``digest`` of
+    its sources (a rebuild of the same sources keeps it), in braces."""
     return "{" + str(uuid.uuid5(GUID_NAMESPACE, f"{block_name}\n{digest}")) + "}"
 
 
