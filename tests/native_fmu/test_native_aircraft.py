@@ -6,6 +6,7 @@ blocks' errors as errors, and FMU states that continue bit for bit."""
 
 import math
 import random
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,11 +23,9 @@ STEPS = [1e-3] * 500  # 0.5 s
 
 
 @pytest.fixture(scope="module")
-def native(tmp_path_factory, built_fmus):
-    """{name: path} of the two native FMUs, built from the current sources."""
-    dest = tmp_path_factory.mktemp("native_aircraft")
-    return {b.name: catalog.build(b, built_fmus, dest) for b in catalog.BLOCKS
-            if b.name in AIRCRAFT}
+def native(built_fmus):
+    """{name: path} of every native FMU (fmus/native/, built from the current sources)."""
+    return {b.name: built_fmus / "native" / f"{b.name}.fmu" for b in catalog.BLOCKS}
 
 
 def _variables(md):
@@ -96,13 +95,18 @@ SEC42_RECORD = tuple(runs._data("sec42_aircraft")["record"]) + ("plant.Mdx", "pl
                                                                  "plant.Mdz")
 
 
-@pytest.mark.parametrize("swap", [("plant",), ("fl",), ("plant", "fl")])
-def test_the_sec42_loop_with_native_blocks_equals_the_python_loop(native, built_fmus, swap):
-    """The Sec. 4.2 aircraft loop over 1 s with the native plant and/or linearisation: every
+ALL_EIGHT = tuple(runs._data("sec42_aircraft")["components"])
+
+
+@pytest.mark.parametrize("swap", [("plant",), ("fl",), ("plant", "fl"), ALL_EIGHT])
+def test_the_sec42_loop_with_native_blocks_equals_the_python_loop(native, swap):
+    """The Sec. 4.2 aircraft loop over 1 s with the native plant and/or linearisation, or every
+    block native (three observers, three controllers, the linearisation, the plant): every
     recorded output (plant, linearisation, controllers, observers) equals the all-Python run's
     bit for bit."""
     python = runs.cosim_run("sec42_aircraft", stop=1.0, record=SEC42_RECORD)
-    path = {"plant": native["AircraftPlant"], "fl": native["FeedbackLinearization"]}
+    fmus = runs._data("sec42_aircraft")["components"]
+    path = {c: native[Path(fmus[c]["fmu"]).stem] for c in swap}
     ours = runs.cosim_run("sec42_aircraft", stop=1.0, record=SEC42_RECORD,
                           fmus=tuple((c, str(path[c])) for c in swap))
     assert ours.names == python.names and ours.data.shape == python.data.shape
