@@ -23,7 +23,11 @@ from gptc_studies import sweep as sweep_mod
 from gptc_studies.metrics import tracking_metrics
 
 ROOT = Path(__file__).resolve().parents[2]
-CASE_A = ROOT / "scenarios" / "sec41_case_a.json"
+# the native blocks: the sweep machinery is what these tests judge, and the native loop gives the
+# Python loop's results bit for bit (tests/native_fmu/) at a quarter of its cost per step; the
+# Python blocks in a sweep: test_other_build_of_a_module_is_refused_in_process_and_runs_isolated
+CASE_A = ROOT / "scenarios" / "sec41_case_a_native.json"
+PYTHON_CASE_A = ROOT / "scenarios" / "sec41_case_a.json"
 STOP = 4.0  # T = 3 s: the metrics after T are defined
 X1_0 = [2.0, -1.0, 0.5, 6.0]  # 6 is outside the envelope rho0 = 5: that case fails at t = 0
 SWEEP = {"description": "test: Sec. 4.1 (a), x1(0) grid, random disturbance amplitude",
@@ -237,7 +241,7 @@ BAD = [
     ({"parameters": {"plant.x1_0": 1.0}}, "scenario: missing"),
     ({**SWEEP, "sample": 3}, "sweep: unknown key(s) 'sample'"),
     (params(**{"plant.x9_0": {"grid": [1.0]}}),
-     "parameters.plant.x9_0: plant (ChainPlant.fmu) has no variable 'x9_0'"),
+     "parameters.plant.x9_0: plant (CChainPlant.fmu) has no variable 'x9_0'"),
     (params(**{"x1_0": {"grid": [1.0]}}),
      "parameters.x1_0: expected \"component.parameter\""),
     (params(**{"ctrl.T": {"grid": [1.0]}}),
@@ -315,6 +319,7 @@ def test_other_build_of_a_module_is_refused_in_process_and_runs_isolated(tmp_pat
                                   lambda data: data + b"\n# another build\n")
     data = copy.deepcopy(SWEEP)
     data["experiment"]["stop"] = 0.01
+    data["scenario"] = str(PYTHON_CASE_A)
     sw = sweep_mod.sweep_from_dict(data)
     payload = sweep_mod.payload_of(sw, 0, sw.cases()[0], isolate=False)
     row = sweep_mod.run_case(payload)
