@@ -12,9 +12,9 @@ for ``abs``, ``sin cos tan exp log sqrt atan atan2 copysign`` from :mod:`math`).
 Why the results are equal: CPython evaluates ``a + b + c`` as ``(a + b) + c``, converts an int
 operand exactly to double, and computes ``float ** float`` with the C library's ``pow`` and
 ``math.f(x)`` with its ``f``; the printed C performs the same operations on the same operands,
-one per statement (no re-association is possible), compiled with :data:`CFLAGS`
-(``-ffp-contract=off``: no fused multiply-add; ``-fno-builtin-pow``: GCC -O2 would otherwise
-replace ``pow(x, -2.0)`` by ``1 / (x * x)``, which rounds differently) against the same libm.
+one per statement (no re-association is possible), with no fused multiply-add and libm's own
+``pow`` whatever the compiler flags (:data:`PREAMBLE`: GCC -O2 would otherwise replace
+``pow(x, -2.0)`` by ``1 / (x * x)``, which rounds differently), against the same libm.
 A call of a math function on constants only is computed by Python while tracing (never folded
 by the C compiler, whose folding is correctly rounded where libm may not be).  Identical operations on identical operands are recorded
 once (their results are identical), and operations no output depends on are not printed.
@@ -37,7 +37,8 @@ import math
 from typing import Callable, Dict, Iterator, List, Sequence, Tuple, Union
 
 
-#: the compiler flags the equality needs (module docstring)
+#: the compiler flags of the project's builds (the generated code does not depend on them:
+#: :data:`PREAMBLE`)
 CFLAGS = ("-ffp-contract=off", "-fno-builtin-pow")
 
 
@@ -49,6 +50,22 @@ class TraceError(TypeError):
 UNARY = {"sin": "sin", "cos": "cos", "tan": "tan", "exp": "exp", "log": "log",
          "sqrt": "sqrt", "atan": "atan", "fabs": "fabs"}
 BINARY = {"atan2": "atan2", "copysign": "copysign", "pow": "pow"}
+#: what the printed C calls for an operation, where not its own name (see :data:`PREAMBLE`)
+C_NAMES = {"pow": "gptc_pow"}
+
+#: the start of every generated header: whatever the compiler flags of a rebuild (fmpy's CMake
+#: build of an FMU's sources uses -O3, a user's may add -march=native), no fused multiply-add
+#: (the pragmas) and libm's own pow (called through a volatile pointer, which no compiler can
+#: see through: GCC -O2 replaces pow(x, -2.0) by 1 / (x * x), which rounds differently)
+PREAMBLE = """#if defined(__clang__)
+#pragma clang fp contract(off)
+#elif defined(__GNUC__)
+#pragma GCC optimize ("fp-contract=off")
+#elif defined(_MSC_VER)
+#pragma fp_contract (off)
+#endif
+static double (*const volatile gptc_pow)(double, double) = pow;
+"""
 
 
 class Tape:
@@ -235,7 +252,7 @@ def _print(name, args, inputs, tape: Tape, result, doc: str) -> str:
         elif op in "+-*/":
             expr = f"{operand(ops[0])} {op} {operand(ops[1])}"
         else:
-            expr = f"{op}({', '.join(operand(o) for o in ops)})"
+            expr = f"{C_NAMES.get(op, op)}({', '.join(operand(o) for o in ops)})"
         lines.append(f"    const double t{i} = {expr};")
     for k, r in enumerate(result):
         lines.append(f"    out[{k}] = {f't{r.index}' if isinstance(r, Var) else _c_const(r)};")
@@ -249,7 +266,7 @@ def header(guard: str, functions: Sequence[str], doc: str, defines: Dict[str, ob
     ``defines`` (numbers printed exactly; names as given), guarded by ``guard``; ``doc``: its
     first comment."""
     out = ["/* " + doc.replace("*/", "* /").replace("\n", "\n * ") + " */",
-           f"#ifndef {guard}", f"#define {guard}", "#include <math.h>", ""]
+           f"#ifndef {guard}", f"#define {guard}", "#include <math.h>", "", PREAMBLE]
     for key, value in defines.items():
         out.append(f"#define {key} {_c_const(float(value)) if isinstance(value, float) else value}")
     out.append("")
