@@ -4,7 +4,7 @@ the front library of this tree and that of an earlier commit, side by side in on
     python benchmarks/bench_front_per_value.py [SCENARIO] [--before REV] [--repeat 3]
 
 OMSimulator reads each output with its own fmi2GetReal call and sets each input with its own
-fmi2SetReal call.  benchmarks/per_value_host.c does the same over the scenario's FMUs (Jacobi,
+fmi2SetReal call.  native_fmu/loop_host.c does the same over the scenario's FMUs (Jacobi,
 every output read each step, every connection set), once with the front library compiled from
 this tree's fmu_front/ and once with it compiled from ``git show REV:fmu_front/`` (default
 :data:`BEFORE`, the library before the per-step output cache), the FMUs otherwise the same
@@ -27,11 +27,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from fmpy import read_model_description  # noqa: E402
-
 import bench_boundary  # noqa: E402  (its measure: a fresh process, the second run timed)
 from fmu_front import build_front  # noqa: E402
 from master import cli  # noqa: E402
+from native_fmu import hosts  # noqa: E402  (the C host of a loop, loop_args)
 
 #: the commit whose front library is the "before" (main before issue 21's output cache)
 BEFORE = "0dfe97f"
@@ -60,29 +59,6 @@ def with_library(fmu: Path, library: Path, dest: Path) -> Path:
             binary = info.filename.startswith("binaries/linux64/")
             zout.writestr(info, library.read_bytes() if binary else zin.read(info))
     return dest
-
-
-def host_args(data: dict, folders: dict) -> list:
-    """per_value_host's -f, -p/-n, -o and -c arguments for the scenario ``data``, its FMUs
-    extracted into ``folders`` (component name -> folder)."""
-    names = list(data["components"])
-    args, mds = [], {}
-    for k, name in enumerate(names):
-        md = mds[name] = read_model_description(str(folders[name] / "modelDescription.xml"))
-        args += ["-f", f"{folders[name]}:{md.coSimulation.modelIdentifier}:{md.guid}"]
-    for k, name in enumerate(names):
-        by_name = {v.name: v for v in mds[name].modelVariables}
-        for p, value in data["components"][name].get("parameters", {}).items():
-            v = by_name[p]
-            args += ["-n" if v.type == "Integer" else "-p", f"{k}:{v.valueReference}={value}"]
-        args += [a for v in by_name.values() if v.causality == "output" and v.type == "Real"
-                 for a in ("-o", f"{k}:{v.valueReference}")]
-    for src, dst in data["connections"]:
-        (a, x), (b, y) = src.split("."), dst.split(".")
-        va = {v.name: v for v in mds[a].modelVariables}[x]
-        vb = {v.name: v for v in mds[b].modelVariables}[y]
-        args += ["-c", f"{names.index(a)}:{va.valueReference}>{names.index(b)}:{vb.valueReference}"]
-    return args
 
 
 def cpu_of(cmd: list, env: dict) -> tuple:
@@ -117,10 +93,7 @@ def main() -> None:
         tmp = Path(tmp)
         libs = {"before": old_library(args.before, tmp / "before.so"),
                 "after": build_front.compile_library(tmp / "after.so")}
-        host = tmp / "per_value_host"
-        subprocess.run([build_front.compiler(), "-O2", f"-I{build_front.fmi2_headers()}", "-o",
-                        str(host), str(ROOT / "benchmarks" / "per_value_host.c"), "-ldl"],
-                       check=True)
+        host = hosts.compile_linux64(hosts.LOOP_HOST, tmp / "loop_host")
         runs = {}
         for which, lib in libs.items():
             folders, scenario = {}, json.loads(json.dumps(data))
@@ -136,8 +109,8 @@ def main() -> None:
                                 os.listdir(folders[name] / "binaries" / "linux64")[0])
             path = tmp / which / "scenario.json"
             path.write_text(json.dumps(scenario))
-            runs[which] = ([str(host), str(steps), repr(exp["step"]), *host_args(data, folders)],
-                           path)
+            runs[which] = ([str(host), str(steps), repr(exp["step"]),
+                            *hosts.loop_args(data, folders)], path)
         best = {(w, what): float("inf") for w in runs for what in ("host", "master")}
         finals = {}
         for _ in range(args.repeat):

@@ -1,5 +1,5 @@
 """Build the project's FMUs from source into fmus/:
-``gptc build [--dest DIR] [--native | --python] [--force]``
+``gptc build [--dest DIR] [--native | --python] [--force] [--win64]``
 
 First the aircraft's feedback linearisation is derived symbolically into
 ``gptc/_aircraft_generated.py`` and the controller's jet arithmetic is compiled into
@@ -28,6 +28,15 @@ generated from the same Python functions (:mod:`gptc.ccode`) on the shared runti
 variables and annotations of the Python FMU of its name (so those must be built first); they are
 always rebuilt (about 1 s each).  ``--native`` builds only them (and CChainPlant), ``--python``
 only the Python FMUs; the default, both.
+
+The C FMUs (CChainPlant and the native ones) are linux64 only, unless ``--win64``: then each
+also gets ``binaries/win64/<id>.dll``, cross-built from its sources and tested before it goes
+in (:func:`native_fmu.cross.add_tested_win64`: under Wine, 1000 steps of 1 ms with the default
+parameters, every Real output finite and equal to linux64's within
+:data:`native_fmu.cross.TOLERANCE`; the line of each FMU gives the measured max difference), so
+an FMU declares only the platforms that were tested.  ``--win64`` without a win64 C compiler or
+without Wine is an error (exit 2) and builds nothing; it adds about 3 s per FMU (the first zig
+build on a machine compiles zig's Windows C runtime once, ~100 s, and says so).
 """
 
 from __future__ import annotations
@@ -47,9 +56,10 @@ from typing import Dict, List, Optional
 ROOT = Path(__file__).resolve().parent.parent
 from cplant_fmu import build_cplant  # the C chain plant (issue 5), compiled with the system C compiler
 from fmu_front import build_front  # the front library
-from native_fmu import catalog  # the native FMUs (issue 21)
+from native_fmu import catalog, cross, hosts  # the native FMUs (issue 21), their win64 builds
 
 from master import cli
+from master.errors import UsageError
 
 BUILD_INFO = "resources/gptc_build_info.json"
 PACKAGES = ("gptc", "gptc_fmi")
@@ -180,10 +190,52 @@ def add_arguments(parser) -> None:
     parser.add_argument("--force", action="store_true",
                         help="rebuild every FMU, also those already built from the current "
                              "sources (default: off, only missing or stale ones are built)")
+    parser.add_argument("--win64", action="store_true",
+                        help="also cross-build the C FMUs' win64 DLLs, each tested under Wine "
+                             "against linux64 before it goes in (needs a win64 C compiler and "
+                             "Wine; default: off, the C FMUs are linux64 only)")
+
+
+def _build_c_fmus(args, native: bool, done, describe) -> int:
+    """Build CChainPlant and (when ``native``) the native FMUs into ``args.dest`` and, with
+    ``args.win64``, add to each its win64 DLL tested under Wine; returns how many FMUs were
+    built.  done(message, since): a step's line; describe(text): the step under way.
+    BuildError as the builds."""
+    with tempfile.TemporaryDirectory(prefix="gptc_win64_hosts_") as tmp:
+        if args.win64:
+            t0 = time.perf_counter()
+            if cross.first_zig_build():
+                from tqdm import tqdm
+
+                tqdm.write("compiling zig's Windows C runtime once (about 100 s; cached for "
+                           "later builds)")
+            describe("compiling the C host for linux64 and win64")
+            native_hosts = cross.compile_hosts(hosts.NATIVE_HOST, Path(tmp))
+            done("compiled  native_fmu/native_host.c for linux64 and win64 (the test host)", t0)
+        t0 = time.perf_counter()
+        describe("building CChainPlant.fmu")
+        made = [build_cplant.build(args.dest)]
+        done(f"built     {made[0]}", t0)
+        for block in catalog.BLOCKS if native else ():
+            t0 = time.perf_counter()
+            describe(f"building native/{block.name}.fmu")
+            made.append(catalog.build(block, args.dest, args.dest / "native"))
+            done(f"built     {made[-1]} (native)", t0)
+        for fmu in made if args.win64 else ():
+            t0 = time.perf_counter()
+            describe(f"win64 of {fmu.name}, tested under Wine")
+            worst = cross.add_tested_win64(fmu, native_hosts)
+            done(f"win64     {fmu}: tested under Wine, {cross.STEPS} steps, "
+                 f"max |win64 - linux64| = {worst!r}", t0)
+    return len(made)
 
 
 def execute(args) -> int:
     """Command line: see the module docstring.  args: the parsed arguments."""
+    if args.win64 and args.python:
+        raise UsageError(["--win64 builds the C FMUs' DLLs, which --python does not build"])
+    if args.win64 and cross.unavailable():
+        return cli.fail([cross.unavailable()], "--win64")
     args.dest.mkdir(parents=True, exist_ok=True)
     from tqdm import tqdm
 
@@ -201,8 +253,9 @@ def execute(args) -> int:
               f"{args.dest}, which are missing or stale: {'; '.join(stale_fmus(args.dest).values())}"
               f" (run gptc build)", file=sys.stderr)
         return 1
-    # generators, front library, FMUs, C plant, native FMUs
-    steps = (len(generators) + 1 + len(BLOCKS)) * python + 1 + len(catalog.BLOCKS) * native
+    # generators, front library, FMUs, C plant, native FMUs; with --win64 the hosts and each test
+    c_fmus = 1 + len(catalog.BLOCKS) * native
+    steps = (len(generators) + 1 + len(BLOCKS)) * python + c_fmus * (1 + args.win64) + args.win64
     built = 0
     with tqdm(total=steps, desc="build", unit="step", disable=None, leave=False) as bar:
         def done(message: str, since: Optional[float] = None) -> None:
@@ -243,20 +296,11 @@ def execute(args) -> int:
                 bar.set_description(f"building {block.name}.fmu")
                 done(f"built     {build(block, args.dest, front)}", t0)
                 built += 1
-        t0 = time.perf_counter()
-        bar.set_description("building CChainPlant.fmu")
-        done(f"built     {build_cplant.build(args.dest)}", t0)
-        built += 1
-        for block in catalog.BLOCKS if native else ():
-            t0 = time.perf_counter()
-            bar.set_description(f"building native/{block.name}.fmu")
-            try:
-                fmu = catalog.build(block, args.dest, args.dest / "native")
-            except build_front.BuildError as exc:
-                print(f"error: {exc}", file=sys.stderr)
-                return 1
-            done(f"built     {fmu} (native)", t0)
-            built += 1
+        try:
+            built += _build_c_fmus(args, native, done, bar.set_description)
+        except build_front.BuildError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 1
     total = (len(BLOCKS) * python + 1 + len(catalog.BLOCKS) * native)
     print(f"{built} FMU(s) built, {total - built} fresh, in {args.dest} "
           f"({time.perf_counter() - start:.1f} s)")

@@ -1,12 +1,12 @@
 /* A minimal FMI 2.0 co-simulation host that is not Python (tests/gptc_fmi/test_native_host.py,
-   tests/native_fmu/test_win64.py).
+   tests/native_fmu/test_win64.py, the win64 check of gptc build --win64).
 
    It loads each FMU's binary with dlopen(RTLD_NOW | RTLD_LOCAL), as FMI Library, the FMU
    Compliance Checker and OMSimulator do (on Windows: binaries/win64/<id>.dll with LoadLibraryA
-   and GetProcAddress; it cross-builds with native_fmu/cross.py), and runs ROUNDS rounds in one
-   process: instantiate every FMU, set the -i/-d start values, set up, initialise, take STEPS
-   steps of 1 ms, terminate, free.  Every message an FMU logs goes to stderr as one line
-   "[STATUS] instance: category: message".
+   and GetProcAddress; host_load.h), and runs ROUNDS rounds in one process (it cross-builds for
+   win64 with native_fmu/cross.py): instantiate every FMU, set the -i/-d start values, set up,
+   initialise, take STEPS steps of 1 ms, terminate, free.  Every message an FMU logs goes to
+   stderr as one line "[STATUS] instance: category: message".
 
    native_host [-r ROUNDS] [-s STEPS] [-i VR=INT]... [-d VR=REAL]... [-e init|instantiate]
                [-k VR=GAIN... -u VR] [-o VR]... EXTRACTED_DIR:MODEL_IDENTIFIER:GUID...
@@ -22,17 +22,14 @@
    DIR:ID:GUID is split at its last two colons (DIR may start with a drive letter).
    Exit status 0 when everything went as expected ("ok" on stdout). */
 
-#ifdef _WIN32
-#include <windows.h>
-#else
 #define _GNU_SOURCE
-#include <dlfcn.h>
-#endif
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
+
+#include "host_load.h"
 
 typedef void *Component;
 typedef int Status; /* fmi2OK 0, Warning 1, Discard 2, Error 3, Fatal 4 */
@@ -63,11 +60,7 @@ static void logger(void *env, const char *name, Status s, const char *category,
 typedef struct {
     const char *dir, *id, *guid;
     char uri[4200];
-#ifdef _WIN32
-    HMODULE lib;
-#else
     void *lib;
-#endif
     Component (*instantiate)(const char *, int, const char *, const char *, const Callbacks *,
                              int, int);
     Status (*setup)(Component, int, double, double, int, double);
@@ -90,53 +83,17 @@ static unsigned gain_vr[MAX_SETS], out_vr[MAX_SETS], u_vr;
 static double gain[MAX_SETS];
 static int n_gain, n_out, has_u;
 
-/* The symbol `name` of the FMU's library, NULL if there is none. */
-static void *symbol(Fmu *f, const char *name)
-{
-#ifdef _WIN32
-    return (void *)GetProcAddress(f->lib, name);
-#else
-    return dlsym(f->lib, name);
-#endif
-}
-
 static int load(Fmu *f, char *spec)
 {
-    char path[4200];
-    char *guid = strrchr(spec, ':'), *id = NULL;
-    if (guid) {
-        *guid++ = '\0';
-        id = strrchr(spec, ':');
-    }
-    if (!id || id == spec || !id[1] || !*guid) {
+    if (!split_spec(spec, &f->dir, &f->id, &f->guid)) {
         fprintf(stderr, "bad FMU spec (DIR:ID:GUID)\n");
         return 0;
     }
-    *id++ = '\0';
-    f->dir = spec, f->id = id, f->guid = guid;
-#ifdef _WIN32
-    snprintf(path, sizeof path, "%s\\binaries\\win64\\%s.dll", f->dir, f->id);
-    snprintf(f->uri, sizeof f->uri, "file:///%s/resources", f->dir);
-    for (char *c = f->uri; *c; c++)
-        if (*c == '\\')
-            *c = '/';
-    f->lib = LoadLibraryA(path);
-    if (!f->lib) {
-        fprintf(stderr, "LoadLibraryA %s: error %lu\n", path, (unsigned long)GetLastError());
+    if (!(f->lib = open_binary(f->dir, f->id, f->uri, sizeof f->uri)))
         return 0;
-    }
-#else
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", f->dir, f->id);
-    snprintf(f->uri, sizeof f->uri, "file://%s/resources", f->dir);
-    f->lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!f->lib) {
-        fprintf(stderr, "dlopen: %s\n", dlerror());
-        return 0;
-    }
-#endif
 #define SYM(field, name)                                                                        \
-    if (!(*(void **)&f->field = symbol(f, name))) {                                             \
-        fprintf(stderr, "%s: no %s\n", path, name);                                            \
+    if (!(*(void **)&f->field = binary_symbol(f->lib, name))) {                                 \
+        fprintf(stderr, "%s: no %s\n", f->id, name);                                           \
         return 0;                                                                              \
     }
     SYM(instantiate, "fmi2Instantiate") SYM(setup, "fmi2SetupExperiment")

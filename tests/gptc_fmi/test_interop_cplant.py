@@ -27,7 +27,6 @@ from runs import SCENARIOS, cosim_run
 
 ROOT = Path(__file__).resolve().parents[2]
 from cplant_fmu import build_cplant
-from native_fmu import cross
 
 OUTPUTS = ["x1", "x2", "x3", "x4", "x5", "d"]
 
@@ -64,10 +63,9 @@ def test_capabilities_are_declared_truthfully(cplant):
     assert cs.get("needsExecutionTool") == "false"
     assert cs.get("canGetAndSetFMUstate") == "true" and cs.get("canSerializeFMUstate") == "true"
     assert cs.get("providesDirectionalDerivative") == "false"
-    win64 = {"binaries/win64/CChainPlant.dll"} if cross.win64_compiler() else set()
-    with zipfile.ZipFile(cplant) as z:  # win64: tests/native_fmu/test_win64.py
+    with zipfile.ZipFile(cplant) as z:  # linux64 only; win64: gptc build --win64
         assert set(z.namelist()) == {"modelDescription.xml", "binaries/linux64/CChainPlant.so",
-                                     "sources/cchainplant.c", "sources/crc32.h", *win64}
+                                     "sources/cchainplant.c", "sources/crc32.h"}
 
 
 def test_fmpy_validate_finds_no_problem(cplant):

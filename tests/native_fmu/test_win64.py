@@ -1,107 +1,148 @@
-"""The C chain plant cross-built for win64 (native_fmu/cross.py, issue 21 item 3).
+"""The C FMUs cross-built for win64 (native_fmu/cross.py, issue 21).
 
-``build_cplant.build`` (what ``gptc build`` calls) adds ``binaries/win64/CChainPlant.dll`` when a
-win64 C compiler is there (``ziglang`` from the project's dependencies, else mingw-w64); these
-tests skip, saying so, when there is none.  The DLL's PE tables (pefile): it exports exactly the
+The win64 DLLs of every native FMU (copies of fmus/native/<name>.fmu for each block of
+native_fmu.catalog.BLOCKS) and of a fresh CChainPlant are built into a temporary folder by
+``cross.add_win64`` (skipped, saying so, without a win64 C compiler: ``ziglang`` from the
+project's dependencies, else mingw-w64).  Each DLL's PE tables (pefile): it exports exactly the
 functions of FMI 2.0 co-simulation and imports only DLLs every Windows has, so it loads on a
-plain Windows 10 or later.  When Wine is installed (CI cannot install it: skipped with the
-reason), native_fmu/native_host.c cross-built into a win64 .exe loads the DLL under Wine and steps
-the Sec. 4.1 loop (n = 3, h = 1 ms, 10 s, u = -(8 x1 + 12 x2 + 6 x3) / 100, poles at -2, with
-the default disturbance sin t) and the same host built for linux64 steps the linux64 binary;
-measured: the final x1, x2, x3 and d agree bit for bit (max difference 0.0, with zig's and with
-mingw-gcc's DLL), which is asserted.  Under Wine the run takes 3-4 s here (a started Wine
-prefix, kept in the temporary folder; its first start adds ~5 s).
+plain Windows 10 or later.
+
+When Wine is installed (CI has none: skipped with the reason), native_fmu/loop_host.c
+cross-built into a win64 .exe runs the Sec. 4.1 loop of scenarios/sec41_case_a.json (its
+parameters and connections, the native observer and controller and CChainPlant in place of the
+Python FMUs; Jacobi, as the host does; 10 s, h = 1 ms) on the DLLs under Wine, and the same host
+built for linux64 runs it on the linux64 binaries.  Measured (zig's DLLs): the observer's
+outputs and d agree bit for bit, the controller's u by 3.5e-14 (u_cmd 3.5e-16, x1..x3 at most
+5e-17): zig's libm (exp, pow, tan) differs from glibc's in the last bit and the loop carries
+it.  Asserted: the same outputs, finite, each within ``cross.TOLERANCE`` (1e-9 relative to
+max(1, |linux64|), the bound of ``gptc build --win64``).  The
+build's own check (``cross.add_tested_win64``, what ``gptc build --win64`` runs) passes on
+CChainPlant with a difference of 0.0.  With Wine the module takes 8 s here on 2 workers (the
+DLLs built once per session, tests/shared.py; a started Wine prefix, whose first start adds
+5-20 s).
 """
 
-import os
+import json
 import shutil
 import subprocess
-import tempfile
 import zipfile
 from pathlib import Path
 
 import pytest
+from fmpy import read_model_description
 
+import shared
 from cplant_fmu import build_cplant
 from fmu_front.build_front import FMI2_FUNCTIONS
-from native_fmu import cross
+from gptc_studies import build
+from native_fmu import catalog, cross, hosts
 
 ROOT = Path(__file__).resolve().parents[2]
-HOST = ROOT / "native_fmu" / "native_host.c"
-GUID = "{f853f844-aad1-4c7d-8882-356d5f3c7c7d}"
+SCENARIO = ROOT / "scenarios" / "sec41_case_a.json"
 #: the C runtime and kernel DLLs of Windows (UCRT's api-ms-win-crt-* forwarders: Windows 10+)
 SYSTEM_DLLS = ("kernel32.dll", "msvcrt.dll", "ucrtbase.dll")
-#: the Sec. 4.1 loop: 10 s of 1 ms steps, the feedback gains on x1..x3 into u, print x1..x3, d
-LOOP = ["-r", "1", "-s", "10000", "-k", "32=0.08", "-k", "33=0.12", "-k", "34=0.06", "-u", "31",
-        "-o", "32", "-o", "33", "-o", "34", "-o", "37"]
+#: the C FMUs: CChainPlant and the native blocks
+NAMES = [build_cplant.MODEL_IDENTIFIER, *(b.name for b in catalog.BLOCKS)]
+#: the Python FMU a C FMU stands in for in a scenario (the others have the same name)
+STANDS_IN_FOR = {"ChainPlant": build_cplant.MODEL_IDENTIFIER}
 
-pytestmark = pytest.mark.skipif(
+needs_compiler = pytest.mark.skipif(
     cross.win64_compiler() is None,
     reason=f"no win64 C compiler (pip install ziglang, or {cross.MINGW_GCC} on PATH)")
+needs_wine = pytest.mark.skipif(
+    cross.wine() is None, reason="Wine is not installed (apt-get install wine64): the win64 "
+                                 "DLLs are built and checked, not run")
+
+
+def _make_win64_fmus(folder: Path) -> None:
+    """Every :data:`NAMES` FMU with its win64 DLL added, each extracted into folder/<name>/."""
+    fmus = [build_cplant.build(folder)]
+    for block in catalog.BLOCKS:
+        fmus.append(Path(shutil.copyfile(ROOT / "fmus" / "native" / f"{block.name}.fmu",
+                                         folder / f"{block.name}.fmu")))
+    for fmu in fmus:
+        with zipfile.ZipFile(cross.add_win64(fmu)) as z:
+            z.extractall(folder / fmu.stem)
 
 
 @pytest.fixture(scope="module")
-def unpacked(tmp_path_factory):
-    """CChainPlant.fmu as build_cplant.build makes it, extracted."""
-    fmu = build_cplant.build(tmp_path_factory.mktemp("cplant"))
-    folder = tmp_path_factory.mktemp("unpacked")
-    with zipfile.ZipFile(fmu) as z:
-        z.extractall(folder)
-    return folder
+def unpacked():
+    """{name: the folder} of every :data:`NAMES` FMU with its win64 DLL, extracted (built once
+    per session, tests/shared.py)."""
+    stale = catalog.stale(ROOT / "fmus", ROOT / "fmus" / "native")
+    if stale:
+        pytest.fail("native FMUs not built from the current sources (run gptc build): "
+                    + "; ".join(stale.values()))
+    folder = shared.folder("win64 DLLs", _make_win64_fmus)
+    return {name: folder / name for name in NAMES}
 
 
-def _pe(path):
+def _pe(folder, name):
     pefile = pytest.importorskip("pefile", reason="pefile (the test extra) reads PE tables")
-    return pefile.PE(str(path))
+    return pefile.PE(str(folder / "binaries" / "win64" / f"{name}.dll"))
 
 
-def test_the_fmu_has_the_win64_dll_exporting_fmi2_cosimulation(unpacked):
-    pe = _pe(unpacked / "binaries" / "win64" / "CChainPlant.dll")
+@needs_compiler
+@pytest.mark.parametrize("name", NAMES)
+def test_the_dll_exports_fmi2_cosimulation(unpacked, name):
+    pe = _pe(unpacked[name], name)
     assert pe.FILE_HEADER.Machine == 0x8664  # IMAGE_FILE_MACHINE_AMD64
     assert pe.FILE_HEADER.Characteristics & 0x2000  # IMAGE_FILE_DLL
     exported = {s.name.decode() for s in pe.DIRECTORY_ENTRY_EXPORT.symbols}
     assert exported == FMI2_FUNCTIONS
 
 
-def test_the_dll_imports_only_system_dlls(unpacked):
+@needs_compiler
+@pytest.mark.parametrize("name", NAMES)
+def test_the_dll_imports_only_system_dlls(unpacked, name):
     """No libwinpthread-1.dll, libgcc_s_seh-1.dll or vcruntime140.dll: the C runtime support
     and the pthread mutex of the state registry are linked in."""
-    pe = _pe(unpacked / "binaries" / "win64" / "CChainPlant.dll")
+    pe = _pe(unpacked[name], name)
     imported = {e.dll.decode().lower() for e in pe.DIRECTORY_ENTRY_IMPORT}
     assert "kernel32.dll" in imported
     assert all(d in SYSTEM_DLLS or d.startswith("api-ms-win-crt-") for d in imported), imported
 
 
-def _wine():
-    """Wine's win64 loader: wine64 or wine on PATH, else Debian's wine64 package's."""
-    found = shutil.which("wine64") or shutil.which("wine")
-    if found:
-        return found
-    debian = Path("/usr/lib/wine/wine64")
-    return str(debian) if debian.is_file() else None
+@needs_compiler
+@needs_wine
+def test_the_sec41_loop_under_wine_ends_where_linux64_does(unpacked, tmp_path):
+    data = json.loads(SCENARIO.read_text())
+    folders = {}
+    for component, spec in data["components"].items():
+        stem = Path(spec["fmu"]).stem
+        folders[component] = unpacked[STANDS_IN_FOR.get(stem, stem)]
+    exp = data["experiment"]
+    run = [str(round((exp["stop"] - exp["start"]) / exp["step"])), repr(exp["step"])]
+    linux_host, win_host = cross.compile_hosts(hosts.LOOP_HOST, tmp_path)
+    linux = hosts.outputs(subprocess.run(
+        [str(linux_host), *run, *hosts.loop_args(data, folders)], capture_output=True,
+        text=True, timeout=60))
+    win = hosts.outputs(cross.run_wine(
+        [win_host, *run, *hosts.loop_args(data, folders, cross.windows_path)]))
+    x1 = next(v.valueReference for v in read_model_description(
+        str(folders["plant"] / "modelDescription.xml")).modelVariables if v.name == "x1")
+    assert abs(linux[f"{list(data['components']).index('plant')}:{x1}"]) < 1e-2  # converged
+    cross.compare(win, linux, "the Sec. 4.1 loop")  # BuildError beyond cross.TOLERANCE
 
 
-def _final(proc):
-    """{value reference: value} of the host's "CChainPlant VR VALUE" lines."""
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    return {int(vr): float(v) for ident, vr, v in
-            (ln.split() for ln in proc.stdout.splitlines() if ln.startswith("CChainPlant "))}
+@needs_compiler
+@needs_wine
+def test_the_builds_check_adds_the_dll_tested(tmp_path):
+    fmu = build_cplant.build(tmp_path)
+    assert cross.add_tested_win64(fmu, cross.compile_hosts(hosts.NATIVE_HOST, tmp_path)) == 0.0
+    with zipfile.ZipFile(fmu) as z:
+        assert "binaries/win64/CChainPlant.dll" in z.namelist()
 
 
-@pytest.mark.skipif(_wine() is None, reason="Wine is not installed (apt-get install wine64): "
-                                            "the win64 DLL is built and checked, not run")
-def test_the_win64_dll_steps_the_sec41_loop_under_wine_as_linux64_does(unpacked, tmp_path):
-    exe = cross.compile_win64([HOST], [], tmp_path / "native_host.exe", ["-Wall", "-Wextra"])
-    cc = build_cplant.compiler()
-    linux_host = tmp_path / "native_host"
-    subprocess.run([cc, "-O1", "-o", str(linux_host), str(HOST), "-ldl"], check=True)
-    linux = _final(subprocess.run([str(linux_host), *LOOP, f"{unpacked}:CChainPlant:{GUID}"],
-                                  capture_output=True, text=True, timeout=60))
-    # Z: is / in a Wine prefix; one prefix per user, kept for the next run
-    prefix = Path(tempfile.gettempdir()) / f"gptc-wine-{os.getuid()}"
-    env = {**os.environ, "WINEPREFIX": str(prefix), "WINEDEBUG": "-all"}
-    windows_dir = "Z:" + str(unpacked).replace("/", "\\")
-    win = _final(subprocess.run([_wine(), str(exe), *LOOP, f"{windows_dir}:CChainPlant:{GUID}"],
-                                capture_output=True, text=True, timeout=120, env=env))
-    assert sorted(linux) == [32, 33, 34, 37] and abs(linux[32]) < 0.1  # x1 converged
-    assert win == linux  # bit for bit
+@pytest.mark.parametrize("argv, words", [(["--win64"], "Wine is not installed"),
+                                          (["--win64", "--python"], "--python does not build")])
+def test_win64_without_wine_or_with_python_is_a_usage_error_changing_nothing(
+        argv, words, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(cross, "win64_compiler", lambda: ["cc"])
+    monkeypatch.setattr(cross, "wine", lambda: None)
+    dest = tmp_path / "fmus"
+    with pytest.raises(SystemExit) as exit_:
+        raise SystemExit(build.main([*argv, "--dest", str(dest)]))
+    assert exit_.value.code == 2
+    assert words in capsys.readouterr().err
+    assert not dest.exists()

@@ -1,19 +1,22 @@
-/* A C co-simulation host that moves one value per call, as OMSimulator does
-   (benchmarks/bench_front_per_value.py).
+/* A C co-simulation host of a whole scenario that moves one value per call, as OMSimulator does
+   (benchmarks/bench_front_per_value.py; tests/native_fmu/test_win64.py runs it under Wine).
 
-   It loads each FMU's binary with dlopen(RTLD_NOW | RTLD_LOCAL), sets the parameters, initialises,
-   and then takes STEPS Jacobi steps of H: read every output with its own fmi2GetReal call, set
-   every connected input with its own fmi2SetReal call, fmi2DoStep every FMU.  At the end it
-   prints each output's last value ("K:VR=%.17g", K the FMU's index) and "ok".
+   It loads each FMU's binary with dlopen(RTLD_NOW | RTLD_LOCAL) (on Windows:
+   binaries/win64/<id>.dll with LoadLibraryA and GetProcAddress, host_load.h; it cross-builds
+   with native_fmu/cross.py), sets the parameters, initialises, and then takes STEPS Jacobi steps of H:
+   read every output with its own fmi2GetReal call, set every connected input with its own
+   fmi2SetReal call, fmi2DoStep every FMU.  At the end it prints each output's last value
+   ("K:VR=%.17g", K the FMU's index) and "ok".
 
-   per_value_host STEPS H [-f DIR:ID:GUID]... [-p K:VR=REAL]... [-n K:VR=INT]... [-o K:VR]...
-                  [-c K:VR>K:VR]...
+   loop_host STEPS H [-f DIR:ID:GUID]... [-p K:VR=REAL]... [-n K:VR=INT]... [-o K:VR]...
+             [-c K:VR>K:VR]...
 
-   Exit status 0 when every call returned OK or Warning.  Compiled with the FMI 2.0 headers
-   (-I of fmu_front/build_front.py's fmi2_headers()). */
+   DIR:ID:GUID is split at its last two colons (DIR may start with a drive letter).  The
+   arguments for a scenario.json: native_fmu/hosts.py's loop_args.  Exit status 0 when every
+   call returned OK or Warning.  Compiled with the FMI 2.0 headers (-I of
+   fmu_front/build_front.py's fmi2_headers()). */
 
 #define _GNU_SOURCE
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -21,6 +24,7 @@
 #include <unistd.h>
 
 #include "fmi2Functions.h" /* the FMI 2.0 headers (fmpy ships them) */
+#include "host_load.h"
 
 typedef struct {
     fmi2InstantiateTYPE *instantiate;
@@ -58,19 +62,13 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status s,
 
 static int load(Fmu *f, char *spec, const fmi2CallbackFunctions *cb)
 {
-    char path[4200], uri[4200];
-    const char *dir = strtok(spec, ":"), *id = strtok(NULL, ":"), *guid = strtok(NULL, "");
-    if (!dir || !id || !guid)
+    char uri[4200];
+    const char *dir, *id, *guid;
+    void *lib = split_spec(spec, &dir, &id, &guid) ? open_binary(dir, id, uri, sizeof uri) : NULL;
+    if (!lib)
         return 0;
-    snprintf(path, sizeof path, "%s/binaries/linux64/%s.so", dir, id);
-    snprintf(uri, sizeof uri, "file://%s/resources", dir);
-    void *lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen: %s\n", dlerror());
-        return 0;
-    }
 #define SYM(field, name)                                                                        \
-    if (!(*(void **)&f->field = dlsym(lib, name)))                                             \
+    if (!(*(void **)&f->field = binary_symbol(lib, name)))                                      \
         return 0;
     SYM(instantiate, "fmi2Instantiate") SYM(setup, "fmi2SetupExperiment")
     SYM(enter, "fmi2EnterInitializationMode") SYM(exit_init, "fmi2ExitInitializationMode")
