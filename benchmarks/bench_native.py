@@ -10,7 +10,7 @@ observer, controller and plant run as
   fmus/CChainPlant.fmu (``gptc build``);
 each in our master (master/cosim.py through fmpy: a fresh process runs the scenario once to
 load everything and times a second run, benchmarks/bench_boundary.py's measure) and in a C host
-that moves one value per call as OMSimulator does (benchmarks/per_value_host.c, Jacobi; its CPU
+that moves one value per call as OMSimulator does (native_fmu/loop_host.c, Jacobi; its CPU
 time, user + system, from wait4).  The monolithic Python loop (gptc_studies.monolithic, no FMI:
 the same laws called directly) is timed the same way as the master.  The configurations
 alternate; the least of ``--repeat`` counts.  Prints microseconds per macro-step, the ratio to
@@ -29,9 +29,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bench_boundary  # noqa: E402  (measure: a fresh process, the second run timed)
-import bench_front_per_value as per_value  # noqa: E402  (host_args, cpu_of)
-from fmu_front import build_front  # noqa: E402
+import bench_front_per_value as per_value  # noqa: E402  (cpu_of)
 from master import cli  # noqa: E402
+from native_fmu import hosts  # noqa: E402  (the C host of a loop, loop_args)
 
 #: the native FMU of each component of the Sec. 4.1 loop, relative to the project
 NATIVE = {"observer": "fmus/native/PTObserver.fmu", "controller": "fmus/native/GPTController.fmu",
@@ -85,7 +85,7 @@ def host_command(host: Path, path: Path, tmp: Path) -> list:
         for lib in (folders[name] / "binaries" / "linux64").iterdir():
             lib.chmod(0o755)
     steps = round((exp["stop"] - exp["start"]) / exp["step"])
-    return [str(host), str(steps), repr(exp["step"]), *per_value.host_args(data, folders)]
+    return [str(host), str(steps), repr(exp["step"]), *hosts.loop_args(data, folders)]
 
 
 def main() -> None:
@@ -103,10 +103,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory(prefix="gptc_bench_native_") as tmp:
         tmp = Path(tmp)
         paths = variants(args.scenario.resolve(), tmp)
-        host = tmp / "per_value_host"
-        subprocess.run([build_front.compiler(), "-O2", f"-I{build_front.fmi2_headers()}", "-o",
-                        str(host), str(ROOT / "benchmarks" / "per_value_host.c"), "-ldl"],
-                       check=True)
+        host = hosts.compile_linux64(hosts.LOOP_HOST, tmp / "loop_host")
         hosts = {kind: host_command(host, path, tmp) for kind, path in paths.items()}
         best, finals = {}, {}
 

@@ -1,5 +1,5 @@
 """A Python FMU and its native replacement stepped side by side with the same parameters, inputs
-and step sizes (tests/native_fmu/)."""
+and step sizes (tests/native_fmu/); a C FMU rebuilt from its sources."""
 
 from pathlib import Path
 
@@ -58,3 +58,24 @@ def side_by_side(fmus, inputs, steps, free=True):
             fmu.terminate()
             fmu.freeInstance()
     return worst, int(np.sum(first != last))
+
+
+def rebuilt_from_sources(fmu, tmp_path):
+    """The FMU at ``fmu`` rebuilt from its sources alone ("c-code": fmpy's own build,
+    fmpy.build.build_platform_binary, CMake, Release) into a zip under ``tmp_path``; None when
+    cmake is not installed."""
+    import shutil
+    import zipfile
+
+    if shutil.which("cmake") is None:
+        return None
+    from fmpy.build import build_platform_binary
+
+    unzipped = Path(tmp_path) / "sources_only"
+    with zipfile.ZipFile(fmu) as z:
+        for item in z.namelist():
+            if not item.startswith("binaries/"):
+                z.extract(item, unzipped)
+    (Path(tmp_path) / "build").mkdir()
+    build_platform_binary(str(unzipped.resolve()), build_dir=str(Path(tmp_path) / "build"))
+    return Path(shutil.make_archive(str(Path(tmp_path) / "rebuilt"), "zip", unzipped))

@@ -13,14 +13,18 @@ from gptc import ccode
 
 def library(functions: Dict[str, Tuple[str, Sequence, int]], folder: Path) -> ctypes.CDLL:
     """Compile ``functions`` (name -> (C text of :func:`gptc.ccode.function`, its args, its
-    number of outputs)) with ``-O2`` and :data:`gptc.ccode.CFLAGS` into ``folder``/traced.so."""
+    number of outputs)) into ``folder``/traced.so with flags that would break the equality
+    but for the generated header's preamble (:data:`gptc.ccode.PREAMBLE`): -O3, contraction
+    allowed and, on a processor that has it, fused multiply-add (-mfma); none of the project's
+    :data:`gptc.ccode.CFLAGS`."""
     texts = [text for text, _, _ in functions.values()]
     entries = [ccode.entry_point(name, args, k) for name, (_, args, k) in functions.items()]
     source = folder / "traced.c"
     source.write_text(ccode.header("TRACED_H", texts, "traced functions under test")
                       + "\n".join(entries) + "\n")
     out = folder / "traced.so"
-    compile_shared("the traced functions", ["-shared", "-fPIC", "-O2", *ccode.CFLAGS,
+    fma = ["-mfma"] if " fma " in Path("/proc/cpuinfo").read_text() else []
+    compile_shared("the traced functions", ["-shared", "-fPIC", "-O3", "-ffp-contract=fast", *fma,
                                             str(source), "-lm"], out)
     return ctypes.CDLL(str(out))
 

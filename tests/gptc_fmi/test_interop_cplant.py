@@ -23,6 +23,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 from master import cosim, scenario
+from native_pairs import rebuilt_from_sources
 from runs import SCENARIOS, cosim_run
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -92,20 +93,9 @@ def test_the_declared_c_code_platform_builds_from_the_sources_alone(cplant, tmp_
     """fmpy info lists "c-code" (the FMU carries its sources): fmpy's own build
     (fmpy.build.build_platform_binary, CMake) of the FMU without its binary gives an FMU whose
     run equals the shipped binary's bit for bit."""
-    import shutil
-
-    if shutil.which("cmake") is None:
+    rebuilt = rebuilt_from_sources(cplant, tmp_path)
+    if rebuilt is None:
         pytest.skip("cmake is not installed (pip install cmake): fmpy builds c-code FMUs with it")
-    from fmpy.build import build_platform_binary
-
-    unzipped = tmp_path / "sources_only"
-    with zipfile.ZipFile(cplant) as z:
-        for item in z.namelist():
-            if not item.startswith("binaries/"):
-                z.extract(item, unzipped)
-    (tmp_path / "build").mkdir()
-    build_platform_binary(str(unzipped.resolve()), build_dir=str(tmp_path / "build"))
-    rebuilt = Path(shutil.make_archive(str(tmp_path / "rebuilt"), "zip", unzipped))
     shipped, built = (simulate_fmu(str(f), stop_time=0.2, output_interval=1e-3)
                       for f in (cplant, rebuilt))
     assert shipped.dtype.names == built.dtype.names and len(shipped) == 201

@@ -9,14 +9,14 @@ import subprocess
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
+from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 import runs
 from fmu_slaves import instantiate
 from native_fmu import catalog
-from native_pairs import entered, pair, side_by_side
+from native_pairs import entered, pair, rebuilt_from_sources, side_by_side
 
 NATIVE = [b.name for b in catalog.BLOCKS]
 
@@ -154,3 +154,17 @@ def test_every_native_fmu_runs_in_a_c_host_without_python(native_host, built_fmu
                           text=True, timeout=60, env={"PATH": "/nonexistent"})
     assert proc.returncode == 0 and proc.stdout.splitlines()[-1] == "ok", proc.stdout + proc.stderr
     assert "[ERROR]" not in proc.stderr and "[FATAL]" not in proc.stderr, proc.stderr
+
+
+@pytest.mark.parametrize("name", NATIVE)
+def test_the_declared_c_code_platform_builds_from_the_sources_alone(built_fmus, name, tmp_path):
+    """fmpy info lists "c-code": fmpy's own build of the FMU without its binary (CMake, Release:
+    -O3, flags the project does not choose) runs its default experiment to the shipped
+    binary's outputs bit for bit (the generated headers pin the arithmetic: gptc.ccode)."""
+    shipped = built_fmus / "native" / f"{name}.fmu"
+    rebuilt = rebuilt_from_sources(shipped, tmp_path)
+    if rebuilt is None:
+        pytest.skip("cmake is not installed (pip install cmake): fmpy builds c-code FMUs with it")
+    runs_ = [simulate_fmu(str(f), stop_time=0.5, output_interval=1e-3) for f in (shipped, rebuilt)]
+    assert runs_[0].dtype.names == runs_[1].dtype.names and len(runs_[0]) == 501
+    assert all(np.array_equal(runs_[0][n], runs_[1][n]) for n in runs_[0].dtype.names)
