@@ -184,7 +184,7 @@ def add_arguments(parser) -> None:
     kinds = parser.add_mutually_exclusive_group()
     kinds.add_argument("--native", action="store_true",
                        help="build only the native FMUs (DIR/native/, from the Python FMUs in "
-                            "DIR, which must be built) and CChainPlant")
+                            "DIR, which must be built) and CChainPlant (default: both kinds)")
     kinds.add_argument("--python", action="store_true",
                        help="build only the Python FMUs (default: both kinds)")
     parser.add_argument("--force", action="store_true",

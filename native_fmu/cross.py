@@ -169,7 +169,7 @@ def windows_path(path: Path) -> str:
 
 def run_wine(cmd: Sequence[str], timeout: float = 300) -> subprocess.CompletedProcess:
     """Run the win64 program ``cmd[0]`` with the arguments ``cmd[1:]`` under :func:`wine` in
-    :func:`wine_env`; stdout and stderr captured as text."""
+    :func:`wine_env` (at most ``timeout`` seconds); stdout and stderr captured as text."""
     return subprocess.run([wine(), *map(str, cmd)], capture_output=True, text=True,
                           timeout=timeout, env=wine_env())
 
@@ -196,7 +196,7 @@ def compile_hosts(source: Path, folder: Path) -> Tuple[Path, Path]:
 
 
 def check(fmu: Path, native_hosts: Tuple[Path, Path], steps: int = STEPS) -> float:
-    """Test the FMU's win64 binary against its linux64 binary: ``native_hosts`` (native_host.c
+    """Test the win64 binary of the FMU at ``fmu`` against its linux64 binary: ``native_hosts`` (native_host.c
     as :func:`compile_hosts` builds it) each instantiate the FMU, initialise it with its
     default parameters and inputs, take ``steps`` steps of 1 ms and print every Real output,
     the linux64 host on linux64, the win64 host under Wine.  Returns max |win64 - linux64|;
@@ -219,7 +219,8 @@ def check(fmu: Path, native_hosts: Tuple[Path, Path], steps: int = STEPS) -> flo
 
 
 def compare(win: Dict[str, float], linux: Dict[str, float], what: str) -> float:
-    """max |win64 - linux64| of two runs' outputs (:func:`native_fmu.hosts.outputs`), which
+    """max |win64 - linux64| of two runs' outputs ``win`` and ``linux``
+    (:func:`native_fmu.hosts.outputs`), which
     must be the same outputs, all finite, each within :data:`TOLERANCE` relative to
     max(1, |linux64|); BuildError naming ``what`` otherwise."""
     worst = hosts.max_difference(win, linux)
@@ -233,7 +234,8 @@ def compare(win: Dict[str, float], linux: Dict[str, float], what: str) -> float:
 def add_tested_win64(fmu: Path, native_hosts: Tuple[Path, Path], steps: int = STEPS) -> float:
     """Add the win64 binary to ``fmu`` (:func:`add_win64`) only when it passes :func:`check`:
     built and checked in a temporary copy, which then replaces ``fmu`` atomically (a failure
-    leaves ``fmu`` as it was).  Returns the check's max |win64 - linux64|."""
+    leaves ``fmu`` as it was); ``native_hosts`` and ``steps`` as for :func:`check`.  Returns
+    the check's max |win64 - linux64|."""
     with tempfile.TemporaryDirectory(prefix="gptc_win64_tested_") as tmp:
         copy = Path(tmp) / Path(fmu).name
         shutil.copyfile(fmu, copy)

@@ -67,8 +67,8 @@ def loop_args(data: dict, folders: Mapping[str, Path],
 
 
 def outputs(proc: subprocess.CompletedProcess) -> Dict[str, float]:
-    """The values a host printed (stdout of a run that must have ended with status 0 and
-    "ok"): {"ID VR" or "K:VR": value} of native_host's ``ID VR VALUE`` and loop_host's
+    """The values a host printed (the stdout of ``proc``, a run that must have ended with
+    status 0 and "ok"): {"ID VR" or "K:VR": value} of native_host's ``ID VR VALUE`` and loop_host's
     ``K:VR=VALUE`` lines, a value that is not a number (Windows prints ``-nan(ind)``) as NaN;
     BuildError when the run failed."""
     lines = proc.stdout.splitlines()
