@@ -26,6 +26,10 @@ to the first step (the controller's first step sees x = 0, so the runs part, and
 still hold for the chain; for the aircraft an attitude of 0 is 15 deg from the alpha command,
 outside rho0 = 5 deg, and the run stops at t = 0).
 
+The loops with every block native (scenarios/*_native.json: fmus/native/, fmus/CChainPlant.fmu)
+give each host's results of the Python blocks bit for bit (the chain in three hosts in the
+README's command, about 1 s of CPU each; the other hosts and the aircraft slow).
+
 The aircraft's runs in the hosts (about 25 s of CPU) are marked slow: CI runs them (``pytest -m
 slow``), the README's test command runs the chain in every host.
 """
@@ -88,7 +92,11 @@ def _require(host):
 #: chain runs there, the aircraft in ecos in-process, and our master runs isolated FMUs itself)
 AIRCRAFT_HOSTS = ["container", *[h for h in JACOBI_HOSTS if h not in ("fmpy-ssp", "ecos-proxy")]]
 #: the horizon of each scenario in the hosts
-HOST_STOP = {"sec41_case_a": 6.0, "sec42_aircraft": 6.0}
+HOST_STOP = {"sec41_case_a": 6.0, "sec42_aircraft": 6.0, "sec41_case_a_native": 6.0,
+             "sec42_aircraft_native": 6.0}
+#: the hosts whose native chain run is in the README's test command (about 1 s of CPU each; the
+#: other hosts' and the aircraft are slow)
+NATIVE_QUICK = {"container", "libcosim", "fmpy-container"}
 
 
 def _run_host(host, tmp_path, scenario=CASE, stop=None, env=None):
@@ -183,6 +191,26 @@ def test_the_paper_claims_hold_in_every_host_chain(host_runs, host):
 def test_the_paper_claims_hold_in_every_host_aircraft(host_runs, host):
     r = _ok(*host_runs(host, "sec42_aircraft"))
     aircraft_claims(r, hosts.HOST_ALGORITHM[host] or "gauss-seidel")
+
+
+@pytest.mark.parametrize("host, name", [
+    *[pytest.param(h, "sec41_case_a", marks=() if h in NATIVE_QUICK else pytest.mark.slow)
+      for h in ["container", *JACOBI_HOSTS]],
+    *[pytest.param(h, "sec42_aircraft", marks=pytest.mark.slow)
+      for h in [*AIRCRAFT_HOSTS, "fmpy-ssp"]]])
+def test_the_native_blocks_give_the_python_blocks_results_in_every_host(host_runs, host, name):
+    """The scenario with every block native (fmus/native/, fmus/CChainPlant.fmu) runs in each
+    host as it is and gives that host's run of the Python FMUs bit for bit (measured over the
+    full 10 s and 20 s too, docs/interop.md); fmpy-ssp's start from connectors at 0.0 fails the
+    native aircraft at t = 0 with the Python one's message."""
+    python, native = host_runs(host, name), host_runs(host, f"{name}_native")
+    if host == "fmpy-ssp" and name == "sec42_aircraft":
+        assert python[0].returncode == native[0].returncode == 1
+        said = [proc.stdout + proc.stderr for proc in (python[0], native[0])]
+        assert "|Delta1| = 15 reached the envelope" in said[1] and said[1] == said[0]
+        return
+    r = _ok(*native)
+    assert r.names == _ok(*python).names and np.array_equal(r.data, python[1].data)
 
 
 def test_fmpy_ssp_cannot_start_the_aircraft(host_runs):

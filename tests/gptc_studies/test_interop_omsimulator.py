@@ -17,7 +17,9 @@ master, simulate).  Skipped when ``OMSimulator`` is not on PATH (it is not a PyP
   reads an uninitialised member, ``SystemWC::mav_doDoubleStep``, shadowed by a local in
   ``SystemWC::initialize``: valgrind, "Conditional jump or move depends on uninitialised value(s)
   at oms::SystemWC::doStep"; about one run in five then does double steps and takes some
-  400 000 steps instead of 10 000.  The claims hold either way.)"""
+  400 000 steps instead of 10 000.  The claims hold either way.)
+- the native blocks (scenarios/*_native.json) give the Python blocks' results bit for bit in its
+  fixed-step master (the chain; the aircraft is slow: the Python aircraft takes some 40 s)."""
 
 from pathlib import Path
 
@@ -25,7 +27,7 @@ import numpy as np
 import pytest
 
 import claims
-from runs import cosim_run
+from runs import _shared_result, cosim_run
 
 ROOT = Path(__file__).resolve().parents[2]
 from gptc_studies.interop import hosts
@@ -41,10 +43,15 @@ def run(name, variable=False, stop=None):
     return hosts.run_omsimulator(sc, variable=variable, stop=stop)
 
 
+def fixed_step_run(name):
+    """run(name), once per test session (shared by the test processes)."""
+    return _shared_result(f"omsimulator:{name}", lambda: run(name))
+
+
 @pytest.mark.parametrize("name, bound", [("sec41_case_a", 1e-9), ("sec42_aircraft", 1e-8)])
 def test_the_fixed_step_master_equals_our_jacobi_run_and_keeps_the_claims(name, bound,
                                                                           built_fmus):
-    r = run(name)
+    r = fixed_step_run(name)
     ref = cosim_run(name, algorithm="jacobi")
     assert r.names == ref.names and r.data.shape == ref.data.shape
     assert np.max(np.abs(r.data[:, 0] - ref.data[:, 0])) < 1e-9
@@ -52,6 +59,13 @@ def test_the_fixed_step_master_equals_our_jacobi_run_and_keeps_the_claims(name, 
     worst = np.unravel_index(diff.argmax(), diff.shape)
     assert diff.max() < bound, (diff.max(), r.names[worst[1] + 1], r.data[worst[0], 0])
     (claims.chain_claims if name == "sec41_case_a" else claims.aircraft_claims)(r, "jacobi")
+
+
+@pytest.mark.parametrize("name", ["sec41_case_a",
+                                  pytest.param("sec42_aircraft", marks=pytest.mark.slow)])
+def test_the_native_blocks_give_the_python_blocks_results(name, built_fmus):
+    python, native = fixed_step_run(name), fixed_step_run(f"{name}_native")
+    assert native.names == python.names and np.array_equal(native.data, python.data)
 
 
 def test_a_stop_time_that_is_not_a_multiple_of_the_step(built_fmus):
@@ -64,7 +78,7 @@ def test_a_stop_time_that_is_not_a_multiple_of_the_step(built_fmus):
 def test_its_last_step_of_a_few_ulp_leaves_no_spike(built_fmus):
     """d_hat at 10 s was 424 (against d = -0.54) before the observer closed each interval
     with its own length."""
-    r = run("sec41_case_a")
+    r = fixed_step_run("sec41_case_a")
     err = np.abs(r.column("plant.d") - r.column("observer.d_hat"))
     assert err[-1] < 1.6e-3 and np.max(err[r.column("time") >= claims.T1]) < 1.6e-3
 
