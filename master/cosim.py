@@ -54,8 +54,9 @@ from fmpy.fmi1 import FMICallException
 from . import archive, fmu_modules
 from .errors import Interrupted, SimulationError, StopRequested, signal_name
 from .instance import _LOG_TARGETS, LocalInstance, log  # noqa: F401 (_LOG_TARGETS re-exported)
+from .instance3 import LocalInstance3
 from .results import Result
-from .scenario import Scenario
+from .scenario import ISOLATION_FMI3, Scenario
 from .signals import Stop, stop_on_signals
 
 # Older names, kept for the tests and benchmarks that drive single instances.
@@ -110,6 +111,9 @@ def _isolated_names(sc: Scenario, isolate) -> set:
         if unknown:
             raise SimulationError(f"isolate: unknown component(s) {', '.join(sorted(unknown))}")
         names |= set(isolate)
+    for name in sc.components:
+        if name in names and sc.components[name].fmi3:
+            raise SimulationError(f"isolate: component {name!r}: {ISOLATION_FMI3}")
     return names
 
 
@@ -175,6 +179,8 @@ def _make_instance(comp, isolated: bool, fmi_logging: bool, step_timeout, stop, 
 
         return ProxyInstance(comp, unzipdir, fmi_logging, step_timeout, stop, cpus)
     try:
+        if comp.fmi3:
+            return LocalInstance3(comp, unzipdir, fmi_logging)
         return LocalInstance(comp, unzipdir, fmi_logging)
     except Exception as exc:  # fmpy: an unloadable library, a missing symbol, ...
         raise SimulationError(f"component {comp.name!r}: cannot load {comp.fmu.name}: "
@@ -186,7 +192,7 @@ def _close_all(instances: Iterable, ok: bool) -> None:
     instances = list(instances)
     # after fmi2Fatal no call to any instance of that FMU in this process
     dead = {inst.comp.fmu for inst in instances
-            if inst.fatal and isinstance(inst, LocalInstance)}
+            if inst.fatal and isinstance(inst, LocalInstance)}  # (LocalInstance3 too)
     for inst in instances:
         if isinstance(inst, LocalInstance) and inst.comp.fmu in dead:
             inst.fatal = True
@@ -227,24 +233,24 @@ def _run(sc: Scenario, instances: Dict[str, object], progress, stop: Stop) -> Re
     values = [0.0] * len(slot)
     rec = [slot[key] for key in sc.record]
 
-    stage = "fmi2Instantiate"
+    stage = "instantiate"
     inst = order[0]
     try:
         for inst in order:
             inst.time = sc.start
-            stage = "fmi2Instantiate"
+            stage = "instantiate"
             inst.instantiate()
-            stage = "fmi2SetupExperiment"
+            stage = "setup"
             inst.setup_experiment(sc.start, sc.stop)
             stage = "setting start values"
             inst.set_start_values()
             inst.bind(inputs[inst.name], fetch[inst.name])
-        for stage, call in (("fmi2EnterInitializationMode", "enter_initialization_mode"),
-                            ("fmi2ExitInitializationMode", "exit_initialization_mode")):
+        for stage, call in (("enter", "enter_initialization_mode"),
+                            ("exit", "exit_initialization_mode")):
             for inst in order:
                 getattr(inst, call)()
                 if inst.errors:  # an FMU may log an error and still return OK here
-                    raise inst.failure(stage, None)
+                    raise inst.failure(inst.FUNCTIONS[stage], None)
             for _ in order:  # propagate along chains of connections
                 for inst in order:
                     _publish(inst, values, out_slots[inst.name], sc.start, inst.get_outputs())
@@ -313,6 +319,7 @@ def _publish(inst, values: List[float], slots: List[int], t: float, out) -> None
         values[i] = v
     if not all(map(math.isfinite, out)):
         bad = [n for n, v in zip(inst.fetch_names, out) if not math.isfinite(v)]
-        raise SimulationError(f"component {inst.name!r}: variable {bad[0]!r} read by "
-                              f"fmi2GetReal is {out[inst.fetch_names.index(bad[0])]!r} at "
+        getter = "fmi3GetFloat64" if inst.api == "fmi3" else "fmi2GetReal"
+        raise SimulationError(f"component {inst.name!r}: variable {bad[0]!r} read by {getter} "
+                              f"is {out[inst.fetch_names.index(bad[0])]!r} at "
                               f"t = {t:.6g}: the simulation diverged")

@@ -4,7 +4,8 @@ An FMU input (causality="input") the scenario neither connects nor gives a start
 FMU's own start value for the whole run, which is seldom what was meant (a forgotten
 connection).  The master warns, before the run, about every such input the block uses.  Which
 inputs a block uses is the FMU's to say; a block may declare it in its modelDescription.xml
-(``VendorAnnotations``, tool ``org.gptc.inputs``, one ``<Inputs>`` element):
+(FMI 2.0: ``VendorAnnotations``, tool ``org.gptc.inputs``; FMI 3.0: ``<Annotations><Annotation
+type="org.gptc.inputs">``; one ``<Inputs>`` element):
 
 - ``<Input name="I" parameter="P" minimum="K"/>``: input I is used only when the Integer
   parameter P is >= K (a controller of chain order n reads x1..xn of its five inputs);
@@ -12,7 +13,7 @@ inputs a block uses is the FMU's to say; a block may declare it in its modelDesc
   with (a constant reference, no known dynamics); no warning.
 
 An input the annotation does not name (every input of an FMU without it) is used and needs a
-value.  The warnings are not errors: the run goes ahead.
+value.  An FMI 3.0 input array counts as connected when connections feed every element.  The warnings are not errors: the run goes ahead.
 """
 
 from __future__ import annotations

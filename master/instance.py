@@ -44,14 +44,22 @@ FATAL = 4       # after fmi2Fatal no call at all (FMI 2.0), not even fmi2FreeIns
 _MESSAGE_CHARS = 600
 
 
-def status_name(status: int) -> str:
-    """fmi2OK ... fmi2Pending, or the number of an illegal status."""
-    return STATUS_NAMES[status] if 0 <= status < len(STATUS_NAMES) else f"status {status}"
+def status_name(status: int, api: str = "fmi2") -> str:
+    """fmi2OK ... fmi2Pending (``api`` "fmi3": fmi3OK ... fmi3Fatal, FMI 3.0 has no Pending),
+    or the number of an illegal status."""
+    known = len(STATUS_NAMES) if api == "fmi2" else FATAL + 1
+    return f"{api}{STATUS_NAMES[status][4:]}" if 0 <= status < known else f"status {status}"
 
 
 class Instance:
     """What every instance has (see the module docstring); ``comp``: the scenario's
-    Component."""
+    Component.  ``api``: the prefix of the FMI functions ("fmi2"; master.instance3's FMI 3.0
+    instance: "fmi3"), ``FUNCTIONS``: the names of the calls before the step loop, for the
+    messages."""
+
+    api = "fmi2"
+    FUNCTIONS = {"instantiate": "fmi2Instantiate", "setup": "fmi2SetupExperiment",
+                 "enter": "fmi2EnterInitializationMode", "exit": "fmi2ExitInitializationMode"}
 
     def __init__(self, comp):
         self.name = comp.name
@@ -112,24 +120,24 @@ class Instance:
             self.fatal = True
         said = self.said_in_call()
         detail = "; ".join(said[-3:]) if said else "the FMU logged no message"
-        how = status_name(status) if status is not None else \
-            "fmi2OK after logging an error"
+        how = status_name(status, self.api) if status is not None else \
+            f"{self.api}OK after logging an error"
         note = f" (earlier warnings: {'; '.join(warnings[:4])})" if warnings else ""
         return SimulationError(f"component {self.name!r}: {function} at t = {self.time:.6g} "
                                f"failed ({how}): {detail}{note}")
 
     def cleanup_warning(self, function: str, how: str) -> None:
-        """Warn that ``function`` (fmi2Terminate or fmi2FreeInstance) failed after the run:
+        """Warn that ``function`` (fmi2Terminate or fmi2FreeInstance, fmi3...) failed after the run:
         ``how`` (a status, a crash, no answer), naming the component and its FMU."""
         log.warning("[WARNING] %s t=%.6g: %s of %s failed after the run: %s", self.name,
                     self.time, function, self.comp.fmu.name, how)
 
     def null_failure(self) -> SimulationError:
-        """fmi2Instantiate returned NULL."""
+        """fmi2Instantiate (fmi3InstantiateCoSimulation) returned NULL."""
         said = self.said_in_call()
         detail = "; ".join(said[-3:]) if said else "the FMU logged no message"
-        return SimulationError(f"component {self.name!r}: fmi2Instantiate failed (returned "
-                               f"NULL): {detail}")
+        return SimulationError(f"component {self.name!r}: {self.FUNCTIONS['instantiate']} "
+                               f"failed (returned NULL): {detail}")
 
 
 # fmpy's logger proxy (which formats the variadic FMI message) keeps one Python callback per
@@ -285,7 +293,8 @@ class LocalInstance(Instance):
     # -- after the run ----------------------------------------------------------------------
     def close(self, ok: bool) -> None:
         """fmi2Terminate (only after a run that ended well, ``ok``) and fmi2FreeInstance (never
-        after fmi2Fatal); the library stays loaded (see master.cosim)."""
+        after fmi2Fatal; the fmi3 ones for master.instance3's subclass); the library stays
+        loaded (see master.cosim)."""
         try:
             if self.instantiated and not self.fatal and ok:
                 # never fmi2Terminate an instance that returned Error or Fatal
@@ -294,9 +303,10 @@ class LocalInstance(Instance):
                     self.fmu.terminate()
                 except FMICallException as exc:
                     self.fatal = exc.status >= FATAL
-                    self.cleanup_warning("fmi2Terminate", status_name(exc.status))
+                    self.cleanup_warning(f"{self.api}Terminate",
+                                         status_name(exc.status, self.api))
             if self.instantiated and not self.fatal:
-                self.fmu.fmi2FreeInstance(self.fmu.component)
+                getattr(self.fmu, f"{self.api}FreeInstance")(self.fmu.component)
             self.instantiated = False
         finally:
             if _LOG_TARGETS.get(self.name.encode()) is self:

@@ -48,6 +48,7 @@ from xml.etree import ElementTree
 
 import jsonschema
 from fmpy import platform as FMI_PLATFORM
+from fmpy import platform_tuple as FMI3_PLATFORM
 from fmpy import read_model_description, sharedLibraryExtension
 
 from . import archive, fmu_modules, inputs, timing_rules
@@ -60,12 +61,28 @@ MAX_RESULT_BYTES = 2 * 2**30
 #: The step must be at least this many times the spacing of doubles at the largest |time|,
 #: so that every communication time start + k h is exact to 1e-6 h.
 MIN_STEP_ULPS = 1e6
-INT32 = (-2**31, 2**31 - 1)
 #: The largest scenario (or sweep) file read: larger ones are refused without reading them all.
 MAX_JSON_BYTES = 16 * 2**20
 #: At most this many problem lines are reported (then one line with how many more there are).
 MAX_PROBLEMS = 100
 _C_IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+#: an element of an array variable: ``x[1]`` (1-based, as SSP and Modelica write it)
+_ELEMENT = re.compile(r"(.+)\[([0-9]+)\]")
+#: the largest array (elements) the master binds
+MAX_ARRAY = 1_000_000
+#: FMI 2.0 and FMI 3.0 types by what the master does with them: the kinds of
+#: :func:`start_value_problem`; connections and the record take "Real" and "Float64"
+KINDS = {"Real": "Real", "Float64": "Real", "Float32": "Real", "Integer": "Integer",
+         "Enumeration": "Integer", "Boolean": "Boolean", "String": "String",
+         **{t: "Integer" for t in ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
+                                   "Int64", "UInt64")}}
+#: the ranges of the integer types (FMI 2.0 Integer and Enumeration: 32 bits)
+RANGES = {"Integer": (-2**31, 2**31 - 1), "Enumeration": (-2**31, 2**31 - 1),
+          **{f"{u}Int{b}": ((0, 2**b - 1) if u else (-2**(b - 1), 2**(b - 1) - 1))
+             for u in ("", "U") for b in (8, 16, 32, 64)}}
+#: the types a connection joins: FMI 2.0 Real and FMI 3.0 Float64
+FLOAT64 = ("Real", "Float64")
+ISOLATION_FMI3 = "isolation (--isolate) is not supported for FMI 3.0 components"
 
 
 class ScenarioError(ProblemsError):
@@ -105,6 +122,59 @@ class Component:
         """The start value the master sets for the variable ``name``, else the FMU's."""
         return self.start_values().get(name, self.variables[name].start)
 
+    @property
+    def fmi3(self) -> bool:
+        """Whether the FMU is an FMI 3.0 one (master.instance3 runs it)."""
+        return self.model_description.fmiVersion.startswith("3.")
+
+    def size(self, v) -> int:
+        """The number of elements of the model variable ``v`` (1: a scalar): the product of its
+        dimensions, each a fixed size or a structural parameter's value (the scenario's, else
+        the FMU's start); ValueError when a structural parameter has no integer value."""
+        n = 1
+        for d in v.dimensions:
+            size = int(d.start) if d.start is not None else int(self.start(d.variable.name))
+            if size < 0:
+                raise ValueError(f"a negative size ({size})")
+            n *= size
+        return n
+
+    def locate(self, name: str):
+        """(model variable, 0-based element index or None) named by ``name``: a variable's
+        name (an FMI 2.0 ``x[1]`` too), or an element ``x[i]`` (1-based) of an FMI 3.0 array
+        ``x``; (None, None) when neither exists.  The index is not checked against the
+        size."""
+        v = self.variables.get(name)
+        if v is not None:
+            return v, None
+        m = _ELEMENT.fullmatch(name)
+        if m and m.group(1) in self.variables and self.variables[m.group(1)].dimensions:
+            return self.variables[m.group(1)], int(m.group(2)) - 1
+        return None, None
+
+    def elements(self, v) -> List[str]:
+        """The names the scenario uses for the values of ``v``: its name for a scalar,
+        ``x[1]`` ... ``x[n]`` for an array."""
+        return [f"{v.name}[{i}]" for i in range(1, self.size(v) + 1)] if v.dimensions \
+            else [v.name]
+
+    def start_list(self, v) -> list:
+        """Every element's start value of the array or scalar ``v`` (a list of its size): the
+        value the master sets, else the FMU's start (one value: for every element);
+        ValueError when the FMU's start has another number of values."""
+        value = self.start_values().get(v.name)
+        if value is None:
+            words = str(v.start if v.start is not None else 0).split()
+            value = [_parse_start(v.type, w) for w in words]
+        value = value if isinstance(value, list) else [value]
+        n = self.size(v)
+        if len(value) == 1 and n != 1:
+            value = value * n
+        if len(value) != n:
+            raise ValueError(f"the FMU's start value of {v.name!r} has {len(value)} values, "
+                             f"the array has {n}")
+        return value
+
 
 @dataclass
 class Scenario:
@@ -129,6 +199,18 @@ class Scenario:
     def isolated(self) -> List[str]:
         """Names of the components that run in worker processes of their own."""
         return [n for n, c in self.components.items() if c.isolated]
+
+
+def _parse_start(fmi_type: str, text: str) -> object:
+    """One value of a start attribute of the type ``fmi_type`` (the ``text``)."""
+    kind = KINDS.get(fmi_type)
+    if kind == "Real":
+        return float(text)
+    if kind == "Integer":
+        return int(text)
+    if kind == "Boolean":
+        return text in ("true", "1")
+    return text
 
 
 _REPR = reprlib.Repr()
@@ -311,8 +393,8 @@ def _read_fmu(comp: Component, ref: str) -> Optional[str]:
             with zf.open(info) as f:  # the version first: fmpy reads 1.0 to 3.0
                 _, root = next(ElementTree.iterparse(f, events=("start",)))
         version = root.get("fmiVersion")
-        if version != "2.0":
-            return f"{ref!r} is an FMI {version} FMU, the master runs FMI 2.0 only"
+        if version != "2.0" and not str(version).startswith("3."):
+            return f"{ref!r} is an FMI {version} FMU, the master runs FMI 2.0 and 3.0"
         md = read_model_description(str(fmu), validate=False)
         with zipfile.ZipFile(fmu) as zf, zf.open("modelDescription.xml") as f:
             comp.timing_rules = timing_rules.read_rules(f)
@@ -326,8 +408,10 @@ def _read_fmu(comp: Component, ref: str) -> Optional[str]:
     identifier = md.coSimulation.modelIdentifier or ""
     if not _C_IDENTIFIER.fullmatch(identifier):
         return (f"{ref!r} declares modelIdentifier {_short(identifier)}, which is not a C "
-                f"identifier (FMI 2.0): it names the shared library inside the FMU, refused")
-    lib = f"binaries/{FMI_PLATFORM}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+                f"identifier (FMI {version}): it names the shared library inside the FMU, "
+                f"refused")
+    platform = FMI_PLATFORM if version == "2.0" else FMI3_PLATFORM
+    lib = f"binaries/{platform}/{md.coSimulation.modelIdentifier}{sharedLibraryExtension}"
     if lib not in names:
         have = sorted({n.split("/")[1] for n in names
                        if n.startswith("binaries/") and n.count("/") >= 2})
@@ -367,6 +451,9 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None,
             problems.append(f"{where}: {problem}")
             continue
         if comp.isolated:
+            if comp.fmi3:
+                problems.append(f"isolate: component {name!r} ({comp.fmu.name}) is an FMI 3.0 "
+                                f"component: {ISOLATION_FMI3}")
             continue  # a process of its own
         other = users.setdefault(comp.fmu, name)
         if other != name and comp.model_description.coSimulation \
@@ -379,38 +466,38 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None,
         problems.append(f"components.{name}.fmu: {problem}")
 
     for name, comp in components.items():
-        if not comp.variables:  # the FMU itself is already reported
-            continue
-        for var, value in comp.parameters.items():
-            where = f"components.{name}.parameters.{var}"
-            v = comp.variables.get(var)
-            if v is None:
-                problems.append(f"{where}: {name} ({comp.fmu.name}) has no variable {var!r}")
-            elif v.causality not in ("parameter", "input") or v.variability == "constant":
-                problems.append(f"{where}: {var!r} is {_an(v.causality)} {v.variability} "
-                                f"variable, only parameters and inputs take start values")
-            else:
-                problem = start_value_problem(v, value)
-                if problem:
-                    problems.append(f"{where}: {problem}, got {_short(value)}")
+        if comp.variables:  # (an FMU that could not be read is already reported)
+            _check_parameters(comp, problems)
 
     connections = []
+    aliases = []  # element connections under the arrays' names too (timing and input rules)
     writers: Dict[str, str] = {}
     for i, (src, dst) in enumerate(data["connections"]):
         where = f"connections.{i}"
         ends = [_resolve(components, ref, causality, where, problems)
                 for ref, causality in ((src, "output"), (dst, "input"))]
-        if all(e is not None for e in ends):
-            if ends[0].type != ends[1].type:
-                problems.append(f"{where}: type mismatch {src!r} ({ends[0].type}) -> {dst!r} "
-                                f"({ends[1].type})")
-            elif ends[0].type != "Real":
-                problems.append(f"{where}: only Real connections are supported, "
-                                f"{src!r} is {ends[0].type}")
-        if dst in writers:
-            problems.append(f"{where}: input {dst!r} already written by {writers[dst]!r}")
-        writers.setdefault(dst, src)
-        connections.append(tuple(src.partition(".")[::2]) + tuple(dst.partition(".")[::2]))
+        if all(e is not None for e in ends) and not {ends[0][0].type, ends[1][0].type} <= \
+                set(FLOAT64):  # FMI 2.0 Real and FMI 3.0 Float64 connect
+            types = (ends[0][0].type, ends[1][0].type)
+            problems.append(f"{where}: type mismatch {src!r} ({types[0]}) -> {dst!r} "
+                            f"({types[1]})" if types[0] != types[1] else
+                            f"{where}: only Real (Float64) connections are supported, {src!r} "
+                            f"is {types[0]}")
+            ends = [None, None]
+        pairs = _pairs(components, src, dst, ends, where, problems) \
+            if all(e is not None for e in ends) else \
+            [(src.partition(".")[2], dst.partition(".")[2])]
+        c1, c2 = src.partition(".")[0], dst.partition(".")[0]
+        for v1, v2 in pairs:
+            target = f"{c2}.{v2}"
+            if target in writers:
+                problems.append(f"{where}: input {target!r} already written by "
+                                f"{writers[target]!r}")
+            writers.setdefault(target, f"{c1}.{v1}")
+            connections.append((c1, v1, c2, v2))
+            if all(e is not None for e in ends) and \
+                    (ends[0][0].name, ends[1][0].name) != (v1, v2):
+                aliases.append((c1, ends[0][0].name, c2, ends[1][0].name))
 
     start, stop, step, n_steps = _experiment(data["experiment"], problems)
 
@@ -431,26 +518,44 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None,
             order = list(components)
 
     record = []
+    columns: Dict[Tuple[str, str], int] = {}
     for i, ref in enumerate(data.get("record", [])):
         comp_name, _, var = ref.partition(".")
         comp = components.get(comp_name)
         if comp is None:
             problems.append(f"record.{i}: unknown component {comp_name!r} in {ref!r}")
-        elif comp.variables and var not in comp.variables:
-            problems.append(f"record.{i}: {comp_name} ({comp.fmu.name}) has no variable {var!r}")
-        elif comp.variables and comp.variables[var].type != "Real":
-            problems.append(f"record.{i}: only Real variables are recorded, {ref!r} is "
-                            f"{comp.variables[var].type}")
-        else:
+            continue
+        if not comp.variables:
             record.append((comp_name, var))
+            continue
+        v, index = comp.locate(var)
+        problem = _element_problem(comp, var, v, index)
+        if problem:
+            problems.append(f"record.{i}: {problem}")
+        elif v.type not in FLOAT64:
+            problems.append(f"record.{i}: only Real (Float64) variables are recorded, {ref!r} is "
+                            f"{v.type}")
+        else:
+            for element in ([var] if index is not None else _elements(comp, v)):
+                first = columns.setdefault((comp_name, element), i)
+                if first != i:
+                    problems.append(f"record.{i}: {ref!r} records {comp_name}.{element} again "
+                                    f"(record.{first} has it)")
+                else:
+                    record.append((comp_name, element))
     if "record" not in data:
-        record = [(name, v.name) for name in order for v in components[name].variables.values()
-                  if v.causality == "output" and v.type == "Real"]
+        record = [(name, e) for name in order for v in components[name].variables.values()
+                  if v.causality == "output" and v.type in FLOAT64
+                  for e in _elements(components[name], v)]
 
     algorithm = data.get("algorithm", "gauss-seidel")
-    notes = [] if problems else _timing(components, order, connections, algorithm, problems)
+    notes = [] if problems else _timing(components, order, connections + aliases, algorithm,
+                                        problems)
     if not problems:
-        notes += inputs.unset({n: components[n] for n in order}, connections)
+        problems += _partly_fed(components, connections)
+    if not problems:
+        notes += inputs.unset({n: components[n] for n in order},
+                              connections + _whole_arrays(components, connections))
 
     size = (n_steps + 1) * (1 + len(record)) * 8
     if n_steps and size > MAX_RESULT_BYTES:
@@ -493,7 +598,8 @@ def _timing(components: Dict[str, Component], order: List[str], connections, alg
     for name, comp in components.items():
         for rule in comp.timing_rules:
             v = comp.variables.get(rule.parameter)
-            if v is None or v.type != "Integer" or v.causality != "parameter":
+            if v is None or KINDS.get(v.type) != "Integer" or v.dimensions or \
+                    v.causality not in ("parameter", "structuralParameter"):
                 problems.append(f"components.{name}.fmu: its timing rule names "
                                 f"{rule.parameter!r}, not an Integer parameter of the FMU")
             else:
@@ -552,7 +658,9 @@ def _experiment(exp: dict, problems: List[str]) -> Tuple[float, float, float, in
 
 def _resolve(components: Dict[str, Component], ref: str, causality: str, where: str,
              problems: List[str]):
-    """The model variable named by "component.variable" if it exists with this causality."""
+    """(model variable, 0-based element index or None) named by "component.variable" (or
+    "component.array[i]") if it exists with this ``causality``, else None and the problem
+    added to ``problems`` (described by ``where``)."""
     comp_name, _, var = ref.partition(".")
     comp = components.get(comp_name)
     if comp is None:
@@ -560,38 +668,222 @@ def _resolve(components: Dict[str, Component], ref: str, causality: str, where: 
         return None
     if not comp.variables:  # the FMU itself is already reported
         return None
-    v = comp.variables.get(var)
-    if v is None:
-        problems.append(f"{where}: {comp_name} ({comp.fmu.name}) has no variable {var!r}")
+    v, index = comp.locate(var)
+    problem = _element_problem(comp, var, v, index)
+    if problem:
+        problems.append(f"{where}: {problem}")
         return None
     if v.causality != causality:
         problems.append(f"{where}: {ref!r} is {_an(v.causality)}, connections go from an output "
                         f"to an input")
         return None
-    return v
+    return v, index
+
+
+def _element_problem(comp: Component, var: str, v, index: Optional[int]) -> Optional[str]:
+    """What is wrong with the name ``var`` of ``comp`` that :meth:`Component.locate` resolved
+    to the variable ``v`` and the element ``index``, if anything: no such variable, an index
+    of a scalar, an index out of range, a multi-dimensional array."""
+    what = f"{comp.name} ({comp.fmu.name})"
+    if v is None:
+        m = _ELEMENT.fullmatch(var)
+        if m and m.group(1) in comp.variables:
+            return (f"{what}: {m.group(1)!r} is a scalar, not an array: {var!r} names no "
+                    f"element")
+        return f"{what} has no variable {var!r}"
+    if len(v.dimensions) > 1:
+        return (f"{what}: {v.name!r} has {len(v.dimensions)} dimensions, the master connects, "
+                f"sets and records one-dimensional arrays only")
+    if index is not None:
+        n = _size(comp, v)
+        if n is not None and not 0 <= index < n:
+            return (f"{what}: index {index + 1} of {var!r} is out of range: {v.name!r} has {n} "
+                    f"elements ({v.name}[1] .. {v.name}[{n}], 1-based)" if n else
+                    f"{what}: index {index + 1} of {var!r} is out of range: {v.name!r} has no "
+                    f"elements")
+    return None
+
+
+def _size(comp: Component, v) -> Optional[int]:
+    """The size of ``v``, None when a structural parameter's value is invalid (reported)."""
+    try:
+        return comp.size(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def _elements(comp: Component, v) -> List[str]:
+    """:meth:`Component.elements`, none when the size is invalid (reported)."""
+    return comp.elements(v) if _size(comp, v) is not None else []
+
+
+def _size_text(comp: Component, v) -> str:
+    """"3 elements", with the structural parameters that size it ("for n = 3")."""
+    n = _size(comp, v)
+    params = [f"{d.variable.name} = {comp.start(d.variable.name)}" for d in v.dimensions
+              if d.start is None and d.variable is not None]
+    return f"{n} element{'s' * (n != 1)}" + (f" (for {', '.join(params)})" if params else "")
+
+
+def _pairs(components: Dict[str, Component], src: str, dst: str, ends, where: str,
+           problems: List[str]) -> List[Tuple[str, str]]:
+    """The (source, destination) names of the values the connection ``src`` -> ``dst``
+    (resolved to ``ends``, see :func:`_resolve`) carries: one pair for scalars and elements,
+    one per element between two arrays of one size; a problem (added to ``problems``, named
+    by ``where``) for an array connected whole to a scalar or an array of another size."""
+    (c1, v1), (c2, v2) = src.split(".", 1), dst.split(".", 1)
+    (var1, i1), (var2, i2) = ends
+    whole1, whole2 = var1.dimensions and i1 is None, var2.dimensions and i2 is None
+    comp1, comp2 = components[c1], components[c2]
+    if not whole1 and not whole2:
+        return [(v1, v2)]
+    if whole1 and whole2:
+        n1, n2 = _size(comp1, var1), _size(comp2, var2)
+        if n1 is None or n2 is None:
+            return []
+        if n1 != n2:
+            problems.append(f"{where}: size mismatch: {src!r} has {_size_text(comp1, var1)}, "
+                            f"{dst!r} {_size_text(comp2, var2)}")
+            return []
+        return list(zip(comp1.elements(var1), comp2.elements(var2)))
+    array, scalar = (src, dst) if whole1 else (dst, src)
+    problems.append(f"{where}: {array!r} is an array and {scalar!r} a scalar: connect one "
+                    f"element, {array}[1] ... (1-based), or two arrays of one size")
+    return []
+
+
+def _fed(components: Dict[str, Component], connections) -> Dict[Tuple[str, str], set]:
+    """(component, input array) -> the indices of its elements that connections feed."""
+    fed: Dict[Tuple[str, str], set] = {}
+    for _, _, c2, v2 in connections:
+        v, index = components[c2].locate(v2)
+        if index is not None:
+            fed.setdefault((c2, v.name), set()).add(index)
+    return fed
+
+
+def _partly_fed(components: Dict[str, Component], connections) -> List[str]:
+    """A problem for every FMI 3.0 input array that connections feed in part when the start
+    values of the other elements are not known (the FMU's start has another size and the
+    scenario gives none): FMI 3.0 sets an array whole."""
+    problems = []
+    for (c2, name), indices in _fed(components, connections).items():
+        comp = components[c2]
+        v = comp.variables[name]
+        if len(indices) == comp.size(v):
+            continue
+        try:
+            comp.start_list(v)
+        except ValueError as exc:
+            problems.append(f"components.{c2}.parameters.{name}: connections feed only some "
+                            f"elements of {name!r} and {exc} (FMI 3.0 sets an array whole): "
+                            f"give its start values as a list of {comp.size(v)} values")
+    return problems
+
+
+def _whole_arrays(components: Dict[str, Component], connections) -> list:
+    """(source, "", component, array) for every input array of which connections feed every
+    element (for master.inputs.unset, which names inputs by variable)."""
+    return [("", "", c2, name) for (c2, name), indices in _fed(components, connections).items()
+            if len(indices) == components[c2].size(components[c2].variables[name])]
+
+
+def _check_parameters(comp: Component, problems: List[str]) -> None:
+    """Check the scenario's start values of ``comp`` against its FMU (each problem added to
+    ``problems``): a scalar for a scalar, a list of the array's size for an array (the sizes
+    from the structural parameters, checked first); an element ``x[i]`` of an FMI 3.0 array
+    is merged into the array's list (the other elements from the start values)."""
+    scalars, arrays, elements = {}, {}, {}
+    for var, value in comp.parameters.items():
+        where = f"components.{comp.name}.parameters.{var}"
+        v, index = comp.locate(var)
+        problem = _element_problem(comp, var, v, index)
+        if problem:
+            problems.append(f"{where}: {problem}")
+        elif v.causality not in ("parameter", "input", "structuralParameter") or \
+                v.variability == "constant":
+            problems.append(f"{where}: {var!r} is {_an(v.causality)} {v.variability} "
+                            f"variable, only parameters and inputs take start values")
+        elif index is not None:
+            elements.setdefault(v.name, {})[index] = (where, var, value)
+        elif v.dimensions:
+            arrays[var] = (where, v, value)
+        else:
+            scalars[var] = (where, v, value)
+    for var, (where, v, value) in scalars.items():
+        problem = f"{var!r} is a scalar: expected one value" if isinstance(value, list) \
+            else start_value_problem(v, value)
+        if problem:
+            problems.append(f"{where}: {problem}, got {_short(value)}")
+    for var, (where, v, value) in arrays.items():
+        n = _size(comp, v)
+        if n is None:
+            continue  # its structural parameter is reported
+        if not isinstance(value, list):
+            problems.append(f"{where}: {var!r} is an array of {_size_text(comp, v)}: expected "
+                            f"a list of {n} values, got {_short(value)}")
+        elif len(value) != n:
+            problems.append(f"{where}: expected {n} values (the size of {var!r}: "
+                            f"{_size_text(comp, v)}), got {len(value)} values")
+        elif n > MAX_ARRAY:
+            problems.append(f"{where}: {var!r} has {n} elements, more than the {MAX_ARRAY} the "
+                            f"master binds")
+        for j, item in enumerate(value if isinstance(value, list) else []):
+            problem = start_value_problem(v, item)
+            if problem:
+                problems.append(f"{where}.{j}: {problem}, got {_short(item)}")
+    for name, given in elements.items():
+        v = comp.variables[name]
+        first = given[min(given)][0]
+        if name in comp.parameters:
+            problems.append(f"{first}: {name!r} is given whole too (components.{comp.name}"
+                            f".parameters.{name})")
+            continue
+        bad = [f"{where}: {problem}, got {_short(value)}" for where, _, value in given.values()
+               for problem in [start_value_problem(v, value)] if problem]
+        n = _size(comp, v)
+        if bad or n is None:
+            problems.extend(bad)
+            continue
+        try:
+            values = [None] * n if len(given) == n else comp.start_list(v)
+        except ValueError as exc:
+            problems.append(f"{first}: {exc}: give every element of {name!r} or the whole list")
+            continue
+        for index, (_, key, value) in given.items():
+            values[index] = value
+            del comp.parameters[key]
+        comp.parameters[name] = values
 
 
 def start_value_problem(v, value: object) -> Optional[str]:
-    """What is wrong with value as a start value of the model variable v, if anything."""
+    """What is wrong with value as a start value of the model variable v (one element of an
+    array), if anything."""
     fmi_type = v.type
-    if fmi_type == "Real":
+    kind = KINDS.get(fmi_type)
+    if kind == "Real":
         if isinstance(value, bool) or not isinstance(value, (int, float)) or \
                 not math.isfinite(_as_float(value)):
             return "expected a finite number"
-    elif fmi_type in ("Integer", "Enumeration"):
+    elif kind == "Integer":
         if isinstance(value, bool) or not isinstance(value, int):
             return f"expected an integer ({fmi_type})"
-        if not INT32[0] <= value <= INT32[1]:
-            return f"expected a 32-bit integer ({INT32[0]}..{INT32[1]})"
-    elif fmi_type == "Boolean":
+        low, high = RANGES[fmi_type]
+        if not low <= value <= high:
+            bits = "a 32-bit integer" if fmi_type in ("Integer", "Enumeration") else \
+                f"an integer of {fmi_type}"
+            return f"expected {bits} ({low}..{high})"
+    elif kind == "Boolean":
         if not isinstance(value, bool):
             return "expected true or false"
-    elif fmi_type == "String":
+    elif kind == "String":
         if not isinstance(value, str):
             return "expected a string"
         if "\0" in value:
             return "a string with a NUL character"
-    if fmi_type in ("Real", "Integer"):
+    else:
+        return f"{fmi_type} start values are not supported"
+    if kind in ("Real", "Integer") and fmi_type != "Enumeration":
         low, high = getattr(v, "min", None), getattr(v, "max", None)
         if low is not None and value < float(low):
             return f"below the minimum {low} the FMU declares"

@@ -110,13 +110,46 @@ def identifier(text: str) -> str:
     return f"_{name}" if name[0].isdigit() else name
 
 
+#: the SSP 1.0 type (ssc connector, ssv parameter) of each FMI 2.0 and FMI 3.0 type
+SSP_TYPES = {**{t: "Real" for t in ("Real", "Float64", "Float32")},
+             **{t: "Integer" for t in ("Integer", "Enumeration", "Int8", "UInt8", "Int16",
+                                       "UInt16", "Int32", "UInt32", "Int64", "UInt64")},
+             "Boolean": "Boolean", "String": "String"}
+
+
+def _elements(params: Dict[str, object]) -> Dict[str, object]:
+    """The start values with each list (an FMI 3.0 array's) as its elements ``x_0[1]`` ...
+    (SSP 1.0 has no arrays; master.scenario merges the elements back)."""
+    flat: Dict[str, object] = {}
+    for var, value in params.items():
+        if isinstance(value, list):
+            flat.update({f"{var}[{i}]": item for i, item in enumerate(value, 1)})
+        else:
+            flat[var] = value
+    return flat
+
+
+def _ssp_type(types: Dict[str, str], var: str) -> Optional[str]:
+    """The SSP type of the variable or array element ``var`` (``x[2]``: the type of ``x``) in
+    ``types`` (name -> SSP type), None when unknown."""
+    m = re.fullmatch(r"(.+)\[[0-9]+\]", var)
+    return types.get(var) or (types.get(m.group(1)) if m else None)
+
+
 def to_ssd(data: dict, sources: dict, name: str = "system",
-           derived: Dict[str, Dict[str, object]] = {}) -> ET.Element:
+           derived: Dict[str, Dict[str, object]] = {},
+           connections: Optional[List[Tuple[str, str, str, str]]] = None) -> ET.Element:
     """The SystemStructureDescription of the scenario dict ``data``, named ``name`` (as an
     identifier); sources: component -> (FMU path in the package, FMU file); derived: component
-    -> derived timing parameters to write too."""
+    -> derived timing parameters to write too; connections: the resolved scenario's (source
+    component, variable, destination component, variable), one per value (an FMI 3.0 array's
+    elements each as a connector ``x[1]`` ...: SSP 1.0 has no arrays), default the
+    ``data``'s."""
     from fmpy import read_model_description
 
+    if connections is None:
+        connections = [tuple(src.split(".", 1)) + tuple(dst.split(".", 1))
+                       for src, dst in data["connections"]]
     attrs = {"version": "1.0", "name": identifier(name)}
     if data.get("description"):
         attrs["description"] = data["description"]
@@ -124,21 +157,20 @@ def to_ssd(data: dict, sources: dict, name: str = "system",
     system = ET.SubElement(root, _q("ssd:System"), {"name": "root"})
     elements = ET.SubElement(system, _q("ssd:Elements"))
     used = {}
-    for src, dst in data["connections"]:
-        for ref, kind in ((src, "output"), (dst, "input")):
-            comp, var = ref.split(".", 1)
-            used.setdefault(comp, {})[var] = kind
+    for c1, v1, c2, v2 in connections:
+        used.setdefault(c1, {})[v1] = "output"
+        used.setdefault(c2, {})[v2] = "input"
     for comp_name, comp in data["components"].items():
         md = read_model_description(str(sources[comp_name][1]), validate=False)
-        types = {v.name: v.type for v in md.modelVariables}
+        types = {v.name: SSP_TYPES.get(v.type, v.type) for v in md.modelVariables}
         el = ET.SubElement(elements, _q("ssd:Component"),
                            {"name": comp_name, "type": FMU_TYPE,
                             "source": urllib.parse.quote(sources[comp_name][0], safe="/")})
         conns = ET.SubElement(el, _q("ssd:Connectors"))
         for var, kind in used.get(comp_name, {}).items():
             c = ET.SubElement(conns, _q("ssd:Connector"), {"name": var, "kind": kind})
-            ET.SubElement(c, _q(f"ssc:{types.get(var, 'Real')}"))
-        params = {**derived.get(comp_name, {}), **comp.get("parameters", {})}
+            ET.SubElement(c, _q(f"ssc:{_ssp_type(types, var) or 'Real'}"))
+        params = _elements({**derived.get(comp_name, {}), **comp.get("parameters", {})})
         if params:
             binding = ET.SubElement(ET.SubElement(el, _q("ssd:ParameterBindings")),
                                     _q("ssd:ParameterBinding"))
@@ -148,13 +180,11 @@ def to_ssd(data: dict, sources: dict, name: str = "system",
             plist = ET.SubElement(pset, _q("ssv:Parameters"))
             for var, value in params.items():
                 p = ET.SubElement(plist, _q("ssv:Parameter"), {"name": var})
-                kind = types.get(var) or _type_of(value)  # an enumeration's value is its number
-                ET.SubElement(p, _q(f"ssv:{'Integer' if kind == 'Enumeration' else kind}"),
-                              {"value": _text(value)})
-    connections = ET.SubElement(system, _q("ssd:Connections"))
-    for src, dst in data["connections"]:
-        (c1, v1), (c2, v2) = src.split(".", 1), dst.split(".", 1)
-        ET.SubElement(connections, _q("ssd:Connection"),
+                kind = _ssp_type(types, var) or _type_of(value)  # an enumeration's: Integer
+                ET.SubElement(p, _q(f"ssv:{kind}"), {"value": _text(value)})
+    element = ET.SubElement(system, _q("ssd:Connections"))
+    for c1, v1, c2, v2 in connections:
+        ET.SubElement(element, _q("ssd:Connection"),
                       {"startElement": c1, "startConnector": v1, "endElement": c2,
                        "endConnector": v2})
     exp = data["experiment"]
@@ -221,7 +251,8 @@ def export(scenario_path: Path, ssp_path: Path, timing_for: str = "jacobi") -> P
     if problems:
         raise ScenarioError(problems)
     root = to_ssd(data, sources, name=scenario_path.stem,
-                  derived={n: c.derived for n, c in sc.components.items() if c.derived})
+                  derived={n: c.derived for n, c in sc.components.items() if c.derived},
+                  connections=sc.connections)
     ET.indent(root)
 
     def write(f):

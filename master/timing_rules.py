@@ -1,8 +1,10 @@
 """Timing parameters of sampled-data blocks, derived from the stepping and the connections.
 
-A block declares them in its modelDescription.xml (``VendorAnnotations``, tool
-``org.gptc.timing``, see :data:`gptc_fmi.slave.TIMING_TOOL`; an FMU without the annotation, a
-Modelica plant say, has none):
+A block declares them in its modelDescription.xml (FMI 2.0: ``VendorAnnotations``, tool
+``org.gptc.timing``, see :data:`gptc_fmi.slave.TIMING_TOOL`; FMI 3.0: the same elements in
+``<Annotations><Annotation type="org.gptc.timing">``; an FMU without the annotation, a Modelica
+plant say, has none).  A rule may name an FMI 3.0 array (``sample="x"``) or one of its
+elements (``x[1]``): master.scenario passes each element connection under both names.
 
 - ``<Delay kind="computation" parameter="P" sample="S" output="O"/>``: P is the number of
   communication steps between the sample the block reads on its input S and the step from
@@ -57,16 +59,33 @@ class Rule:
 
 
 def vendor_elements(md_file, tool: str, tag: str) -> Iterator[ElementTree.Element]:
-    """The elements ``tag`` inside the VendorAnnotations Tool named ``tool`` of a
-    modelDescription.xml (``md_file``, a binary file object), read up to ModelVariables only."""
-    inside = False
+    """The elements ``tag`` inside the annotation of the tool ``tool`` of a modelDescription.xml
+    (``md_file``, a binary file object): FMI 2.0 ``<VendorAnnotations><Tool name="tool">``
+    (read up to ModelVariables only), FMI 3.0 ``<Annotations><Annotation type="tool">`` of the
+    model description itself (after ModelStructure; the annotations of variables are not
+    read)."""
+    depth, inside, fmi2, section = 0, False, True, ""
     for event, el in ElementTree.iterparse(md_file, events=("start", "end")):
-        if event == "start" and el.tag == "ModelVariables":
-            break
-        if el.tag == "Tool":
-            inside = event == "start" and el.get("name") == tool
-        elif inside and event == "end" and el.tag == tag:
+        if event == "start":
+            depth += 1
+            if depth == 1:
+                fmi2 = not str(el.get("fmiVersion", "")).startswith("3.")
+            elif depth == 2:
+                if fmi2 and el.tag == "ModelVariables":
+                    break
+                section = el.tag
+            elif depth == 3:
+                inside = (section, el.tag) in (("VendorAnnotations", "Tool"),
+                                               ("Annotations", "Annotation")) and \
+                    el.get("name" if el.tag == "Tool" else "type") == tool
+            continue
+        if inside and el.tag == tag:
             yield el
+        if depth == 3:
+            inside = False
+        elif depth == 2:
+            el.clear()  # (FMI 3.0 reads past the variables)
+        depth -= 1
 
 
 def read_rules(md_file) -> List[Rule]:
