@@ -1,4 +1,5 @@
-"""The co-simulation master: instantiate, initialise and step FMI 2.0 co-simulation FMUs.
+"""The co-simulation master: instantiate, initialise and step FMI 2.0 and FMI 3.0
+co-simulation FMUs (master.instance3 for FMI 3.0; the FMI 2.0 names below have FMI 3.0 twins).
 
 Stepping (fixed communication step h, t_k = start + k h):
 
@@ -23,9 +24,9 @@ Where each FMU runs: in this process (master.instance.LocalInstance: the C funct
 called directly, value references batched into one fmi2SetReal / fmi2GetReal per component and
 step), or, for the components the scenario or the caller isolates, in a worker process of its own
 (master.isolate: the same calls, one round trip per component and step), so that a crash, an
-``exit`` or a hang of the FMU ends only that process.  Nothing here is specific to pythonfmu:
-the master uses only the FMI 2.0 API.  Before anything is loaded, the FMUs that will share this
-process are checked for Python modules of one name in two versions (master.fmu_modules).
+``exit`` or a hang of the FMU ends only that process (FMI 2.0 components only).  Nothing here
+is specific to pythonfmu: the master uses only the FMI 2.0 and FMI 3.0 APIs.  Before anything
+is loaded, the FMUs that will share this process are checked for Python modules of one name in two versions (master.fmu_modules).
 
 Failures raise SimulationError naming the component, the call or variable, the status and the
 time; its ``partial`` attribute holds the rows computed before the failure (every value finite),

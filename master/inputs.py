@@ -13,7 +13,8 @@ type="org.gptc.inputs">``; one ``<Inputs>`` element):
   with (a constant reference, no known dynamics); no warning.
 
 An input the annotation does not name (every input of an FMU without it) is used and needs a
-value.  An FMI 3.0 input array counts as connected when connections feed every element.  The warnings are not errors: the run goes ahead.
+value.  An FMI 3.0 input array counts as connected when connections feed every element.  The
+warnings are not errors: the run goes ahead.
 """
 
 from __future__ import annotations

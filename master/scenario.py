@@ -12,15 +12,19 @@ validation, and :class:`ScenarioError` carries them all.  Checked beyond the sch
 - the file is a regular file of at most :data:`MAX_JSON_BYTES` (a FIFO or a device is refused
   before it is opened), UTF-8 JSON without duplicate keys;
 - each FMU is a zip archive that master.archive accepts (unpacked size, member names), with a
-  modelDescription.xml within the XML size limit, FMI 2.0, with a CoSimulation element whose
-  modelIdentifier is a C identifier (it names the shared library inside the FMU) and a binary
+  modelDescription.xml within the XML size limit, FMI 2.0 or 3.0, with a CoSimulation element
+  whose modelIdentifier is a C identifier (it names the shared library inside the FMU) and a binary
   for this platform (and used by one component only if it can be instantiated only once per
   process);
 - the FMUs of the components that share the master's process (not isolated) bring no
   Python module of one name in two versions (master.fmu_modules);
 - start values name a parameter or input of the FMU and have its type (Real: a finite number;
   Integer: a 32-bit integer; Boolean; String), inside a declared min/max;
-- connections go from a Real output to a Real input, one writer per input;
+- connections go from a Real (FMI 3.0: Float64) output to a Real input, one writer per input;
+  FMI 3.0 arrays connect whole (of one size) or by element, ``x[1]`` (1-based), so an element
+  meets an FMI 2.0 scalar; array start values are lists of the size the structural parameters
+  give (or elements ``x_0[1]``), arrays are recorded element by element; an FMI 3.0 component
+  is not isolated;
 - ``order`` names every component exactly once, ``record`` names Real variables (checked in
   linear time: a record of 100 000 entries is no slower to refuse than one of ten);
 - ``isolate`` (true, or a list of components) names components of the scenario;
