@@ -26,7 +26,8 @@ step), or, for the components the scenario or the caller isolates, in a worker p
 (master.isolate: the same calls, one round trip per component and step), so that a crash, an
 ``exit`` or a hang of the FMU ends only that process (FMI 2.0 components only).  Nothing here
 is specific to pythonfmu: the master uses only the FMI 2.0 and FMI 3.0 APIs.  Before anything
-is loaded, the FMUs that will share this process are checked for Python modules of one name in two versions (master.fmu_modules).
+is loaded, the FMUs that will share this process are checked for Python modules of one name in
+two versions (master.fmu_modules).
 
 Failures raise SimulationError naming the component, the call or variable, the status and the
 time; its ``partial`` attribute holds the rows computed before the failure (every value finite),
