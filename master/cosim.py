@@ -1,4 +1,5 @@
-"""The co-simulation master: instantiate, initialise and step FMI 2.0 co-simulation FMUs.
+"""The co-simulation master: instantiate, initialise and step FMI 2.0 and FMI 3.0
+co-simulation FMUs (master.instance3 for FMI 3.0; the FMI 2.0 names below have FMI 3.0 twins).
 
 Stepping (fixed communication step h, t_k = start + k h):
 
@@ -23,9 +24,10 @@ Where each FMU runs: in this process (master.instance.LocalInstance: the C funct
 called directly, value references batched into one fmi2SetReal / fmi2GetReal per component and
 step), or, for the components the scenario or the caller isolates, in a worker process of its own
 (master.isolate: the same calls, one round trip per component and step), so that a crash, an
-``exit`` or a hang of the FMU ends only that process.  Nothing here is specific to pythonfmu:
-the master uses only the FMI 2.0 API.  Before anything is loaded, the FMUs that will share this
-process are checked for Python modules of one name in two versions (master.fmu_modules).
+``exit`` or a hang of the FMU ends only that process (FMI 2.0 components only).  Nothing here
+is specific to pythonfmu: the master uses only the FMI 2.0 and FMI 3.0 APIs.  Before anything
+is loaded, the FMUs that will share this process are checked for Python modules of one name in
+two versions (master.fmu_modules).
 
 Failures raise SimulationError naming the component, the call or variable, the status and the
 time; its ``partial`` attribute holds the rows computed before the failure (every value finite),
@@ -54,8 +56,9 @@ from fmpy.fmi1 import FMICallException
 from . import archive, fmu_modules
 from .errors import Interrupted, SimulationError, StopRequested, signal_name
 from .instance import _LOG_TARGETS, LocalInstance, log  # noqa: F401 (_LOG_TARGETS re-exported)
+from .instance3 import LocalInstance3
 from .results import Result
-from .scenario import Scenario
+from .scenario import ISOLATION_FMI3, Scenario
 from .signals import Stop, stop_on_signals
 
 # Older names, kept for the tests and benchmarks that drive single instances.
@@ -110,6 +113,9 @@ def _isolated_names(sc: Scenario, isolate) -> set:
         if unknown:
             raise SimulationError(f"isolate: unknown component(s) {', '.join(sorted(unknown))}")
         names |= set(isolate)
+    for name in sc.components:
+        if name in names and sc.components[name].fmi3:
+            raise SimulationError(f"isolate: component {name!r}: {ISOLATION_FMI3}")
     return names
 
 
@@ -175,6 +181,8 @@ def _make_instance(comp, isolated: bool, fmi_logging: bool, step_timeout, stop, 
 
         return ProxyInstance(comp, unzipdir, fmi_logging, step_timeout, stop, cpus)
     try:
+        if comp.fmi3:
+            return LocalInstance3(comp, unzipdir, fmi_logging)
         return LocalInstance(comp, unzipdir, fmi_logging)
     except Exception as exc:  # fmpy: an unloadable library, a missing symbol, ...
         raise SimulationError(f"component {comp.name!r}: cannot load {comp.fmu.name}: "
@@ -186,7 +194,7 @@ def _close_all(instances: Iterable, ok: bool) -> None:
     instances = list(instances)
     # after fmi2Fatal no call to any instance of that FMU in this process
     dead = {inst.comp.fmu for inst in instances
-            if inst.fatal and isinstance(inst, LocalInstance)}
+            if inst.fatal and isinstance(inst, LocalInstance)}  # (LocalInstance3 too)
     for inst in instances:
         if isinstance(inst, LocalInstance) and inst.comp.fmu in dead:
             inst.fatal = True
@@ -227,24 +235,24 @@ def _run(sc: Scenario, instances: Dict[str, object], progress, stop: Stop) -> Re
     values = [0.0] * len(slot)
     rec = [slot[key] for key in sc.record]
 
-    stage = "fmi2Instantiate"
+    stage = "instantiate"
     inst = order[0]
     try:
         for inst in order:
             inst.time = sc.start
-            stage = "fmi2Instantiate"
+            stage = "instantiate"
             inst.instantiate()
-            stage = "fmi2SetupExperiment"
+            stage = "setup"
             inst.setup_experiment(sc.start, sc.stop)
             stage = "setting start values"
             inst.set_start_values()
             inst.bind(inputs[inst.name], fetch[inst.name])
-        for stage, call in (("fmi2EnterInitializationMode", "enter_initialization_mode"),
-                            ("fmi2ExitInitializationMode", "exit_initialization_mode")):
+        for stage, call in (("enter", "enter_initialization_mode"),
+                            ("exit", "exit_initialization_mode")):
             for inst in order:
                 getattr(inst, call)()
                 if inst.errors:  # an FMU may log an error and still return OK here
-                    raise inst.failure(stage, None)
+                    raise inst.failure(inst.FUNCTIONS[stage], None)
             for _ in order:  # propagate along chains of connections
                 for inst in order:
                     _publish(inst, values, out_slots[inst.name], sc.start, inst.get_outputs())
@@ -313,6 +321,7 @@ def _publish(inst, values: List[float], slots: List[int], t: float, out) -> None
         values[i] = v
     if not all(map(math.isfinite, out)):
         bad = [n for n, v in zip(inst.fetch_names, out) if not math.isfinite(v)]
-        raise SimulationError(f"component {inst.name!r}: variable {bad[0]!r} read by "
-                              f"fmi2GetReal is {out[inst.fetch_names.index(bad[0])]!r} at "
+        getter = "fmi3GetFloat64" if inst.api == "fmi3" else "fmi2GetReal"
+        raise SimulationError(f"component {inst.name!r}: variable {bad[0]!r} read by {getter} "
+                              f"is {out[inst.fetch_names.index(bad[0])]!r} at "
                               f"t = {t:.6g}: the simulation diverged")
