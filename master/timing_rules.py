@@ -1,7 +1,7 @@
 """Timing parameters of sampled-data blocks, derived from the stepping and the connections.
 
 A block declares them in its modelDescription.xml (``VendorAnnotations``, tool
-``org.gptc.timing``, see :data:`gptc_fmi.slave.TIMING_TOOL`; an FMU without the annotation, a
+``org.gptc.timing``, see :data:`gptc_fmi.block.TIMING_TOOL`; an FMU without the annotation, a
 Modelica plant say, has none):
 
 - ``<Delay kind="computation" parameter="P" sample="S" output="O"/>``: P is the number of

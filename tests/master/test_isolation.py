@@ -277,9 +277,10 @@ def other_build(built_fmus, tmp_path_factory):
     folder = tmp_path_factory.mktemp("other_build")
 
     def edit(data):
-        old = b"        self.d = self.model.d(t)\n"
+        old = b'    """The integrator chain of Sec. 4.1 as an FMI 2.0 co-simulation FMU."""\n'
         assert data.count(old) == 1
-        data = data.replace(old, b"        self.d = self.model.d(t) + 1.0\n")
+        data = data.replace(old, old + b"\n    def _publish(self, t):\n"
+                                       b"        super()._publish(t)\n        self.d += 1.0\n")
         (folder / "gptc_chain_plant.py").write_bytes(data)
         return data
 
@@ -335,7 +336,7 @@ def test_two_builds_run_side_by_side_isolated_each_with_its_own_code(tmp_path, c
 def test_behind_the_masters_back_the_fmu_refuses_the_other_builds_code(tmp_path, built_fmus,
                                                                        other_build, monkeypatch):
     """The master's check switched off: the second build's instance finds its module imported
-    from the first build's FMU, logs an Error naming both (gptc_fmi/slave.py), and its
+    from the first build's FMU, logs an Error naming both (gptc_fmi/block.py), and its
     fmi2Instantiate returns NULL (the front library: an Error while the slave is created)."""
     monkeypatch.setattr(fmu_modules, "clashes", lambda components, imported=None: [])
     monkeypatch.setattr(fmu_modules, "IMPORTED", {})
