@@ -8,7 +8,10 @@ mathematics package ``gptc`` (with that generated module) and the adapter packag
 its resources, plus ``resources/gptc_build_info.json`` holding the SHA-256 digest of
 those sources; :func:`stale_fmus` (and the test suite) compare it with the working tree.
 
-Then each FMU is post-processed by ``fmu_front/build_front.py``: our front library (the C
+Each block is also built as an FMI 3.0 FMU into ``DIR/fmi3/`` (:data:`BLOCKS3`: its pythonfmu3
+script, the same packages and build info), which keeps pythonfmu3's binary (docs/fmus.md).
+
+Then each FMI 2.0 FMU is post-processed by ``fmu_front/build_front.py``: our front library (the C
 sources in ``fmu_front/``, compiled once per build with the system C compiler) becomes
 ``binaries/linux64/<name>.so`` in place of pythonfmu's binaries, so that the FMU loads in any
 host process, Python or not, with no LD_PRELOAD, checks every call, and never takes its host
@@ -70,7 +73,13 @@ class Block:
     """One of the project's FMUs."""
 
     name: str      # FMU model name and file stem
-    script: str    # path of the pythonfmu script, relative to the project root
+    script: str    # path of the pythonfmu (or pythonfmu3) script, relative to the project root
+    fmi: int = 2   # its FMI version: 2 (pythonfmu, the front library) or 3 (pythonfmu3, in fmi3/)
+
+    @property
+    def folder(self) -> str:
+        """The FMU's folder relative to the build's DIR ("" or "fmi3")."""
+        return FMI3_DIR if self.fmi == 3 else ""
 
 
 BLOCKS = (
@@ -82,6 +91,9 @@ BLOCKS = (
     Block("FAPTCController", "controller_fmu/gptc_faptc_controller.py"),
     Block("NATCCController", "controller_fmu/gptc_natcc_controller.py"),
 )
+FMI3_DIR = "fmi3"
+#: the FMI 3.0 twin of every block: its script is the FMI 2.0 one's name with a 3
+BLOCKS3 = tuple(Block(b.name, b.script.replace(".py", "3.py"), 3) for b in BLOCKS)
 
 
 def source_files(block: Block) -> List[Path]:
@@ -89,26 +101,32 @@ def source_files(block: Block) -> List[Path]:
     files = [ROOT / block.script, Path(__file__).resolve()]
     for package in PACKAGES:
         files += sorted((ROOT / package).glob("*.py"))
-    return files + build_front.sources()
+    return files + (build_front.sources() if block.fmi == 2 else [])
+
+
+def _pythonfmu(block: Block):
+    """The pythonfmu package that builds ``block``: pythonfmu (FMI 2.0) or pythonfmu3."""
+    import pythonfmu
+    import pythonfmu3
+
+    return pythonfmu if block.fmi == 2 else pythonfmu3
 
 
 def source_digest(block: Block) -> str:
-    """SHA-256 of the pythonfmu version and the :func:`source_files` of ``block`` (each: its
+    """SHA-256 of the pythonfmu(3) version and the :func:`source_files` of ``block`` (each: its
     relative name, NUL, its content, NUL): the ``sources_sha256`` of the FMU's build info."""
-    import pythonfmu
-
-    h = hashlib.sha256(f"pythonfmu {pythonfmu.__version__}\n".encode())
+    package = _pythonfmu(block)
+    h = hashlib.sha256(f"{package.__name__} {package.__version__}\n".encode())
     for f in source_files(block):
         h.update(f.relative_to(ROOT).as_posix().encode() + b"\0" + f.read_bytes() + b"\0")
     return h.hexdigest()
 
 
 def build(block: Block, dest: Path, front: Optional[Path] = None) -> Path:
-    """Build the FMU of ``block`` into dest and return its path.  front: the compiled front
-    library (from build_front.compile_library; compiled here when not given)."""
-    from pythonfmu import FmuBuilder
-
-    from gptc_fmi.slave import module_digest  # the digest the FMU checks at load time
+    """Build the FMU of ``block`` into dest (its FMI 3.0 ones into dest/fmi3/) and return its
+    path.  front: the compiled front library (from build_front.compile_library; compiled here
+    when not given), which wraps an FMI 2.0 FMU (an FMI 3.0 one keeps pythonfmu3's binary)."""
+    from gptc_fmi.block import module_digest  # the digest the FMU checks at load time
 
     modules = [(p, ROOT / p) for p in PACKAGES] + [(Path(block.script).stem, ROOT / block.script)]
     with tempfile.TemporaryDirectory(prefix="gptc_build_") as tmp:
@@ -116,55 +134,61 @@ def build(block: Block, dest: Path, front: Optional[Path] = None) -> Path:
         info.write_text(json.dumps({"block": block.name, "sources_sha256": source_digest(block),
                                     "modules_sha256": {name: module_digest(path)
                                                        for name, path in modules}}, indent=1))
-        fmu = FmuBuilder.build_FMU(ROOT / block.script, dest=Path(tmp) / f"{block.name}.fmu",
-                                   project_files=[ROOT / p for p in PACKAGES] + [info],
-                                   canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-        if front is None:
-            front = build_front.compile_library(Path(tmp) / "front.so")
-        build_front.wrap(Path(fmu), front)
+        state = "FMUstate" if block.fmi == 2 else "FMUState"  # (the standards' spellings)
+        fmu = _pythonfmu(block).FmuBuilder.build_FMU(
+            ROOT / block.script, dest=Path(tmp) / f"{block.name}.fmu",
+            project_files=[ROOT / p for p in PACKAGES] + [info],
+            **{f"canGetAndSet{state}": True, f"canSerialize{state}": True},
+            **({} if block.fmi == 2 else {"canHandleVariableCommunicationStepSize": True}))
+        if block.fmi == 2:
+            if front is None:
+                front = build_front.compile_library(Path(tmp) / "front.so")
+            build_front.wrap(Path(fmu), front)
         # atomic replacement: a process reading the old FMU is not disturbed
-        target = Path(dest) / f"{block.name}.fmu"
+        target = Path(dest) / block.folder / f"{block.name}.fmu"
+        target.parent.mkdir(parents=True, exist_ok=True)
         part = target.with_suffix(".fmu.part")
         shutil.copyfile(fmu, part)
         os.replace(part, target)
     return target
 
 
-def stale_fmus(fmu_dir: Path = ROOT / "fmus") -> Dict[str, str]:
-    """{block name: reason} for every FMU in fmu_dir that is missing or not built from the
-    current sources."""
+def stale_fmus(fmu_dir: Path = ROOT / "fmus", blocks=BLOCKS + BLOCKS3) -> Dict[str, str]:
+    """{block name (fmi3/name for FMI 3.0): reason} for every FMU of ``blocks`` in fmu_dir that
+    is missing or not built from the current sources."""
     problems = {}
-    for block in BLOCKS:
-        path = fmu_dir / f"{block.name}.fmu"
+    for block in blocks:
+        key = f"{block.folder}/{block.name}".lstrip("/")
+        path = fmu_dir / block.folder / f"{block.name}.fmu"
         if not path.is_file():
-            problems[block.name] = f"{path} is missing"
+            problems[key] = f"{path} is missing"
             continue
         with zipfile.ZipFile(path) as z:
             try:
                 info = json.loads(z.read(BUILD_INFO))
             except KeyError:
-                problems[block.name] = f"{path} has no {BUILD_INFO}"
+                problems[key] = f"{path} has no {BUILD_INFO}"
                 continue
         if info.get("sources_sha256") != source_digest(block):
-            problems[block.name] = f"{path} is stale: rebuild with gptc build"
+            problems[key] = f"{path} is stale: rebuild with gptc build"
     return problems
 
 
 def fresh(block: Block, fmu_dir: Path) -> bool:
-    """Whether fmu_dir holds block's FMU built from the current sources (digest) by the Python
-    running now (the front library's record).
+    """Whether fmu_dir holds block's FMU built from the current sources (digest) and, for an FMI
+    2.0 FMU, by the Python running now (the front library's record).
 
     block: the block; fmu_dir: the folder of the FMUs."""
-    path = Path(fmu_dir) / f"{block.name}.fmu"
+    path = Path(fmu_dir) / block.folder / f"{block.name}.fmu"
     try:
         with zipfile.ZipFile(path) as z:
             info = json.loads(z.read(BUILD_INFO))
-            record = z.read(build_front.RECORD).decode()
+            record = z.read(build_front.RECORD).decode() if block.fmi == 2 else None
     except (OSError, KeyError, ValueError, zipfile.BadZipFile):
         return False
     return (info.get("sources_sha256") == source_digest(block)
-            and build_front.python_part(record) == build_front.python_part(
-                build_front.record_text()))
+            and (record is None or build_front.python_part(record) == build_front.python_part(
+                build_front.record_text())))
 
 
 def _generated_is_fresh(module) -> bool:
@@ -248,14 +272,17 @@ def execute(args) -> int:
         (backstepping_codegen, backstepping_codegen.ensure,
          f"controller code, n = 1..{backstepping_codegen.N_MAX} (sympy cse)"))
     python, native = not args.native, not args.python
-    if not python and stale_fmus(args.dest):
+    if not python and stale_fmus(args.dest, BLOCKS):
         print(f"error: --native: the native FMUs copy the variables of the Python FMUs in "
-              f"{args.dest}, which are missing or stale: {'; '.join(stale_fmus(args.dest).values())}"
-              f" (run gptc build)", file=sys.stderr)
+              f"{args.dest}, which are missing or stale: "
+              f"{'; '.join(stale_fmus(args.dest, BLOCKS).values())} (run gptc build)",
+              file=sys.stderr)
         return 1
     # generators, front library, FMUs, C plant, native FMUs; with --win64 the hosts and each test
     c_fmus = 1 + len(catalog.BLOCKS) * native
-    steps = (len(generators) + 1 + len(BLOCKS)) * python + c_fmus * (1 + args.win64) + args.win64
+    python_fmus = BLOCKS + BLOCKS3
+    steps = ((len(generators) + 1 + len(python_fmus)) * python + c_fmus * (1 + args.win64)
+             + args.win64)
     built = 0
     with tqdm(total=steps, desc="build", unit="step", disable=None, leave=False) as bar:
         def done(message: str, since: Optional[float] = None) -> None:
@@ -272,13 +299,13 @@ def execute(args) -> int:
             bar.set_description(f"generating {name}")
             make()
             done(f"generated {name}: {what}", t0)
-        todo = [b for b in BLOCKS if python and (args.force or not fresh(b, args.dest))]
+        todo = [b for b in python_fmus if python and (args.force or not fresh(b, args.dest))]
         with tempfile.TemporaryDirectory(prefix="gptc_front_") as tmp:
             t0 = time.perf_counter()
             front = None
             if not python:
                 pass
-            elif todo:
+            elif any(b.fmi == 2 for b in todo):
                 bar.set_description("compiling the front library")
                 try:
                     front = build_front.compile_library(Path(tmp) / "front.so")
@@ -287,11 +314,12 @@ def execute(args) -> int:
                     return 1
                 done("compiled  fmu_front/*.c (the FMUs' linux64 library)", t0)
             else:
-                done("skipped   fmu_front/*.c (every FMU is fresh)")
-            for block in BLOCKS if python else ():
+                done("skipped   fmu_front/*.c (every FMI 2.0 FMU is fresh)")
+            for block in python_fmus if python else ():
                 t0 = time.perf_counter()
                 if block not in todo:
-                    done(f"fresh     {args.dest / block.name}.fmu (--force rebuilds it)")
+                    done(f"fresh     {args.dest / block.folder / block.name}.fmu (--force "
+                         f"rebuilds it)")
                     continue
                 bar.set_description(f"building {block.name}.fmu")
                 done(f"built     {build(block, args.dest, front)}", t0)
@@ -301,7 +329,7 @@ def execute(args) -> int:
         except build_front.BuildError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 1
-    total = (len(BLOCKS) * python + 1 + len(catalog.BLOCKS) * native)
+    total = (len(python_fmus) * python + 1 + len(catalog.BLOCKS) * native)
     print(f"{built} FMU(s) built, {total - built} fresh, in {args.dest} "
           f"({time.perf_counter() - start:.1f} s)")
     return 0

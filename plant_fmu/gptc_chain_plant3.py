@@ -1,0 +1,13 @@
+"""FMU ChainPlant (FMI 3.0): the block
+:class:`gptc_fmi.chain_plant.ChainPlantBlock` on the pythonfmu3 adapter (a module name of
+its own: pythonfmu and pythonfmu3 FMUs share one sys.modules)."""
+
+from pythonfmu3 import Fmi3Slave
+
+from gptc_fmi.chain_plant import ChainPlantBlock
+from gptc_fmi.slave3 import GptcSlave3
+
+
+# (Fmi3Slave named on the class line: pythonfmu3 finds the class by it)
+class ChainPlant(ChainPlantBlock, GptcSlave3, Fmi3Slave):
+    """The integrator chain of Sec. 4.1 as an FMI 3.0 co-simulation FMU."""
