@@ -1,7 +1,7 @@
 """Timing parameters of sampled-data blocks, derived from the stepping and the connections.
 
 A block declares them in its modelDescription.xml (FMI 2.0: ``VendorAnnotations``, tool
-``org.gptc.timing``, see :data:`gptc_fmi.slave.TIMING_TOOL`; FMI 3.0: the same elements in
+``org.gptc.timing``, see :data:`gptc_fmi.block.TIMING_TOOL`; FMI 3.0: the same elements in
 ``<Annotations><Annotation type="org.gptc.timing">``; an FMU without the annotation, a Modelica
 plant say, has none).  A rule may name an FMI 3.0 array (``sample="x"``) or one of its
 elements (``x[1]``): master.scenario passes each element connection under both names.
