@@ -17,6 +17,10 @@ from gptc_studies.tune.objective import Evaluation, aggregate, choose, pareto
 from runs import SCENARIOS
 
 DEG = math.pi / 180.0
+#: the native Sec. 4.1 loop (its results are the Python loop's bit for bit, tests/native_fmu/):
+#: for the tests of the tuning's failure paths, at a quarter of the cost per step; the whole
+#: tuning run above uses the Python blocks
+NATIVE_CASE_A = SCENARIOS / "sec41_case_a_native.json"
 LIMIT = Limit("delta", "deflection", ("plant.dx_c",), 20 * DEG, "--limits")
 PARAMS = {"T": 3.0, "alpha": 0.2, "p": 1.0, "q": 1.0, "mu": 1.0, "rho0": 5.0, "rhoT": 0.3,
           "T1": 1.0, "alpha1": 0.2}
@@ -152,7 +156,7 @@ def test_impossible_limit_is_reported_with_the_constraint_and_by_how_much(
     """|u| <= 1 on Sec. 4.1 (a) (its first control needs ~900): no candidate is feasible; exit 1,
     the closest candidate's violated constraints in physical units, no scenario written."""
     out = tmp_path / "tune"
-    code = tcli.main([str(SCENARIOS / "sec41_case_a.json"), "--limits", "u=1",
+    code = tcli.main([str(NATIVE_CASE_A), "--limits", "u=1",
                       "--space", "T=2:3", "--budget", "2", "--batch", "2", "--workers", "1",
                       "--after", "0.3", "--no-progress", "--output-dir", str(out),
                       "--worker-timeout", "600"])
@@ -168,7 +172,7 @@ def test_an_unreachable_scheduler_is_named_and_exits_1(built_fmus, tmp_path, cap
     """No scheduler listens on port 1: one line naming --scheduler and the address, exit 1,
     no output folder (the check runs before any candidate)."""
     out = tmp_path / "tune"
-    code = tcli.main([str(SCENARIOS / "sec41_case_a.json"), "--limits", "u=2000", "--no-progress",
+    code = tcli.main([str(NATIVE_CASE_A), "--limits", "u=2000", "--no-progress",
                       "--scheduler", "tcp://127.0.0.1:1", "--worker-timeout", "2",
                       "--output-dir", str(out)])
     err = capsys.readouterr().err.strip().splitlines()
