@@ -8,11 +8,15 @@ host (pointers, buffer sizes, the FMI state machine, value references) is checke
 Python is entered; what is left here can only raise, and the C side turns an exception into
 fmi2Error with the message of :func:`exception_text`.
 
-The slave protocol is pythonfmu 0.7's ``Fmi2Slave``: ``setup_experiment``,
+The slave protocol is pythonfmu 0.7's ``Fmi2Slave`` (FMI 2.0): ``setup_experiment``,
 ``enter_initialization_mode``, ``exit_initialization_mode``, ``do_step`` (False: the step
 failed), ``terminate``, ``get_real``/``set_real`` (and Integer, Boolean, String) with lists of
 value references, ``_get_fmu_state``/``_set_fmu_state``, the static ``_fmu_state_to_bytes``/
-``_fmu_state_from_bytes`` and the log queue of ``(status, category, msg)`` messages.
+``_fmu_state_from_bytes`` and the log queue of ``(status, category, msg)`` messages; or
+pythonfmu3 0.3's ``Fmi3Slave`` (FMI 3.0): the same but ``setup_experiment(start_time)``,
+``do_step`` returning an ``Fmi3StepResult`` (read by :func:`step3`), ``get_float64``/
+``set_float64`` (and Int32, Int64, UInt64, Boolean, String) taking and giving the values of
+arrays in order, whose sizes :func:`sizes` computes from their dimensions.
 """
 
 import importlib
@@ -21,18 +25,24 @@ import math
 import sys
 import traceback
 
-#: variable types, as the C side numbers them
-REAL, INTEGER, BOOLEAN, STRING = 0, 1, 2, 3
-#: the states in which fmi2Set<Type> may set a variable (bits of the C side's rules)
-IN_INSTANTIATED, IN_INITIALIZATION, IN_STEPPING = 1, 2, 4
+#: variable types, as the C side numbers them (FMI 3.0: Float64, Int32, Boolean, String, ...)
+REAL, INTEGER, BOOLEAN, STRING, INT64, UINT64 = 0, 1, 2, 3, 4, 5
+#: the class names of the variable types (pythonfmu's, pythonfmu3's: Enumeration is an Int64)
+_KINDS = {"Real": REAL, "Integer": INTEGER, "Boolean": BOOLEAN, "String": STRING,
+          "Float64": REAL, "Int32": INTEGER, "Int64": INT64, "Enumeration": INT64,
+          "UInt64": UINT64}
+#: the states in which fmi*Set<Type> may set a variable (bits of the C side's rules)
+IN_INSTANTIATED, IN_INITIALIZATION, IN_STEPPING, IN_CONFIGURATION, IN_RECONFIGURATION = \
+    1, 2, 4, 8, 16
 #: longest message handed to the host's logger
 MESSAGE_LIMIT = 4000
 
 
-def open_slave(resources, module_name, class_name, instance_name, visible):
+def open_slave(resources, module_name, class_name, instance_name, visible, fmi=2):
     """The slave instance of class ``class_name`` in module ``module_name`` (a script in the
     FMU's ``resources`` folder, which goes first on sys.path as pythonfmu puts it), created
-    with pythonfmu's keyword arguments."""
+    with pythonfmu's keyword arguments; ``fmi``: the FMI version (2: a pythonfmu Fmi2Slave, 3:
+    a pythonfmu3 Fmi3Slave)."""
     if resources not in sys.path:
         sys.path.insert(0, resources)
     module = importlib.import_module(module_name)
@@ -40,22 +50,22 @@ def open_slave(resources, module_name, class_name, instance_name, visible):
     if not isinstance(cls, type):
         raise LookupError(f"module {module_name!r} ({getattr(module, '__file__', '?')}) has no "
                           f"class {class_name!r}")
-    base = _fmi2slave()
+    base = _slave_class(fmi)
     if base is not None and not issubclass(cls, base):
-        raise TypeError(f"{module_name}.{class_name} is not a pythonfmu Fmi2Slave")
+        raise TypeError(f"{module_name}.{class_name} is not a "
+                        f"{'pythonfmu Fmi2Slave' if fmi == 2 else 'pythonfmu3 Fmi3Slave'}")
     return cls(instance_name=instance_name, resources=resources, visible=bool(visible))
 
 
-def _fmi2slave():
-    module = sys.modules.get("pythonfmu.fmi2slave")
-    return getattr(module, "Fmi2Slave", None)
+def _slave_class(fmi):
+    module = sys.modules.get("pythonfmu.fmi2slave" if fmi == 2 else "pythonfmu3.fmi3slave")
+    return getattr(module, "Fmi2Slave" if fmi == 2 else "Fmi3SlaveBase", None)
 
 
 def _kind(var):
-    for kind, name in ((REAL, "Real"), (INTEGER, "Integer"), (BOOLEAN, "Boolean"),
-                       (STRING, "String")):
-        if any(c.__name__ == name for c in type(var).__mro__):
-            return kind
+    for c in type(var).__mro__:
+        if c.__name__ in _KINDS:
+            return _KINDS[c.__name__]
     raise TypeError(f"variable {var.name!r} has an unknown type {type(var).__name__}")
 
 
@@ -82,21 +92,65 @@ def setting_rules(causality, variability, initial, has_setter):
     return rules
 
 
+def setting_rules3(causality, variability, initial, has_setter):
+    """The states in which FMI 3.0 allows fmi3Set<Type> on a variable (sections 3.2 and 4.2's
+    states): structural parameters in configuration mode only (tunable ones in
+    reconfiguration mode too); others before initialisation with initial exact or approx and
+    inputs, in initialisation mode with initial exact and inputs, in step mode inputs and
+    tunable parameters; never a constant, nor one the slave cannot set."""
+    if not has_setter or variability == "constant" or causality == "independent":
+        return 0
+    if causality == "structuralParameter":
+        return IN_CONFIGURATION | (IN_RECONFIGURATION if variability == "tunable" else 0)
+    return setting_rules(causality, variability, initial, has_setter)
+
+
 def describe(slave):
     """((value reference, type, setting rules, name, is an output), ...) of the slave's
-    variables and the names of its log categories, for the C side's checks and its cache of
-    the outputs."""
+    variables (FMI 2.0 or 3.0: their classes say) and the names of its log categories, for the
+    C side's checks and its cache of the outputs."""
     rows = []
+    fmi3 = any(c.__name__ == "Fmi3SlaveBase" for c in type(slave).__mro__)
     for vr, var in slave.vars.items():
         causality = _label(var.causality, "local")
         variability = _label(var.variability, "continuous")
         initial = _label(var.initial, None)
-        if initial is None and causality == "parameter":
+        if initial is None and causality in ("parameter", "structuralParameter"):
             initial = "exact"
-        rows.append((int(vr), _kind(var),
-                     setting_rules(causality, variability, initial, var.setter is not None),
-                     str(var.name), causality == "output"))
+        rules = (setting_rules3 if fmi3 else setting_rules)(causality, variability, initial,
+                                                           var.setter is not None)
+        rows.append((int(vr), _kind(var), rules, str(var.name), causality == "output"))
     return tuple(rows), tuple(str(c) for c in getattr(slave, "log_categories", {}))
+
+
+def sizes(slave):
+    """((value reference, number of values), ...) of the slave's arrays (FMI 3.0: variables
+    with dimensions, each a fixed ``start`` or the value of a structural parameter)."""
+    out = []
+    for vr, var in slave.vars.items():
+        dimensions = getattr(var, "dimensions", None) or []
+        if dimensions:
+            size = 1
+            for d in dimensions:
+                size *= int(d.start) if d.start else int(_value(slave.vars[int(d.value_reference)]))
+            out.append((int(vr), size))
+    return tuple(out)
+
+
+def _value(var):
+    value = var.getter()
+    return getattr(value, "value", value)  # (pythonfmu3's UInt64 getters may give c_uint64)
+
+
+def step3(current_time, step_size, slave):
+    """fmi3DoStep's call of the slave: (status, eventHandlingNeeded, terminateSimulation,
+    earlyReturn) of its ``Fmi3StepResult`` (None or True: a step done; False: Discard)."""
+    result = slave.do_step(current_time, step_size)
+    if result is None or isinstance(result, bool):  # (a bool as pythonfmu's: False failed)
+        return (2 if result is False else 0), 0, 0, 0
+    status = int(getattr(result, "status", 0))
+    return (min(max(status, 0), 4), int(bool(result.eventHandlingNeeded)),
+            int(bool(result.terminateSimulation)), int(bool(result.earlyReturn)))
 
 
 def drain(queue):
@@ -144,25 +198,36 @@ def state_from_bytes(slave, data):
 
 def check_state(slave, state):
     """Raise ValueError unless ``state`` is a dict whose entries are the slave's variables with
-    values of their types (finite Reals), plus entries of names that are no variable's
-    (pythonfmu restores those as attributes; the slave checks their content)."""
+    values of their types (finite Reals; an FMI 3.0 array's a list of such values), plus
+    entries of names that are no variable's (pythonfmu restores those as attributes; the slave
+    checks their content)."""
     if not isinstance(state, dict):
         raise ValueError(f"an FMU state is a dict of variable values, got {type(state).__name__}")
-    kinds = {var.name: _kind(var) for var in slave.vars.values()}
+    kinds = {var.name: (_kind(var), bool(getattr(var, "dimensions", None)))
+             for var in slave.vars.values()}
     for name, value in state.items():
-        kind = kinds.get(name)
+        kind, array = kinds.get(name, (None, False))
         if kind is None:
             continue
-        if kind == REAL:
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
-                and math.isfinite(value)
-        elif kind == INTEGER:
-            ok = isinstance(value, int) and not isinstance(value, bool) \
-                and -2**31 <= value < 2**31
-        elif kind == BOOLEAN:
-            ok = isinstance(value, bool)
-        else:
-            ok = isinstance(value, str)
-        if not ok:
+        if array and not isinstance(value, list):
             raise ValueError(f"FMU state: variable {name} = {json.dumps(value)[:80]} is not a "
-                             f"valid {('Real', 'Integer', 'Boolean', 'String')[kind]}")
+                             f"list (an array)")
+        for item in value if array else [value]:
+            _check_value(name, kind, item)
+
+
+def _check_value(name, kind, value):
+    if kind == REAL:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
+            and math.isfinite(value)
+    elif kind in (INTEGER, INT64, UINT64):
+        low, high = {INTEGER: (-2**31, 2**31), INT64: (-2**63, 2**63), UINT64: (0, 2**64)}[kind]
+        ok = isinstance(value, int) and not isinstance(value, bool) and low <= value < high
+    elif kind == BOOLEAN:
+        ok = isinstance(value, bool)
+    else:
+        ok = isinstance(value, str)
+    if not ok:
+        type_name = ("Real", "Integer", "Boolean", "String", "Int64", "UInt64")[kind]
+        raise ValueError(f"FMU state: variable {name} = {json.dumps(value)[:80]} is not a "
+                         f"valid {type_name}")

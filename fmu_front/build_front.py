@@ -1,4 +1,4 @@
-"""The front library of the project's Python FMUs (linux64), built into them by ``gptc build``.
+"""The front library of the project's Python FMUs (Linux x86-64), built into them by ``gptc build``.
 
 pythonfmu's FmuBuilder packs a slave script with pythonfmu's own prebuilt binaries.  Those are
 not fit for a host's process: they crash it on legal calls (a resource location with '%', a
@@ -18,8 +18,19 @@ library destructor resets a static ``std::shared_ptr`` the C++ runtime already d
   ``INSTSONAME``, the soname as the fallback looked up through the library search path, its
   home ``sys.base_prefix``), the model's GUID, and the slave's module and class.
 
-Compiler flags: ``-shared -fPIC -O2 -fvisibility=hidden`` (only the fmi2* functions are
-exported: checked with ``nm -D --defined-only`` against :data:`FMI2_FUNCTIONS`) and
+FMI 3.0: :func:`wrap3` post-processes an FMU built by pythonfmu3's FmuBuilder the same way:
+``binaries/x86_64-linux/<modelIdentifier>.so`` (pythonfmu3's ``libpythonfmu-export.so``, which
+needs libpython in the host process already and checks nothing) becomes the FMI 3.0 front
+library (:func:`compile_library` with ``fmi=3``: ``fmi3_front.c`` over the same shared sources),
+pythonfmu3's other platforms are removed, and the record is written with the model's
+instantiation token as its ``guid``.  The other build calls, for each FMI 3.0 FMU::
+
+    front3 = build_front.compile_library(tmp / "front3.so", fmi=3)   # once per build
+    build_front.wrap3(fmu_path, front3)                              # in place
+
+Compiler flags: ``-shared -fPIC -O2 -fvisibility=hidden`` (only the fmi2* (fmi3*) functions
+are exported: checked with ``nm -D --defined-only`` against :data:`FMI2_FUNCTIONS`
+(:func:`fmi3_functions`, every function fmi3Functions.h declares)) and
 ``-Wl,-Bsymbolic`` (the library's own references bind to itself); ``CC`` in the environment
 overrides the compiler (default ``gcc``, else ``cc``), ``extra_flags`` of
 :func:`compile_library` adds flags (the sanitizer build of the tests).  Running this file wraps
@@ -41,11 +52,16 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Set
 
 HERE = Path(__file__).resolve().parent
-C_SOURCES = [HERE / name for name in ("fmi2_front.c", "slave.c", "python_host.c",
-                                       "find_libpython.c", "uri.c", "record.c", "state_blob.c")]
+#: the version-neutral sources, in both libraries
+SHARED_SOURCES = [HERE / name for name in ("slave.c", "core.c", "python_host.c",
+                                           "find_libpython.c", "uri.c", "record.c",
+                                           "state_blob.c")]
+C_SOURCES = [HERE / "fmi2_front.c", *SHARED_SOURCES]   # the FMI 2.0 library
+C_SOURCES3 = [HERE / "fmi3_front.c", *SHARED_SOURCES]  # the FMI 3.0 library
 HEADERS = [HERE / "front.h", HERE / "crc32.h"]
 BRIDGE = HERE / "bridge.py"
 RECORD = "resources/fmu_front.txt"      # read by record.c (FRONT_RECORD)
+PLATFORM3 = "x86_64-linux"              # FMI 3.0's platform tuple of the library
 ENV_LIBPYTHON = "GPTC_LIBPYTHON"        # overrides the recorded libpython (FRONT_ENV_LIBPYTHON)
 CFLAGS = ["-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wl,-Bsymbolic", "-std=c99",
           "-Wall", "-Wextra", "-pthread"]
@@ -69,7 +85,7 @@ class BuildError(RuntimeError):
 
 def sources() -> List[Path]:
     """The files the front library is made from (they go into the FMUs' source digest)."""
-    return [*C_SOURCES, *HEADERS, BRIDGE, Path(__file__).resolve()]
+    return [HERE / "fmi3_front.c", *C_SOURCES, *HEADERS, BRIDGE, Path(__file__).resolve()]
 
 
 def compiler() -> str:
@@ -126,18 +142,29 @@ def bridge_header(text: str) -> str:
             "static const char BRIDGE_SOURCE[] =\n" + "\n".join(lines) + ";\n")
 
 
-def compile_library(out: Path, extra_flags: Sequence[str] = ()) -> Path:
-    """Compile the front library into the shared library ``out``; extra_flags: more compiler
-    flags (e.g. ``-fsanitize=address,undefined``)."""
+def compile_library(out: Path, extra_flags: Sequence[str] = (), fmi: int = 2) -> Path:
+    """Compile the front library of FMI version ``fmi`` (2 or 3) into the shared library
+    ``out``; extra_flags: more compiler flags (e.g. ``-fsanitize=address,undefined``)."""
+    if fmi not in (2, 3):
+        raise BuildError(f"no front library for FMI version {fmi!r} (2 or 3)")
     with tempfile.TemporaryDirectory(prefix="fmu_front_") as tmp:
         (Path(tmp) / "bridge_source.h").write_text(bridge_header(BRIDGE.read_text()))
-        return compile_shared("the front library",
+        return compile_shared(f"the FMI {fmi}.0 front library",
                               [*CFLAGS, *extra_flags, f"-I{HERE}", f"-I{tmp}",
-                               *map(str, C_SOURCES), "-ldl", "-lm"], out)
+                               *map(str, C_SOURCES if fmi == 2 else C_SOURCES3), "-ldl",
+                               "-lm"], out)
 
 
-def exported_fmi2(library: Path) -> Set[str]:
-    """The fmi2* functions a shared library defines in its dynamic symbol table."""
+def fmi3_functions() -> Set[str]:
+    """Every function fmi3Functions.h (fmpy's copy of the standard's header) declares: what an
+    FMI 3.0 binary exports (the interfaces it does not implement answer fmi3Error)."""
+    text = (fmi2_headers() / "fmi3Functions.h").read_text()
+    return set(re.findall(r"^FMI3_Export\s+\w+TYPE\s+(fmi3\w+);", text, re.M))
+
+
+def exported_fmi2(library: Path, prefix: str = "fmi2") -> Set[str]:
+    """The fmi2* (prefix: fmi3, the fmi3*) functions a shared library defines in its dynamic
+    symbol table."""
     nm = shutil.which("nm")
     if not nm:
         raise BuildError("nm (binutils) not found: needed to compare the exported functions")
@@ -145,7 +172,8 @@ def exported_fmi2(library: Path) -> Set[str]:
                           text=True)
     if proc.returncode != 0:
         raise BuildError(f"nm -D --defined-only {library} failed: {proc.stderr.strip()}")
-    return {m.group(1) for m in re.finditer(r"^\S+\s+[TtWi]\s+(fmi2\w+)$", proc.stdout, re.M)}
+    return {m.group(1) for m in re.finditer(rf"^\S+\s+[TtWi]\s+({prefix}\w+)$", proc.stdout,
+                                            re.M)}
 
 
 def python_record() -> Dict[str, str]:
@@ -183,7 +211,8 @@ def python_part(text: str) -> str:
 
 
 def model_entries(fmu: Path) -> Dict[str, str]:
-    """guid, modelIdentifier, slave_module and slave_class of an FMU built by FmuBuilder."""
+    """guid (FMI 3.0: the instantiationToken), modelIdentifier, slave_module and slave_class of
+    an FMU built by pythonfmu's or pythonfmu3's FmuBuilder."""
     import xml.etree.ElementTree as ET
 
     with zipfile.ZipFile(fmu) as z:
@@ -194,28 +223,41 @@ def model_entries(fmu: Path) -> Dict[str, str]:
             raise BuildError(f"{fmu} has no resources/slavemodule.txt (not built by pythonfmu's "
                              f"FmuBuilder)") from None
     cs = root.find("CoSimulation")
-    if cs is None or not cs.get("modelIdentifier") or not root.get("guid"):
+    guid = root.get("guid") or root.get("instantiationToken")
+    if cs is None or not cs.get("modelIdentifier") or not guid:
         raise BuildError(f"{fmu} has no co-simulation model identifier or no GUID")
-    return {"guid": root.get("guid"), "modelIdentifier": cs.get("modelIdentifier"),
+    return {"guid": guid, "modelIdentifier": cs.get("modelIdentifier"),
             "slave_module": module, "slave_class": root.get("modelName")}
 
 
 def wrap(fmu: Path, front: Path, record: Optional[Dict[str, str]] = None) -> Path:
     """Make the front library ``front`` (from :func:`compile_library`) the binary of an FMU
     built by pythonfmu, in place (atomically replaced)."""
-    fmu = Path(fmu)
+    return _wrap(Path(fmu), front, record, 2)
+
+
+def wrap3(fmu: Path, front: Path, record: Optional[Dict[str, str]] = None) -> Path:
+    """Make the FMI 3.0 front library ``front`` (from :func:`compile_library` with ``fmi=3``)
+    the binary (``binaries/x86_64-linux/<modelIdentifier>.so``) of an FMU built by pythonfmu3,
+    in place (atomically replaced); its other platforms' binaries are removed and
+    :data:`RECORD` is written (``record``: the Python part, default :func:`python_record`)."""
+    return _wrap(Path(fmu), front, record, 3)
+
+
+def _wrap(fmu: Path, front: Path, record: Optional[Dict[str, str]], fmi: int) -> Path:
     model = model_entries(fmu)
     model_id = model.pop("modelIdentifier")
-    binary = f"binaries/linux64/{model_id}.so"
+    binary = f"binaries/{'linux64' if fmi == 2 else PLATFORM3}/{model_id}.so"
     record = python_record() if record is None else record
     if not record["libpython"]:
         print(f"warning: {sys.executable} has no shared libpython ({record['soname']} not found):"
               f" {fmu.name} will load in Python hosts only", file=sys.stderr)
-    ours = exported_fmi2(front)
-    if ours != FMI2_FUNCTIONS:
-        raise BuildError(f"the front library {front} exports other functions than FMI 2.0 "
-                         f"co-simulation: missing {sorted(FMI2_FUNCTIONS - ours)}, extra "
-                         f"{sorted(ours - FMI2_FUNCTIONS)}")
+    ours = exported_fmi2(front, f"fmi{fmi}")
+    wanted = FMI2_FUNCTIONS if fmi == 2 else fmi3_functions()
+    if ours != wanted:
+        raise BuildError(f"the front library {front} exports other functions than FMI {fmi}.0 "
+                         f"co-simulation: missing {sorted(wanted - ours)}, extra "
+                         f"{sorted(ours - wanted)}")
     with tempfile.TemporaryDirectory(prefix="fmu_front_") as tmp:
         with zipfile.ZipFile(fmu) as src:
             names = src.namelist()
@@ -227,7 +269,7 @@ def wrap(fmu: Path, front: Path, record: Optional[Dict[str, str]] = None) -> Pat
             with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as dst:
                 for item in src.infolist():
                     if item.filename.startswith("binaries/") and item.filename != binary:
-                        continue  # pythonfmu's other platforms (win64)
+                        continue  # pythonfmu's other platforms (win64, x86_64-windows)
                     if item.filename == binary:
                         dst.writestr(_member(binary, item), front.read_bytes())
                     else:

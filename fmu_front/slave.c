@@ -1,10 +1,16 @@
-/* slave.c: the pythonfmu slave of one instance, called through the Python C API (front.h).
+/* slave.c: the pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0) slave of one instance, called
+   through the Python C API (front.h).
 
    The helpers of fmu_front/bridge.py (embedded in this library at build time as BRIDGE_SOURCE)
    are compiled once per library copy into a namespace of their own.  An instance holds its
    slave, the slave's bound methods and log queue, and the tables of its variables (type and
-   the states in which each may be set) that fmi2_front.c checks every call against before
-   Python is entered.  While stepping, the first fmi2GetReal after a step fetches every Real
+   the states in which each may be set, its number of values) that fmi2_front.c and
+   fmi3_front.c check every call against before Python is entered.  The two protocols differ
+   in the names of the getters and setters (get_real / get_float64, ...), in what do_step
+   returns (a bool / an Fmi3StepResult, read by bridge.py's step3), in setup_experiment's
+   arguments and in FMI 3.0's arrays (a variable has as many values as its dimensions, which
+   may be structural parameters: bridge.py's sizes).  While stepping, the first Get<Real> after
+   a step fetches every Real
    output in one call into Python and the next ones are answered in C (front.h: out_values),
    until any other call reaches the slave: a host that reads one value per call (OMSimulator)
    pays the boundary once per communication point, not once per value, and reads the same
@@ -23,6 +29,30 @@
 #define Py_file_input 257
 #define MAX_VARIABLES 1000000
 
+static const char *const TYPES2[] = {"Real", "Integer", "Boolean", "String"};
+static const char *const TYPES3[] = {"Float64", "Int32", "Boolean", "String", "Int64",
+                                     "UInt64", "Float32", "Int8", "UInt8", "Int16", "UInt16",
+                                     "UInt32", "Binary", "Clock"};
+
+const Names NAMES2 = {
+    "fmi2Instantiate", "fmi2SetupExperiment", "fmi2DoStep", "fmi2GetFMUstate", "fmi2SetFMUstate",
+    "fmi2FreeFMUstate", "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate", "fmi2SetDebugLogging", "fmi2Reset", "fmi2FreeInstance",
+    {"fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString"},
+    {"fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString"},
+    TYPES2, 4};
+
+const Names NAMES3 = {
+    "fmi3InstantiateCoSimulation", "fmi3EnterInitializationMode", "fmi3DoStep",
+    "fmi3GetFMUState", "fmi3SetFMUState", "fmi3FreeFMUState", "fmi3SerializedFMUStateSize",
+    "fmi3SerializeFMUState", "fmi3DeserializeFMUState", "fmi3SetDebugLogging", "fmi3Reset",
+    "fmi3FreeInstance",
+    {"fmi3GetFloat64", "fmi3GetInt32", "fmi3GetBoolean", "fmi3GetString", "fmi3GetInt64",
+     "fmi3GetUInt64"},
+    {"fmi3SetFloat64", "fmi3SetInt32", "fmi3SetBoolean", "fmi3SetString", "fmi3SetInt64",
+     "fmi3SetUInt64"},
+    TYPES3, sizeof TYPES3 / sizeof *TYPES3};
+
 static PyObject *bridge; /* the namespace of bridge.py (a dict), once per library copy */
 
 #define GIL_TAKE() int gil_ = py.PyGILState_Ensure()
@@ -34,10 +64,10 @@ static void decref(PyObject *o)
         py.Py_DecRef(o);
 }
 
-static fmi2Status worse(fmi2Status a, fmi2Status b) { return a > b ? a : b; }
+static Status worse(Status a, Status b) { return a > b ? a : b; }
 
-/* The pending Python exception as one line logged with status Error; returns fmi2Error. */
-static fmi2Status exception(Front *f, LogFn log, const char *what)
+/* The pending Python exception as one line logged with status Error; returns ST_ERROR. */
+static Status exception(void *f, LogFn log, const char *what)
 {
     PyObject *type = NULL, *value = NULL, *tb = NULL, *text = NULL;
     char msg[FRONT_MESSAGE];
@@ -64,20 +94,20 @@ static fmi2Status exception(Front *f, LogFn log, const char *what)
     decref(type);
     decref(value);
     decref(tb);
-    log(f, fmi2Error, "logStatusError", msg);
-    return fmi2Error;
+    log(f, ST_ERROR, "logStatusError", msg);
+    return ST_ERROR;
 }
 
 /* Forward the messages the slave logged (its queue, emptied); returns their worst status. */
-static fmi2Status drain(Front *f, Slave *s, LogFn log)
+static Status drain(void *f, Slave *s, LogFn log)
 {
     if (s->queue == NULL)
-        return fmi2OK;
+        return ST_OK;
     Py_ssize_t n = py.PySequence_Size(s->queue);
     if (n <= 0) {
         if (n < 0)
             return exception(f, log, "reading the slave's log queue");
-        return fmi2OK;
+        return ST_OK;
     }
     PyObject *fn = py.PyDict_GetItemString(bridge, "drain");
     PyObject *args = py.PyTuple_New(1);
@@ -89,7 +119,7 @@ static fmi2Status drain(Front *f, Slave *s, LogFn log)
     decref(args);
     if (msgs == NULL)
         return exception(f, log, "reading the slave's log queue");
-    fmi2Status worst = fmi2OK;
+    Status worst = ST_OK;
     n = py.PySequence_Size(msgs);
     for (Py_ssize_t i = 0; i < n; i++) {
         PyObject *m = py.PySequence_GetItem(msgs, i);
@@ -101,10 +131,10 @@ static fmi2Status drain(Front *f, Slave *s, LogFn log)
         const char *t = txt ? py.PyUnicode_AsUTF8AndSize(txt, NULL) : NULL;
         if (py.PyErr_Occurred())
             py.PyErr_Clear();
-        if (status < fmi2OK || status > fmi2Fatal)
-            status = fmi2Error;
-        worst = worse(worst, (fmi2Status)status);
-        log(f, (fmi2Status)status, c ? c : "", t ? t : "(a message that is not text)");
+        if (status < ST_OK || status > ST_FATAL)
+            status = ST_ERROR;
+        worst = worse(worst, (Status)status);
+        log(f, (Status)status, c ? c : "", t ? t : "(a message that is not text)");
         decref(st);
         decref(cat);
         decref(txt);
@@ -115,9 +145,9 @@ static fmi2Status drain(Front *f, Slave *s, LogFn log)
 }
 
 /* Call fn(*args) (args: a tuple, stolen; NULL for no arguments): the new reference to the
-   result, or NULL with the exception logged as Error (*status then fmi2Error). */
-static PyObject *call(Front *f, LogFn log, PyObject *fn, PyObject *args, const char *what,
-                      fmi2Status *status)
+   result, or NULL with the exception logged as Error (*status then ST_ERROR). */
+static PyObject *call(void *f, LogFn log, PyObject *fn, PyObject *args, const char *what,
+                      Status *status)
 {
     PyObject *result = fn ? py.PyObject_CallObject(fn, args) : NULL;
     decref(args);
@@ -131,7 +161,7 @@ static PyObject *bridge_fn(const char *name)
     return bridge ? py.PyDict_GetItemString(bridge, name) : NULL; /* borrowed */
 }
 
-static int load_bridge(Front *f, LogFn log)
+static int load_bridge(void *f, LogFn log)
 {
     if (bridge != NULL)
         return 1;
@@ -181,12 +211,15 @@ static void free_tables(Slave *s)
     free(s->names);
     free(s->kind);
     free(s->rules);
+    free(s->is_output);
+    free(s->size);
     free(s->categories);
     free(s->out_slot);
     free(s->out_values);
     decref(s->out_vrs);
     s->names = s->categories = NULL;
-    s->kind = s->rules = NULL;
+    s->kind = s->rules = s->is_output = NULL;
+    s->size = NULL;
     s->out_slot = NULL;
     s->out_values = NULL;
     s->out_vrs = NULL;
@@ -194,28 +227,38 @@ static void free_tables(Slave *s)
     s->out_fresh = 0;
 }
 
-/* The table of the Real outputs (out_slot, out_vrs, out_values) from the is-output flags; 1 or
-   0 (out of memory). */
-static int output_table(Slave *s, const unsigned char *is_output)
+/* The table of the Real outputs (out_slot, out_vrs, out_values) from the is-output flags and
+   the sizes (the old one replaced); 1 or 0 (out of memory). */
+static int output_table(Slave *s)
 {
-    s->out_slot = (int *)malloc((s->n_vars + 1) * sizeof *s->out_slot);
-    s->out_values = (double *)malloc((s->n_vars + 1) * sizeof *s->out_values);
+    size_t n_values = 0, n_vrs = 0;
+    free(s->out_slot);
+    free(s->out_values);
+    decref(s->out_vrs);
+    s->out_vrs = NULL;
+    s->out_fresh = 0;
+    s->out_slot = (long *)malloc((s->n_vars + 1) * sizeof *s->out_slot);
+    for (size_t vr = 0; s->out_slot != NULL && vr < s->n_vars; vr++) {
+        int cached = s->is_output[vr] && s->kind[vr] == VAR_REAL;
+        s->out_slot[vr] = cached ? (long)n_values : -1;
+        n_values += cached ? s->size[vr] : 0;
+        n_vrs += cached;
+    }
+    s->n_out = n_values;
+    s->out_values = (double *)malloc((n_values + 1) * sizeof *s->out_values);
     if (s->out_slot == NULL || s->out_values == NULL)
         return 0;
-    s->n_out = 0;
-    for (size_t vr = 0; vr < s->n_vars; vr++)
-        s->out_slot[vr] = is_output[vr] && s->kind[vr] == VAR_REAL ? (int)s->n_out++ : -1;
-    s->out_vrs = py.PyTuple_New((Py_ssize_t)s->n_out);
-    for (size_t vr = 0; s->out_vrs != NULL && vr < s->n_vars; vr++)
+    s->out_vrs = py.PyTuple_New((Py_ssize_t)n_vrs);
+    for (size_t vr = 0, k = 0; s->out_vrs != NULL && vr < s->n_vars; vr++)
         if (s->out_slot[vr] >= 0)
-            py.PyTuple_SetItem(s->out_vrs, s->out_slot[vr], py.PyLong_FromLong((long)vr));
+            py.PyTuple_SetItem(s->out_vrs, (Py_ssize_t)k++, py.PyLong_FromLong((long)vr));
     return s->out_vrs != NULL;
 }
 
 /* The variable tables and log categories from bridge.describe(slave); 1 or 0 (logged). */
-static int tables(Front *f, Slave *s, LogFn log)
+static int tables(void *f, Slave *s, LogFn log)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     PyObject *args = py.PyTuple_New(1);
     py.Py_IncRef(s->slave);
     py.PyTuple_SetItem(args, 0, s->slave);
@@ -227,7 +270,6 @@ static int tables(Front *f, Slave *s, LogFn log)
     Py_ssize_t nv = vars ? py.PySequence_Size(vars) : -1;
     Py_ssize_t nc = cats ? py.PySequence_Size(cats) : -1;
     long max_vr = -1;
-    unsigned char *is_output = NULL;
     int ok = nv >= 0 && nc >= 0;
     for (Py_ssize_t i = 0; ok && i < nv; i++) {
         PyObject *row = py.PySequence_GetItem(vars, i);
@@ -245,10 +287,13 @@ static int tables(Front *f, Slave *s, LogFn log)
         s->rules = (unsigned char *)calloc(s->n_vars + 1, 1);
         s->names = (char **)calloc(s->n_vars + 1, sizeof *s->names);
         s->categories = (char **)calloc((size_t)nc + 1, sizeof *s->categories);
-        is_output = (unsigned char *)calloc(s->n_vars + 1, 1);
-        ok = s->kind && s->rules && s->names && s->categories && is_output;
+        s->is_output = (unsigned char *)calloc(s->n_vars + 1, 1);
+        s->size = (size_t *)malloc((s->n_vars + 1) * sizeof *s->size);
+        ok = s->kind && s->rules && s->names && s->categories && s->is_output && s->size;
         if (ok)
             memset(s->kind, VAR_NONE, s->n_vars + 1);
+        for (size_t vr = 0; ok && vr <= s->n_vars; vr++)
+            s->size[vr] = 1;
     }
     for (Py_ssize_t i = 0; ok && i < nv; i++) {
         PyObject *row = py.PySequence_GetItem(vars, i);
@@ -259,12 +304,13 @@ static int tables(Front *f, Slave *s, LogFn log)
         long kind = items[1] ? py.PyLong_AsLong(items[1]) : -1;
         long rules = items[2] ? py.PyLong_AsLong(items[2]) : -1;
         int output = items[4] ? py.PyObject_IsTrue(items[4]) : -1;
-        ok = vr >= 0 && (size_t)vr < s->n_vars && kind >= 0 && kind <= VAR_STRING &&
-             rules >= 0 && rules < 8 && items[3] != NULL && output >= 0;
+        ok = vr >= 0 && (size_t)vr < s->n_vars && kind >= 0 &&
+             kind <= (s->fmi == 2 ? VAR_STRING : VAR_UINT64) && rules >= 0 && rules < 32 &&
+             items[3] != NULL && output >= 0;
         if (ok) {
             s->kind[vr] = (unsigned char)kind;
             s->rules[vr] = (unsigned char)rules;
-            is_output[vr] = (unsigned char)output;
+            s->is_output[vr] = (unsigned char)output;
             free(s->names[vr]);
             s->names[vr] = copy_text(items[3]);
         }
@@ -278,8 +324,7 @@ static int tables(Front *f, Slave *s, LogFn log)
         s->n_categories = (size_t)i + 1;
         decref(c);
     }
-    ok = ok && output_table(s, is_output);
-    free(is_output);
+    ok = ok && output_table(s);
     decref(vars);
     decref(cats);
     decref(d);
@@ -287,7 +332,7 @@ static int tables(Front *f, Slave *s, LogFn log)
         if (py.PyErr_Occurred())
             exception(f, log, "describing the slave's variables");
         else
-            log(f, fmi2Error, "logStatusError",
+            log(f, ST_ERROR, "logStatusError",
                 "the slave's variables cannot be described (value references must lie in "
                 "0..999999)");
         free_tables(s);
@@ -305,7 +350,7 @@ static PyObject *method(PyObject *slave, const char *name)
 
 static void drop_slave(Slave *s)
 {
-    for (int k = 0; k < 4; k++) {
+    for (int k = 0; k < N_KINDS; k++) {
         decref(s->m_get[k]);
         decref(s->m_set[k]);
         s->m_get[k] = s->m_set[k] = NULL;
@@ -323,28 +368,81 @@ static void drop_slave(Slave *s)
     free_tables(s);
 }
 
+/* FMI 3.0: the number of values of each variable, from bridge.sizes(slave) (((value reference,
+   size), ...) for the arrays; the others have one), and the output table for them; the GIL
+   held.  Status Error (logged) if the slave raised or gave sizes out of range. */
+static Status sizes(void *f, Slave *s, LogFn log)
+{
+    Status st = ST_OK;
+    if (s->fmi == 2)
+        return ST_OK;
+    PyObject *args = py.PyTuple_New(1);
+    py.Py_IncRef(s->slave);
+    py.PyTuple_SetItem(args, 0, s->slave);
+    PyObject *d = call(f, log, bridge_fn("sizes"), args, "the sizes of the slave's arrays", &st);
+    Py_ssize_t n = d ? py.PySequence_Size(d) : -1;
+    int ok = n >= 0;
+    for (size_t vr = 0; ok && vr < s->n_vars; vr++)
+        s->size[vr] = 1;
+    for (Py_ssize_t i = 0; ok && i < n; i++) {
+        PyObject *row = py.PySequence_GetItem(d, i);
+        PyObject *vr_o = row ? py.PySequence_GetItem(row, 0) : NULL;
+        PyObject *size_o = row ? py.PySequence_GetItem(row, 1) : NULL;
+        long vr = vr_o ? py.PyLong_AsLong(vr_o) : -1, size = size_o ? py.PyLong_AsLong(size_o) : -1;
+        ok = vr >= 0 && (size_t)vr < s->n_vars && size >= 0 && size <= MAX_VALUES;
+        if (ok)
+            s->size[vr] = (size_t)size;
+        decref(vr_o);
+        decref(size_o);
+        decref(row);
+    }
+    decref(d);
+    if (d != NULL && !ok) {
+        if (py.PyErr_Occurred())
+            py.PyErr_Clear();
+        log(f, ST_ERROR, "logStatusError", "the sizes of the slave's arrays are out of range "
+            "(0.." "10000000 values a variable)");
+    }
+    if (ok && !output_table(s)) {
+        log(f, ST_ERROR, "logStatusError", "the sizes of the slave's arrays: out of memory");
+        ok = 0;
+    }
+    return ok ? worse(st, drain(f, s, log)) : ST_ERROR;
+}
+
+Status slave_sizes(void *f, Slave *s, LogFn log)
+{
+    if (s->fmi == 2)
+        return ST_OK;
+    GIL_TAKE();
+    Status st = sizes(f, s, log);
+    GIL_GIVE();
+    return st;
+}
+
 /* create the slave: needs the GIL */
-static int create(Front *f, Slave *s, const Record *r, const char *resources, const char *name,
+static int create(void *f, Slave *s, const Record *r, const char *resources, const char *name,
                   int visible, LogFn log)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     char what[FRONT_MESSAGE];
     if (!load_bridge(f, log))
         return 0;
-    PyObject *args = py.PyTuple_New(5);
-    PyObject *items[5] = {py.PyUnicode_DecodeFSDefault(resources), str_of(r->slave_module),
-                          str_of(r->slave_class), str_of(name), py.PyBool_FromLong(visible)};
-    for (int i = 0; i < 5; i++)
+    PyObject *args = py.PyTuple_New(6);
+    PyObject *items[6] = {py.PyUnicode_DecodeFSDefault(resources), str_of(r->slave_module),
+                          str_of(r->slave_class), str_of(name), py.PyBool_FromLong(visible),
+                          py.PyLong_FromLong(s->fmi)};
+    for (int i = 0; i < 6; i++)
         if (items[i] == NULL || args == NULL) {
-            for (int k = 0; k < 5; k++)
+            for (int k = 0; k < 6; k++)
                 decref(items[k]);
             decref(args);
-            return exception(f, log, "fmi2Instantiate"), 0;
+            return exception(f, log, s->calls->instantiate), 0;
         }
-    for (int i = 0; i < 5; i++)
+    for (int i = 0; i < 6; i++)
         py.PyTuple_SetItem(args, i, items[i]);
-    snprintf(what, sizeof what, "fmi2Instantiate: creating %s.%s from %s", r->slave_module,
-             r->slave_class, resources);
+    snprintf(what, sizeof what, "%s: creating %s.%s from %s", s->calls->instantiate,
+             r->slave_module, r->slave_class, resources);
     s->slave = call(f, log, bridge_fn("open_slave"), args, what, &st);
     if (s->slave == NULL)
         return 0;
@@ -353,18 +451,23 @@ static int create(Front *f, Slave *s, const Record *r, const char *resources, co
     decref(get_queue);
     if (s->queue == NULL)
         py.PyErr_Clear();
-    /* what the slave logged while it was created: an Error there fails fmi2Instantiate */
-    if (drain(f, s, log) >= fmi2Error || !tables(f, s, log)) {
+    /* what the slave logged while it was created: an Error there fails the instantiation */
+    if (drain(f, s, log) >= ST_ERROR || !tables(f, s, log) || sizes(f, s, log) >= ST_ERROR) {
         drop_slave(s);
         return 0;
     }
-    static const char *const gets[4] = {"get_real", "get_integer", "get_boolean", "get_string"};
-    static const char *const sets[4] = {"set_real", "set_integer", "set_boolean", "set_string"};
-    for (int k = 0; k < 4; k++) {
-        s->m_get[k] = method(s->slave, gets[k]);
-        s->m_set[k] = method(s->slave, sets[k]);
+    static const char *const gets[2][N_KINDS] = {
+        {"get_real", "get_integer", "get_boolean", "get_string", NULL, NULL},
+        {"get_float64", "get_int32", "get_boolean", "get_string", "get_int64", "get_uint64"}};
+    static const char *const sets[2][N_KINDS] = {
+        {"set_real", "set_integer", "set_boolean", "set_string", NULL, NULL},
+        {"set_float64", "set_int32", "set_boolean", "set_string", "set_int64", "set_uint64"}};
+    for (int k = 0; k < N_KINDS; k++) {
+        const char *get = gets[s->fmi == 3][k], *set = sets[s->fmi == 3][k];
+        s->m_get[k] = get ? method(s->slave, get) : NULL;
+        s->m_set[k] = set ? method(s->slave, set) : NULL;
     }
-    s->m_do_step = method(s->slave, "do_step");
+    s->m_do_step = s->fmi == 2 ? method(s->slave, "do_step") : NULL; /* FMI 3.0: step3 */
     s->m_setup = method(s->slave, "setup_experiment");
     s->m_enter = method(s->slave, "enter_initialization_mode");
     s->m_exit = method(s->slave, "exit_initialization_mode");
@@ -374,11 +477,13 @@ static int create(Front *f, Slave *s, const Record *r, const char *resources, co
     return 1;
 }
 
-int slave_open(Front *f, Slave *s, const Record *r, const char *resources, const char *name,
-               int visible, LogFn log)
+int slave_open(void *f, Slave *s, int fmi, const Record *r, const char *resources,
+               const char *name, int visible, LogFn log)
 {
     GIL_TAKE();
     memset(s, 0, sizeof *s);
+    s->fmi = fmi;
+    s->calls = fmi == 3 ? &NAMES3 : &NAMES2;
     int ok = create(f, s, r, resources, name, visible, log);
     GIL_GIVE();
     return ok;
@@ -393,11 +498,11 @@ void slave_close(Slave *s)
     GIL_GIVE();
 }
 
-int slave_reset(Front *f, Slave *s, const Record *r, const char *resources, const char *name,
+int slave_reset(void *f, Slave *s, const Record *r, const char *resources, const char *name,
                 int visible, LogFn log)
 {
     GIL_TAKE();
-    drop_slave(s);
+    drop_slave(s); /* (keeps fmi and names) */
     int ok = create(f, s, r, resources, name, visible, log);
     GIL_GIVE();
     return ok;
@@ -407,15 +512,15 @@ int slave_reset(Front *f, Slave *s, const Record *r, const char *resources, cons
 #define OUTPUTS_STALE(s) ((s)->out_fresh = 0)
 
 /* result of a call that returns nothing of interest: the worse of exception and messages */
-static fmi2Status finish(Front *f, Slave *s, LogFn log, PyObject *result, fmi2Status st)
+static Status finish(void *f, Slave *s, LogFn log, PyObject *result, Status st)
 {
     decref(result);
     return worse(st, drain(f, s, log));
 }
 
-fmi2Status slave_call0(Front *f, Slave *s, PyObject *m, LogFn log, const char *what)
+Status slave_call0(void *f, Slave *s, PyObject *m, LogFn log, const char *what)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *r = call(f, log, m, NULL, what, &st);
@@ -424,14 +529,16 @@ fmi2Status slave_call0(Front *f, Slave *s, PyObject *m, LogFn log, const char *w
     return st;
 }
 
-fmi2Status slave_setup(Front *f, Slave *s, LogFn log, double start, int has_stop, double stop,
+Status slave_setup(void *f, Slave *s, LogFn log, double start, int has_stop, double stop,
                        int has_tol, double tol)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     OUTPUTS_STALE(s);
     GIL_TAKE();
-    PyObject *args = py.PyTuple_New(3);
-    if (args != NULL) {
+    PyObject *args = py.PyTuple_New(s->fmi == 2 ? 3 : 1);
+    if (args != NULL && s->fmi == 3) {
+        py.PyTuple_SetItem(args, 0, py.PyFloat_FromDouble(start));
+    } else if (args != NULL) {
         PyObject *stop_o = has_stop ? py.PyFloat_FromDouble(stop) : py.Py_None;
         PyObject *tol_o = has_tol ? py.PyFloat_FromDouble(tol) : py.Py_None;
         if (!has_stop)
@@ -442,36 +549,60 @@ fmi2Status slave_setup(Front *f, Slave *s, LogFn log, double start, int has_stop
         py.PyTuple_SetItem(args, 1, stop_o);
         py.PyTuple_SetItem(args, 2, tol_o);
     }
-    PyObject *r = call(f, log, s->m_setup, args, "fmi2SetupExperiment", &st);
+    PyObject *r = call(f, log, s->m_setup, args, s->calls->setup, &st);
     st = finish(f, s, log, r, st);
     GIL_GIVE();
     return st;
 }
 
-fmi2Status slave_do_step(Front *f, Slave *s, LogFn log, double t, double h)
+/* FMI 3.0: bridge.step3's (status, eventHandlingNeeded, terminateSimulation, earlyReturn)
+   into *result; the status, or Error (logged) if r is not such a tuple */
+static Status step_result(void *f, LogFn log, PyObject *r, StepResult *result)
 {
-    fmi2Status st = fmi2OK;
+    long v[4] = {ST_ERROR, 0, 0, 0};
+    for (Py_ssize_t i = 0; i < 4; i++) {
+        PyObject *item = py.PySequence_GetItem(r, i);
+        v[i] = item ? py.PyLong_AsLong(item) : -1;
+        decref(item);
+    }
+    if (py.PyErr_Occurred())
+        return exception(f, log, "fmi3DoStep (its result)");
+    result->event_handling_needed = v[1] != 0;
+    result->terminate = v[2] != 0;
+    result->early_return = v[3] != 0;
+    return v[0] >= ST_OK && v[0] <= ST_FATAL ? (Status)v[0] : ST_ERROR;
+}
+
+Status slave_do_step(void *f, Slave *s, LogFn log, double t, double h, StepResult *result)
+{
+    Status st = ST_OK;
     OUTPUTS_STALE(s);
+    memset(result, 0, sizeof *result);
     GIL_TAKE();
-    PyObject *args = py.PyTuple_New(2);
+    PyObject *args = py.PyTuple_New(s->fmi == 2 ? 2 : 3);
+    if (args != NULL && s->fmi == 3)
+        py.Py_IncRef(s->slave), py.PyTuple_SetItem(args, 2, s->slave);
     if (args != NULL) {
         py.PyTuple_SetItem(args, 0, py.PyFloat_FromDouble(t));
         py.PyTuple_SetItem(args, 1, py.PyFloat_FromDouble(h));
     }
-    PyObject *r = call(f, log, s->m_do_step, args, "fmi2DoStep", &st);
-    int done = r != NULL ? py.PyObject_IsTrue(r) : 1;
+    PyObject *fn = s->fmi == 2 ? s->m_do_step : bridge_fn("step3");
+    PyObject *r = call(f, log, fn, args, s->calls->do_step, &st);
+    int done = r != NULL && s->fmi == 2 ? py.PyObject_IsTrue(r) : 1;
     if (done < 0)
         st = worse(st, exception(f, log, "fmi2DoStep (its result)"));
+    if (r != NULL && s->fmi == 3)
+        st = worse(st, step_result(f, log, r, result));
     st = finish(f, s, log, r, st);
     if (done == 0) /* do_step returned False: the step failed; Discard unless it said worse */
-        st = worse(st, fmi2Discard);
+        st = worse(st, ST_DISCARD);
     GIL_GIVE();
     return st;
 }
 
 /* The tuple of value references vr (for get_real: the cached one when vr is what the last
    call asked for, as a master asks every step). */
-static PyObject *vr_tuple(Slave *s, const fmi2ValueReference vr[], size_t nvr, int cached)
+static PyObject *vr_tuple(Slave *s, const ValueRef vr[], size_t nvr, int cached)
 {
     if (cached && s->last_get_vrs != NULL && s->n_last_get == nvr &&
         memcmp(s->last_get, vr, nvr * sizeof *vr) == 0) {
@@ -482,7 +613,7 @@ static PyObject *vr_tuple(Slave *s, const fmi2ValueReference vr[], size_t nvr, i
     for (size_t i = 0; t != NULL && i < nvr; i++)
         py.PyTuple_SetItem(t, (Py_ssize_t)i, py.PyLong_FromLong((long)vr[i]));
     if (cached && t != NULL) {
-        fmi2ValueReference *copy = (fmi2ValueReference *)malloc(nvr ? nvr * sizeof *vr : 1);
+        ValueRef *copy = (ValueRef *)malloc(nvr ? nvr * sizeof *vr : 1);
         if (copy != NULL) {
             memcpy(copy, vr, nvr * sizeof *vr);
             free(s->last_get);
@@ -495,11 +626,6 @@ static PyObject *vr_tuple(Slave *s, const fmi2ValueReference vr[], size_t nvr, i
     }
     return t;
 }
-
-static const char *const GET_NAME[4] = {"fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean",
-                                        "fmi2GetString"};
-static const char *const SET_NAME[4] = {"fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean",
-                                        "fmi2SetString"};
 
 /* Every Real output in one call into the slave (the GIL held): 1 when out_values hold them, 0
    when the slave raised, logged something or returned something else.  Nothing of a failed
@@ -540,13 +666,13 @@ static int fetch_outputs(Slave *s)
     return ok;
 }
 
-/* fmi2GetReal answered from out_values (fetched first if stale): 1, or 0 when the values
-   asked for are not all outputs or the fetch failed. */
-static int cached_outputs(Slave *s, const fmi2ValueReference vr[], size_t nvr, double *values)
+/* Get<Real> answered from out_values (fetched first if stale): 1, or 0 when the values asked
+   for are not all outputs or the fetch failed. */
+static int cached_outputs(Slave *s, const ValueRef vr[], size_t nvr, double *values)
 {
     if (s->n_out == 0 || s->out_fresh < 0 || s->m_get[VAR_REAL] == NULL)
         return 0;
-    for (size_t i = 0; i < nvr; i++) /* (fmi2_front.c checked vr[i] < n_vars) */
+    for (size_t i = 0; i < nvr; i++) /* (the front checked vr[i] < n_vars) */
         if (s->out_slot[vr[i]] < 0)
             return 0;
     if (s->out_fresh == 0) {
@@ -556,18 +682,89 @@ static int cached_outputs(Slave *s, const fmi2ValueReference vr[], size_t nvr, d
         if (s->out_fresh < 0)
             return 0;
     }
-    for (size_t i = 0; i < nvr; i++)
-        values[i] = s->out_values[s->out_slot[vr[i]]];
+    for (size_t i = 0, k = 0; i < nvr; i++) { /* (the front checked the values fit) */
+        memcpy(values + k, s->out_values + s->out_slot[vr[i]], s->size[vr[i]] * sizeof *values);
+        k += s->size[vr[i]];
+    }
     return 1;
 }
 
-fmi2Status slave_get(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueReference vr[],
-                     size_t nvr, void *values, int cacheable)
+/* The variable whose values include the k-th of the call's values (for messages). */
+static const char *name_of_value(const Slave *s, const ValueRef vr[], size_t nvr, size_t k)
 {
-    fmi2Status st = fmi2OK;
-    char msg[256];
+    for (size_t i = 0; i < nvr; i++) {
+        if (k < s->size[vr[i]])
+            return s->names[vr[i]];
+        k -= s->size[vr[i]];
+    }
+    return "?";
+}
+
+/* The Python value item as the i-th C value of type kind (the FMI version's C types) into
+   values; 0 with a Python exception set, or with why set (a value out of range). */
+static int to_c(const Slave *s, int kind, PyObject *item, void *values, size_t i, char *why,
+                size_t nwhy)
+{
+    if (kind == VAR_REAL) {
+        ((double *)values)[i] = py.PyFloat_AsDouble(item);
+    } else if (kind == VAR_INTEGER) {
+        long v = py.PyLong_AsLong(item);
+        if (!py.PyErr_Occurred() && (v < -2147483647L - 1 || v > 2147483647L)) {
+            snprintf(why, nwhy, "%ld does not fit an %s", v, s->fmi == 2 ? "fmi2Integer"
+                                                                         : "fmi3Int32");
+            return 0;
+        }
+        ((int32_t *)values)[i] = (int32_t)v;
+    } else if (kind == VAR_BOOLEAN) {
+        int b = py.PyObject_IsTrue(item);
+        if (s->fmi == 2)
+            ((int *)values)[i] = b > 0; /* fmi2Boolean: int */
+        else
+            ((_Bool *)values)[i] = b > 0; /* fmi3Boolean: bool */
+    } else if (kind == VAR_STRING) {
+        const char *text = py.PyUnicode_AsUTF8AndSize(item, NULL);
+        ((const char **)values)[i] = text ? text : "";
+    } else if (kind == VAR_INT64) {
+        ((int64_t *)values)[i] = (int64_t)py.PyLong_AsLongLong(item);
+    } else {
+        unsigned long long v = py.PyLong_AsUnsignedLongLong(item);
+        if (py.PyErr_Occurred()) { /* pythonfmu3's get_uint64 gives ctypes.c_uint64 objects */
+            py.PyErr_Clear();
+            PyObject *value = py.PyObject_GetAttrString(item, "value");
+            v = value ? py.PyLong_AsUnsignedLongLong(value) : 0;
+            decref(value);
+        }
+        ((uint64_t *)values)[i] = (uint64_t)v;
+    }
+    return !py.PyErr_Occurred();
+}
+
+/* The i-th C value of type kind in values as a new Python object (NULL: an exception). */
+static PyObject *from_c(const Slave *s, int kind, const void *values, size_t i)
+{
+    if (kind == VAR_REAL)
+        return py.PyFloat_FromDouble(((const double *)values)[i]);
+    if (kind == VAR_INTEGER)
+        return py.PyLong_FromLong(((const int32_t *)values)[i]);
+    if (kind == VAR_BOOLEAN)
+        return py.PyBool_FromLong(s->fmi == 2 ? ((const int *)values)[i] != 0
+                                              : ((const _Bool *)values)[i]);
+    if (kind == VAR_INT64)
+        return py.PyLong_FromLongLong(((const int64_t *)values)[i]);
+    if (kind == VAR_UINT64)
+        return py.PyLong_FromUnsignedLongLong(((const uint64_t *)values)[i]);
+    const char *text = ((const char *const *)values)[i];
+    return py.PyUnicode_DecodeUTF8(text, (Py_ssize_t)strlen(text), "strict");
+}
+
+Status slave_get(void *f, Slave *s, LogFn log, int kind, const ValueRef vr[], size_t nvr,
+                 void *values, size_t nvalues, int cacheable)
+{
+    Status st = ST_OK;
+    char msg[FRONT_MESSAGE], why[256];
+    const char *function = s->calls->get[kind];
     if (kind == VAR_REAL && cacheable && cached_outputs(s, vr, nvr, (double *)values))
-        return fmi2OK;
+        return ST_OK;
     GIL_TAKE();
     PyObject *args = py.PyTuple_New(1);
     PyObject *vrs = vr_tuple(s, vr, nvr, kind == VAR_REAL);
@@ -575,43 +772,32 @@ fmi2Status slave_get(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueRef
         py.PyTuple_SetItem(args, 0, vrs);
     else
         decref(vrs);
-    PyObject *r = call(f, log, s->m_get[kind], args, GET_NAME[kind], &st);
-    if (r != NULL && py.PySequence_Size(r) != (Py_ssize_t)nvr) {
+    PyObject *r = call(f, log, s->m_get[kind], args, function, &st);
+    if (r != NULL && py.PySequence_Size(r) != (Py_ssize_t)nvalues) {
         py.PyErr_Clear();
         snprintf(msg, sizeof msg, "%s: the slave returned another number of values than the "
-                 "%zu asked for", GET_NAME[kind], nvr);
-        log(f, fmi2Error, "logStatusError", msg);
-        st = fmi2Error;
+                 "%zu asked for", function, nvalues);
+        log(f, ST_ERROR, "logStatusError", msg);
+        st = ST_ERROR;
     } else if (r != NULL) {
-        for (size_t i = 0; i < nvr && st < fmi2Error; i++) {
+        for (size_t i = 0; i < nvalues && st < ST_ERROR; i++) {
             PyObject *item = py.PySequence_GetItem(r, (Py_ssize_t)i);
+            why[0] = '\0';
             if (item == NULL) {
-                st = exception(f, log, GET_NAME[kind]);
+                st = exception(f, log, function);
                 break;
             }
-            if (kind == VAR_REAL) {
-                ((fmi2Real *)values)[i] = py.PyFloat_AsDouble(item);
-            } else if (kind == VAR_INTEGER) {
-                long v = py.PyLong_AsLong(item);
-                if (!py.PyErr_Occurred() && (v < -2147483647L - 1 || v > 2147483647L)) {
-                    snprintf(msg, sizeof msg, "%s: %s = %ld does not fit an fmi2Integer",
-                             GET_NAME[kind], s->names[vr[i]], v);
-                    log(f, fmi2Error, "logStatusError", msg);
-                    st = fmi2Error;
-                }
-                ((fmi2Integer *)values)[i] = (fmi2Integer)v;
-            } else if (kind == VAR_BOOLEAN) {
-                int b = py.PyObject_IsTrue(item);
-                ((fmi2Boolean *)values)[i] = b > 0 ? fmi2True : fmi2False;
-            } else {
-                const char *text = py.PyUnicode_AsUTF8AndSize(item, NULL);
-                ((fmi2String *)values)[i] = text ? text : "";
+            if (!to_c(s, kind, item, values, i, why, sizeof why) && why[0]) {
+                snprintf(msg, sizeof msg, "%s: %s = %s", function,
+                         name_of_value(s, vr, nvr, i), why);
+                log(f, ST_ERROR, "logStatusError", msg);
+                st = ST_ERROR;
             }
             decref(item);
             if (py.PyErr_Occurred())
-                st = worse(st, exception(f, log, GET_NAME[kind]));
+                st = worse(st, exception(f, log, function));
         }
-        if (kind == VAR_STRING) { /* the texts stay valid until the next fmi2GetString */
+        if (kind == VAR_STRING) { /* the texts stay valid until the next Get<String> */
             decref(s->strings);
             py.Py_IncRef(r);
             s->strings = r;
@@ -622,27 +808,17 @@ fmi2Status slave_get(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueRef
     return st;
 }
 
-fmi2Status slave_set(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueReference vr[],
-                     size_t nvr, const void *values)
+Status slave_set(void *f, Slave *s, LogFn log, int kind, const ValueRef vr[], size_t nvr,
+                 const void *values, size_t nvalues)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     OUTPUTS_STALE(s);
     GIL_TAKE();
-    PyObject *vals = py.PyTuple_New((Py_ssize_t)nvr);
-    for (size_t i = 0; vals != NULL && i < nvr; i++) {
-        PyObject *v;
-        if (kind == VAR_REAL)
-            v = py.PyFloat_FromDouble(((const fmi2Real *)values)[i]);
-        else if (kind == VAR_INTEGER)
-            v = py.PyLong_FromLong(((const fmi2Integer *)values)[i]);
-        else if (kind == VAR_BOOLEAN)
-            v = py.PyBool_FromLong(((const fmi2Boolean *)values)[i] != fmi2False);
-        else {
-            const char *text = ((const fmi2String *)values)[i];
-            v = py.PyUnicode_DecodeUTF8(text, (Py_ssize_t)strlen(text), "strict");
-        }
+    PyObject *vals = py.PyTuple_New((Py_ssize_t)nvalues);
+    for (size_t i = 0; vals != NULL && i < nvalues; i++) {
+        PyObject *v = from_c(s, kind, values, i);
         if (v == NULL) {
-            st = exception(f, log, SET_NAME[kind]);
+            st = exception(f, log, s->calls->set[kind]);
             decref(vals);
             vals = NULL;
             break;
@@ -657,20 +833,20 @@ fmi2Status slave_set(Front *f, Slave *s, LogFn log, int kind, const fmi2ValueRef
         } else {
             decref(vals);
         }
-        PyObject *r = call(f, log, s->m_set[kind], args, SET_NAME[kind], &st);
+        PyObject *r = call(f, log, s->m_set[kind], args, s->calls->set[kind], &st);
         st = finish(f, s, log, r, st);
     }
     GIL_GIVE();
     return st;
 }
 
-PyObject *slave_get_state(Front *f, Slave *s, LogFn log)
+PyObject *slave_get_state(void *f, Slave *s, LogFn log)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     OUTPUTS_STALE(s);
     GIL_TAKE();
-    PyObject *state = call(f, log, s->m_get_state, NULL, "fmi2GetFMUstate", &st);
-    if (drain(f, s, log) >= fmi2Error) {
+    PyObject *state = call(f, log, s->m_get_state, NULL, s->calls->get_state, &st);
+    if (drain(f, s, log) >= ST_ERROR) {
         decref(state);
         state = NULL;
     }
@@ -678,24 +854,24 @@ PyObject *slave_get_state(Front *f, Slave *s, LogFn log)
     return state;
 }
 
-fmi2Status slave_set_state(Front *f, Slave *s, LogFn log, PyObject *state)
+Status slave_set_state(void *f, Slave *s, LogFn log, PyObject *state)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *args = py.PyTuple_New(1);
     py.Py_IncRef(state);
     py.PyTuple_SetItem(args, 0, state);
-    PyObject *r = call(f, log, s->m_set_state, args, "fmi2SetFMUstate", &st);
+    PyObject *r = call(f, log, s->m_set_state, args, s->calls->set_state, &st);
     st = finish(f, s, log, r, st);
     GIL_GIVE();
     return st;
 }
 
-fmi2Status slave_state_bytes(Front *f, Slave *s, LogFn log, PyObject *state, char **data,
+Status slave_state_bytes(void *f, Slave *s, LogFn log, PyObject *state, char **data,
                              size_t *size)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     OUTPUTS_STALE(s);
     char *buf = NULL;
     Py_ssize_t n = 0;
@@ -713,8 +889,8 @@ fmi2Status slave_state_bytes(Front *f, Slave *s, LogFn log, PyObject *state, cha
             memcpy(*data, buf, (size_t)n);
             *size = (size_t)n;
         } else {
-            log(f, fmi2Error, "logStatusError", "serialising the FMU state: out of memory");
-            st = fmi2Error;
+            log(f, ST_ERROR, "logStatusError", "serialising the FMU state: out of memory");
+            st = ST_ERROR;
         }
     } else if (r != NULL) {
         st = exception(f, log, "serialising the FMU state");
@@ -724,9 +900,9 @@ fmi2Status slave_state_bytes(Front *f, Slave *s, LogFn log, PyObject *state, cha
     return st;
 }
 
-PyObject *slave_state_from(Front *f, Slave *s, LogFn log, const char *data, size_t size)
+PyObject *slave_state_from(void *f, Slave *s, LogFn log, const char *data, size_t size)
 {
-    fmi2Status st = fmi2OK;
+    Status st = ST_OK;
     OUTPUTS_STALE(s);
     GIL_TAKE();
     PyObject *args = py.PyTuple_New(2);
@@ -734,8 +910,8 @@ PyObject *slave_state_from(Front *f, Slave *s, LogFn log, const char *data, size
     py.PyTuple_SetItem(args, 0, s->slave);
     py.PyTuple_SetItem(args, 1, py.PyBytes_FromStringAndSize(data, (Py_ssize_t)size));
     PyObject *state = call(f, log, bridge_fn("state_from_bytes"), args,
-                           "fmi2DeSerializeFMUstate", &st);
-    if (drain(f, s, log) >= fmi2Error) {
+                           s->calls->deserialize, &st);
+    if (drain(f, s, log) >= ST_ERROR) {
         decref(state);
         state = NULL;
     }

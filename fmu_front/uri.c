@@ -1,4 +1,8 @@
-/* uri.c: the resource location of fmi2Instantiate, a file: URI, as a folder (front.h).
+/* uri.c: the resource location of an instance as a folder (front.h).
+
+   FMI 3.0's resourcePath is a native absolute path with a trailing separator: it is taken as
+   written (its bytes: UTF-8 on this platform), trailing '/' removed; a file: URI in its place
+   is read as below.
 
    FMI 2.0 passes the FMU's resources folder as a URI (RFC 3986, RFC 8089 for file:).  Accepted
    forms: file:///abs/path, file://localhost/abs/path, file:/abs/path, and file:////abs/path
@@ -138,4 +142,32 @@ int resource_folder(const char *uri, char *out, size_t n, char *why, size_t nwhy
         snprintf(why, nwhy, "it is not a valid percent-encoded path, and %s is no folder either",
                  have_raw ? raw : "the path as written");
     return 0;
+}
+
+int resource_path_folder(const char *path, char *out, size_t n, char *why, size_t nwhy)
+{
+    char folder[PATH_MAX];
+    why[0] = '\0';
+    if (path == NULL) {
+        snprintf(why, nwhy, "resourcePath is NULL");
+        return 0;
+    }
+    if (starts_with_ci(path, "file:") && !is_dir(path))
+        return resource_folder(path, out, n, why, nwhy);
+    if (path[0] != '/') {
+        snprintf(why, nwhy, "it is not an absolute path%s", path[0] ? "" : " (it is empty)");
+        return 0;
+    }
+    if (strlen(path) >= sizeof folder) {
+        snprintf(why, nwhy, "it is longer than PATH_MAX");
+        return 0;
+    }
+    snprintf(folder, sizeof folder, "%s", path);
+    strip_slashes(folder);
+    if (!is_dir(folder)) {
+        snprintf(why, nwhy, "the folder %s does not exist", folder);
+        return 0;
+    }
+    snprintf(out, n, "%s", folder);
+    return strlen(folder) < n;
 }
