@@ -24,7 +24,7 @@ Where each FMU runs: in this process (master.instance.LocalInstance: the C funct
 called directly, value references batched into one fmi2SetReal / fmi2GetReal per component and
 step), or, for the components the scenario or the caller isolates, in a worker process of its own
 (master.isolate: the same calls, one round trip per component and step), so that a crash, an
-``exit`` or a hang of the FMU ends only that process (FMI 2.0 components only).  Nothing here
+``exit`` or a hang of the FMU ends only that process (FMI 2.0 and FMI 3.0 components alike).  Nothing here
 is specific to pythonfmu: the master uses only the FMI 2.0 and FMI 3.0 APIs.  Before anything
 is loaded, the FMUs that will share this process are checked for Python modules of one name in
 two versions (master.fmu_modules).
@@ -58,7 +58,7 @@ from .errors import Interrupted, SimulationError, StopRequested, signal_name
 from .instance import _LOG_TARGETS, LocalInstance, log  # noqa: F401 (_LOG_TARGETS re-exported)
 from .instance3 import LocalInstance3
 from .results import Result
-from .scenario import ISOLATION_FMI3, Scenario
+from .scenario import Scenario
 from .signals import Stop, stop_on_signals
 
 # Older names, kept for the tests and benchmarks that drive single instances.
@@ -113,9 +113,6 @@ def _isolated_names(sc: Scenario, isolate) -> set:
         if unknown:
             raise SimulationError(f"isolate: unknown component(s) {', '.join(sorted(unknown))}")
         names |= set(isolate)
-    for name in sc.components:
-        if name in names and sc.components[name].fmi3:
-            raise SimulationError(f"isolate: component {name!r}: {ISOLATION_FMI3}")
     return names
 
 

@@ -59,7 +59,8 @@ class Instance:
 
     api = "fmi2"
     FUNCTIONS = {"instantiate": "fmi2Instantiate", "setup": "fmi2SetupExperiment",
-                 "enter": "fmi2EnterInitializationMode", "exit": "fmi2ExitInitializationMode"}
+                 "enter": "fmi2EnterInitializationMode", "exit": "fmi2ExitInitializationMode",
+                 "step": "fmi2DoStep"}
 
     def __init__(self, comp):
         self.name = comp.name

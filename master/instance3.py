@@ -55,7 +55,7 @@ class LocalInstance3(LocalInstance):
     api = "fmi3"
     FUNCTIONS = {"instantiate": "fmi3InstantiateCoSimulation",
                  "setup": "fmi3EnterInitializationMode", "enter": "fmi3EnterInitializationMode",
-                 "exit": "fmi3ExitInitializationMode"}
+                 "exit": "fmi3ExitInitializationMode", "step": "fmi3DoStep"}
 
     def __init__(self, comp, unzipdir: str, fmi_logging: bool = False):
         Instance.__init__(self, comp)  # (not the FMI 2.0 instance's FMU2Slave)
@@ -96,23 +96,15 @@ class LocalInstance3(LocalInstance):
         """The structural parameters in configuration mode, then the other start values (see
         the module docstring)."""
         self.begin_call()
-        values = self.comp.start_values()
-        structural = {n: v for n, v in values.items()
-                      if self.comp.variables[n].causality == "structuralParameter"}
+        structural, others = start_values3(self.comp)
         if structural:
             self.fmu.enterConfigurationMode()
             self._set_values(structural)
             self.fmu.exitConfigurationMode()
-        self._set_values({n: v for n, v in values.items() if n not in structural})
+        self._set_values(others)
 
-    def _set_values(self, values: Dict[str, object]) -> None:
-        """One set<Type> call per type of the variables ``values`` names (arrays: lists)."""
-        by_type: Dict[str, tuple] = {}
-        for name, value in values.items():
-            v = self.comp.variables[name]
-            vrs, flat = by_type.setdefault(SETTERS[v.type], ([], []))
-            vrs.append(v.valueReference)
-            flat.extend(value if isinstance(value, list) else [value])
+    def _set_values(self, by_type: Dict[str, tuple]) -> None:
+        """One set<Type> call per type: ``by_type`` as :func:`start_values3` gives it."""
         for kind, (vrs, flat) in by_type.items():
             getattr(self.fmu, f"set{kind}")(vrs, flat)
 
@@ -130,37 +122,11 @@ class LocalInstance3(LocalInstance):
         """Prepare ctypes arrays for the ``inputs`` written and the variables read (``fetch``)
         every step: element names are mapped to their variable and place (module
         docstring)."""
-        self.in_vr, self.in_val, self.in_pos = self._buffers(inputs, initial=True)
-        self.out_vr, self.out_val, self.out_pos = self._buffers(fetch, initial=False)
+        self.in_vr, self.in_val, self.in_pos = _ctypes(*layout(self.comp, inputs, True))
+        self.out_vr, self.out_val, self.out_pos = _ctypes(*layout(self.comp, fetch, False))
         self.n_in, self.n_out = len(inputs), len(fetch)
         self.fetch_names = fetch
         self.c = self.fmu.component
-
-    def _buffers(self, names: List[str], initial: bool):
-        """(value references, value array, position of each name in it) of the variables the
-        ``names`` belong to, each variable whole; ``initial``: fill in the start values."""
-        order: Dict[str, int] = {}  # variable -> its first place in the value array
-        values: List[float] = []
-        for name in names:
-            v, _ = self.comp.locate(name)
-            if v.name not in order:
-                order[v.name] = len(values)
-                values.extend(self._initial(v) if initial else [0.0] * self.comp.size(v))
-        positions = []
-        for name in names:
-            v, index = self.comp.locate(name)
-            positions.append(order[v.name] + (index or 0))
-        vrs = [self.comp.variables[n].valueReference for n in order]
-        return ((fmi3ValueReference * len(vrs))(*vrs), (fmi3Float64 * len(values))(*values),
-                positions)
-
-    def _initial(self, v) -> List[float]:
-        """The start values of the input array ``v``; zeros when they are unknown for its size,
-        which master.scenario allows only when connections feed every element."""
-        try:
-            return self.comp.start_list(v)
-        except ValueError:
-            return [0.0] * self.comp.size(v)
 
     # -- the step loop ----------------------------------------------------------------------
     def _transfer(self, function: str, call, vrs, values) -> None:
@@ -203,8 +169,70 @@ class LocalInstance3(LocalInstance):
         if status > OK_STATUS:
             raise FMICallException(function="fmi3DoStep", status=status)
         if self._flags[1].value:
-            said = self.said_in_call()
-            raise SimulationError(
-                f"component {self.name!r}: fmi3DoStep at t = {t:.6g} set terminateSimulation "
-                f"({status_name(status, self.api)}): "
-                f"{'; '.join(said[-3:]) if said else 'the FMU logged no message'}")
+            raise terminate_error(self, t, status)
+
+
+def start_values3(comp) -> tuple:
+    """The start values the master sets in the FMI 3.0 component ``comp``: (the structural
+    parameters, the others), each {set<Type> name (master.instance3.SETTERS): (value references,
+    values)} with one entry per type (an array: all its elements in order)."""
+    values = comp.start_values()
+    structural = {n: v for n, v in values.items()
+                  if comp.variables[n].causality == "structuralParameter"}
+    return (_by_type(comp, structural),
+            _by_type(comp, {n: v for n, v in values.items() if n not in structural}))
+
+
+def _by_type(comp, values: Dict[str, object]) -> Dict[str, tuple]:
+    by_type: Dict[str, tuple] = {}
+    for name, value in values.items():
+        v = comp.variables[name]
+        vrs, flat = by_type.setdefault(SETTERS[v.type], ([], []))
+        vrs.append(v.valueReference)
+        flat.extend(value if isinstance(value, list) else [value])
+    return by_type
+
+
+def layout(comp, names: List[str], initial: bool) -> tuple:
+    """(value references, values, position of each name in the values) of the variables the
+    ``names`` (scalars or array elements ``x[i]``) of the component ``comp`` belong to, each
+    variable whole, as one fmi3SetFloat64 / fmi3GetFloat64 transfers them; ``initial``: the
+    values are the start values (an input array's elements no connection feeds keep them),
+    else zeros."""
+    order: Dict[str, int] = {}  # variable -> its first place in the values
+    values: List[float] = []
+    for name in names:
+        v, _ = comp.locate(name)
+        if v.name not in order:
+            order[v.name] = len(values)
+            values.extend(_initial(comp, v) if initial else [0.0] * comp.size(v))
+    positions = []
+    for name in names:
+        v, index = comp.locate(name)
+        positions.append(order[v.name] + (index or 0))
+    return [comp.variables[n].valueReference for n in order], values, positions
+
+
+def _initial(comp, v) -> List[float]:
+    """The start values of the input array ``v``; zeros when they are unknown for its size,
+    which master.scenario allows only when connections feed every element."""
+    try:
+        return comp.start_list(v)
+    except ValueError:
+        return [0.0] * comp.size(v)
+
+
+def _ctypes(vrs: List[int], values: List[float], positions: List[int]) -> tuple:
+    """:func:`layout`'s lists as ctypes arrays (and the positions)."""
+    return ((fmi3ValueReference * len(vrs))(*vrs), (fmi3Float64 * len(values))(*values),
+            positions)
+
+
+def terminate_error(inst, t: float, status: int) -> SimulationError:
+    """The error of an fmi3DoStep at ``t`` that set terminateSimulation (returning ``status``),
+    quoting what the FMU ``inst`` logged during it."""
+    said = inst.said_in_call()
+    return SimulationError(
+        f"component {inst.name!r}: fmi3DoStep at t = {t:.6g} set terminateSimulation "
+        f"({status_name(status, 'fmi3')}): "
+        f"{'; '.join(said[-3:]) if said else 'the FMU logged no message'}")

@@ -23,8 +23,7 @@ validation, and :class:`ScenarioError` carries them all.  Checked beyond the sch
 - connections go from a Real (FMI 3.0: Float64) output to a Real input, one writer per input;
   FMI 3.0 arrays connect whole (of one size) or by element, ``x[1]`` (1-based), so an element
   meets an FMI 2.0 scalar; array start values are lists of the size the structural parameters
-  give (or elements ``x_0[1]``), arrays are recorded element by element; an FMI 3.0 component
-  is not isolated;
+  give (or elements ``x_0[1]``), arrays are recorded element by element;
 - ``order`` names every component exactly once, ``record`` names Real variables (checked in
   linear time: a record of 100 000 entries is no slower to refuse than one of ten);
 - ``isolate`` (true, or a list of components) names components of the scenario;
@@ -86,7 +85,6 @@ RANGES = {"Integer": (-2**31, 2**31 - 1), "Enumeration": (-2**31, 2**31 - 1),
              for u in ("", "U") for b in (8, 16, 32, 64)}}
 #: the types a connection joins: FMI 2.0 Real and FMI 3.0 Float64
 FLOAT64 = ("Real", "Float64")
-ISOLATION_FMI3 = "isolation (--isolate) is not supported for FMI 3.0 components"
 
 
 class ScenarioError(ProblemsError):
@@ -455,9 +453,6 @@ def from_dict(data: dict, base: Path = Path("."), path: Optional[Path] = None,
             problems.append(f"{where}: {problem}")
             continue
         if comp.isolated:
-            if comp.fmi3:
-                problems.append(f"isolate: component {name!r} ({comp.fmu.name}) is an FMI 3.0 "
-                                f"component: {ISOLATION_FMI3}")
             continue  # a process of its own
         other = users.setdefault(comp.fmu, name)
         if other != name and comp.model_description.coSimulation \

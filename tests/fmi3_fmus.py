@@ -4,7 +4,8 @@ fmpy ships in fmpy/c-code) and pythonfmu3 builds, made once per test session (te
 Integrator3: structural parameter ``n`` (UInt64, start 3) sizes the Float64 arrays ``x_0``
 (parameter), ``u`` (input) and ``x`` (output, the state); each step integrates x' = k u for the
 held input exactly (x <- x + h k u), ``sum`` is the sum of x; ``fail_at`` / ``fail_status``
-make fmi3DoStep return fmi3Error or fmi3Fatal (with a logged message) from a time on,
+make fmi3DoStep return fmi3Error or fmi3Fatal (with a logged message) from a time on (or
+abort() its process, fail_status 6, or hang in pause(), 9),
 ``stop_at`` sets terminateSimulation; ``INTEGRATOR3_TRACE=<file>`` lists the FMI calls made.
 Its modelDescription carries the FMI 3.0 form of the vendor annotations (a timing rule for the
 Integer parameter ``delay``, an input rule marking ``u`` optional)."""
@@ -103,3 +104,27 @@ def build_integrator3(dest: Path, model_description: str = MODEL_DESCRIPTION) ->
 def integrator3() -> Path:
     """Integrator3.fmu, built once per test session."""
     return _shared.folder("fmi3-integrator3", build_integrator3) / "Integrator3.fmu"
+
+
+def mixed_fmus() -> tuple:
+    """(Integrator3.fmu, the project's C chain plant CChainPlant.fmu), built once per session."""
+    from cplant_fmu import build_cplant
+
+    plant = _shared.folder("fmi3-cplant", build_cplant.build) / "CChainPlant.fmu"
+    return integrator3(), plant
+
+
+def mixed_loop(fmus: tuple, algorithm: str = "gauss-seidel", **extra) -> dict:
+    """A loop of the FMI 2.0 C plant and two Integrator3 (``fmus``: :func:`mixed_fmus`) as a
+    scenario dict: plant.x1, plant.x2 -> a.u[1], a.u[2]; a.x -> b.u whole; b.x[1] -> plant.u;
+    2 s at h = 0.1 s; ``extra``: more fields."""
+    integ, plant = fmus
+    return {"components": {
+                "plant": {"fmu": str(plant), "parameters": {"n": 2, "x1_0": 1.0, "x2_0": -0.5}},
+                "a": {"fmu": str(integ), "parameters": {"n": 2, "k": 2.0, "x_0": [1.0, 2.0]}},
+                "b": {"fmu": str(integ), "parameters": {"n": 2, "k": 0.5}}},
+            "connections": [["plant.x1", "a.u[1]"], ["plant.x2", "a.u[2]"], ["a.x", "b.u"],
+                            ["b.x[1]", "plant.u"]],
+            "experiment": {"start": 0.0, "stop": 2.0, "step": 0.1}, "algorithm": algorithm,
+            "record": ["plant.x1", "plant.x2", "plant.u", "a.x", "b.x[1]", "b.x[2]", "b.sum"],
+            **extra}

@@ -2,10 +2,11 @@
 
 ``master/run.py --isolate`` (or ``"isolate": true`` / a list of components in the scenario, and
 every case of a sweep by default) runs a component's FMU in a worker process
-(``python -m master.isolate.worker``) that loads it with fmpy and answers the master's FMI calls
-over a pair of pipes; the master's step loop drives it through
+(``python -m master.isolate.worker``) that loads it with fmpy, an FMI 2.0 or an FMI 3.0 one, and
+answers the master's FMI calls over a pair of pipes; the master's step loop drives it through
 :class:`master.isolate.proxy.ProxyInstance`, which has the methods of an in-process
-:class:`master.instance.LocalInstance`.  Whatever the FMU does to its process (a NULL
+:class:`master.instance.LocalInstance` (FMI 3.0: of :class:`master.instance3.LocalInstance3`,
+whose calls and rules it follows).  Whatever the FMU does to its process (a NULL
 dereference, ``abort()``, ``exit(0)``, an endless loop, a Python-level crash of pythonfmu) ends
 only that process: the master reports one line naming the component, the FMI call and the time,
 keeps the rows computed so far, and frees the other components.

@@ -49,9 +49,11 @@ from fmpy.fmi1 import FMICallException
 
 from master.errors import SimulationError, StopRequested, signal_name
 from master.instance import FATAL, OK_STATUS, Instance, start_values_by_type, status_name
+from master.instance3 import LocalInstance3, layout, start_values3, terminate_error
 from master.isolate.placement import pin
 from master.isolate.protocol import (ANSWER, CALL, CALLS, HEADER, LOG, MAX_FRAME, QUIT, STEP,
-                                     STEPPED, STEPPED_HEAD, TRACE, frame, json_frame, write_all)
+                                     STEPPED, STEPPED_HEAD, TERMINATED, TRACE, frame, json_frame,
+                                     write_all)
 
 ROOT = Path(__file__).resolve().parent.parent.parent
 #: Python code that starts a worker (the project appended to sys.path: the FMU's own bundled
@@ -84,9 +86,13 @@ class ProxyInstance(Instance):
     def __init__(self, comp, unzipdir: str, fmi_logging: bool = False,
                  timeout: Optional[float] = None, stop=None, cpus=None):
         super().__init__(comp)
+        if comp.fmi3:  # the FMI 3.0 calls and their names (master.instance3)
+            self.api, self.FUNCTIONS = LocalInstance3.api, LocalInstance3.FUNCTIONS
+        self.start_time = self.stop_time = 0.0
+        self.in_pos = self.out_pos = None  # FMI 3.0: the bound names' places in the arrays
         self.timeout, self.stop = timeout, stop
         self.alive = False
-        self.busy: Optional[str] = None   # the call in flight ("fmi2DoStep": begin_step sent,
+        self.busy: Optional[str] = None   # the call in flight (fmi2DoStep: begin_step sent,
                                           # end_step not yet read)
         self.closing = False
         self.interrupted = False
@@ -121,7 +127,7 @@ class ProxyInstance(Instance):
         self._watch()
         self._send_call("loading the FMU", ["load", md.guid, unzipdir,
                                             md.coSimulation.modelIdentifier, comp.name,
-                                            bool(fmi_logging)])
+                                            bool(fmi_logging), md.fmiVersion])
 
     def _adopt_idle(self) -> bool:
         """Take an idle worker of the same FMU (the FMU loaded) if one is still alive."""
@@ -315,37 +321,64 @@ class ProxyInstance(Instance):
                                   f"{self.comp.fmu.name}: {answer['error']}")
 
     def instantiate(self) -> None:
-        """fmi2Instantiate in the worker (logging on); SimulationError when it returns NULL."""
-        self._send_call("fmi2Instantiate", ["instantiate", True, self.name])
+        """fmi2Instantiate (fmi3InstantiateCoSimulation) in the worker (logging on);
+        SimulationError when it returns NULL."""
+        self._send_call(self.FUNCTIONS["instantiate"], ["instantiate", True, self.name])
         if self._answer().get("status") is None:
             raise self.null_failure()
         self.instantiated = True
 
     def setup_experiment(self, start: float, stop: float) -> None:
-        """fmi2SetupExperiment with the ``start`` and ``stop`` time."""
-        self._call("fmi2SetupExperiment", "setupExperiment", start, stop)
+        """fmi2SetupExperiment with the ``start`` and ``stop`` time (FMI 3.0: remembered for
+        fmi3EnterInitializationMode)."""
+        self.start_time, self.stop_time = start, stop
+        if self.api == "fmi2":
+            self._call("fmi2SetupExperiment", "setupExperiment", start, stop)
 
     def set_start_values(self) -> None:
-        """The component's start values, one set call per type."""
-        for kind, (vrs, values) in start_values_by_type(self.comp).items():
-            self._call(f"fmi2Set{kind}", "set", kind, vrs, values)
+        """The component's start values, one set call per type; FMI 3.0: the structural
+        parameters first, in configuration mode (as master.instance3 sets them)."""
+        if self.api == "fmi2":
+            self._set_values(start_values_by_type(self.comp))
+            return
+        structural, others = start_values3(self.comp)
+        if structural:
+            self._call("fmi3EnterConfigurationMode", "enterConfigurationMode")
+            self._set_values(structural)
+            self._call("fmi3ExitConfigurationMode", "exitConfigurationMode")
+        self._set_values(others)
+
+    def _set_values(self, by_type: dict) -> None:
+        """One set call per type: {type: (value references, values)}."""
+        for kind, (vrs, values) in by_type.items():
+            self._call(f"{self.api}Set{kind}", "set", kind, vrs, values)
 
     def enter_initialization_mode(self) -> None:
-        """fmi2EnterInitializationMode in the worker."""
-        self._call("fmi2EnterInitializationMode", "enterInitializationMode")
+        """fmi2EnterInitializationMode (fmi3EnterInitializationMode with the start and stop
+        time) in the worker."""
+        times = (self.start_time, self.stop_time) if self.api == "fmi3" else ()
+        self._call(self.FUNCTIONS["enter"], "enterInitializationMode", *times)
 
     def exit_initialization_mode(self) -> None:
-        """fmi2ExitInitializationMode in the worker."""
-        self._call("fmi2ExitInitializationMode", "exitInitializationMode")
+        """fmi2ExitInitializationMode (fmi3ExitInitializationMode) in the worker."""
+        self._call(self.FUNCTIONS["exit"], "exitInitializationMode")
 
     def bind(self, inputs: List[str], fetch: List[str]) -> None:
         """The value references of the ``inputs`` written and the variables read (``fetch``)
-        every step, sent to the worker once; the frames' layouts prepared."""
-        var = self.comp.variables
-        self.n_in, self.n_out = len(inputs), len(fetch)
+        every step, sent to the worker once; the frames' layouts prepared.  FMI 3.0: the
+        variables whole (master.instance3.layout), the input values kept here, in which the
+        bound names' values are put in their places."""
         self.fetch_names = fetch
-        self._call("bind", "bind", [var[n].valueReference for n in inputs],
-                   [var[n].valueReference for n in fetch])
+        if self.api == "fmi3":
+            in_vrs, self.in_buf, self.in_pos = layout(self.comp, inputs, True)
+            out_vrs, out_buf, self.out_pos = layout(self.comp, fetch, False)
+            self.n_in, self.n_out = len(self.in_buf), len(out_buf)
+            self._call("bind", "bind", in_vrs, out_vrs, self.n_in, self.n_out)
+        else:
+            var = self.comp.variables
+            self.n_in, self.n_out = len(inputs), len(fetch)
+            self._call("bind", "bind", [var[n].valueReference for n in inputs],
+                       [var[n].valueReference for n in fetch])
         self._step_frame = struct.Struct(f"<IBdd{self.n_in}d")
         self._step_size = self._step_frame.size - HEADER.size
         self._small_step = self._step_frame.size <= select.PIPE_BUF
@@ -353,25 +386,41 @@ class ProxyInstance(Instance):
         self._slice_ms = int(SLICE * 1000)
 
     # -- the step loop ----------------------------------------------------------------------
+    def _inputs(self, values: List[float]) -> List[float]:
+        """What the worker sets: the bound inputs' ``values``; FMI 3.0: the input variables'
+        values whole, ``values`` put in their places."""
+        if self.in_pos is None:
+            return values
+        buf = self.in_buf
+        for i, value in zip(self.in_pos, values):
+            buf[i] = value
+        return buf
+
+    def _outputs(self, out: List[float]) -> List[float]:
+        """The bound names' values among those the worker read, ``out``."""
+        return out if self.out_pos is None else [out[i] for i in self.out_pos]
+
     def set_inputs(self, values: List[float]) -> None:
-        """fmi2SetReal of the bound inputs (``values`` in their order)."""
+        """fmi2SetReal (fmi3SetFloat64) of the bound inputs (``values`` in their order)."""
         if self.n_in:
-            self._call("fmi2SetReal", "setInputs", list(values))
+            self._call(_TRANSFER[self.api][0], "setInputs", list(self._inputs(values)))
 
     def get_outputs(self) -> List[float]:
-        """fmi2GetReal of the bound variables."""
+        """fmi2GetReal (fmi3GetFloat64) of the bound variables."""
         if not self.n_out:
             return []
-        return self._call("fmi2GetReal", "getOutputs")["value"]
+        return self._outputs(self._call(_TRANSFER[self.api][1], "getOutputs")["value"])
 
     def begin_step(self, t: float, h: float, values: List[float]) -> None:
         """Send the step (the inputs ``values``, fmi2DoStep(t, h), the outputs) without waiting
         for the answer."""
         self.time = t
         self.mark = self.seq
-        self.busy = "fmi2DoStep"
+        self.busy = self.FUNCTIONS["step"]
         if self.timeout is not None:
             self.t_call = time.monotonic()
+        if self.in_pos is not None:
+            values = self._inputs(values)
         try:
             if self._small_step:
                 os.write(self.wfd, self._step_frame.pack(self._step_size, STEP, t, h, *values))
@@ -393,7 +442,9 @@ class ProxyInstance(Instance):
                 self.busy = None
                 if status > OK_STATUS:
                     raise FMICallException(function=_call_name(call), status=status)
-                return out
+                if call & TERMINATED:
+                    raise terminate_error(self, self.time, status)
+                return out if self.out_pos is None else self._outputs(out)
             self.buf = data
         kind, payload = self._receive()
         if kind != STEPPED:
@@ -402,9 +453,12 @@ class ProxyInstance(Instance):
         status, call = STEPPED_HEAD.unpack_from(payload)
         if status > OK_STATUS:
             raise FMICallException(function=_call_name(call), status=status)
+        if call & TERMINATED:
+            raise terminate_error(self, self.time, status)
         if len(payload) != STEPPED_HEAD.size + 8 * self.n_out:
             raise self._broken("a step's answer of the wrong length")
-        return list(struct.unpack_from(f"<{self.n_out}d", payload, STEPPED_HEAD.size))
+        return self._outputs(list(struct.unpack_from(f"<{self.n_out}d", payload,
+                                                     STEPPED_HEAD.size)))
 
     def step(self, t: float, h: float, values: List[float]) -> List[float]:
         """fmi2SetReal(inputs = ``values``), fmi2DoStep(t, h), fmi2GetReal(outputs) in one
@@ -425,14 +479,14 @@ class ProxyInstance(Instance):
         try:
             if self.interrupted:
                 return  # stopped while in a call: killed below
-            if self.busy == "fmi2DoStep":
+            if self.busy == self.FUNCTIONS["step"]:
                 self.end_step()  # a Jacobi step of this component that another one cut short
             if self.busy is None:
                 if self.instantiated and not self.fatal:
                     if ok:
-                        self._cleanup_call("fmi2Terminate", "terminate")
+                        self._cleanup_call(f"{self.api}Terminate", "terminate")
                     if not self.fatal:
-                        self._cleanup_call("fmi2FreeInstance", "free")
+                        self._cleanup_call(f"{self.api}FreeInstance", "free")
                         self.instantiated = False
                 if not self.fatal and not self.buf and self._keep_idle():
                     return
@@ -453,7 +507,7 @@ class ProxyInstance(Instance):
             self._call(function, method)
         except FMICallException as exc:
             self.fatal = exc.status >= FATAL
-            self.cleanup_warning(function, status_name(exc.status))
+            self.cleanup_warning(function, status_name(exc.status, self.api))
         except SimulationError as exc:  # a crash, a hang (the worker is gone), fmpy raised
             self.cleanup_warning(function, getattr(exc, "how", None) or str(exc))
             raise
@@ -523,7 +577,12 @@ def _release(worker: tuple) -> None:
 
 
 def _call_name(index: int) -> str:
+    index &= ~TERMINATED
     return CALLS[index] if 0 < index < len(CALLS) else "a call"
+
+
+#: the set and get of the step loop by the FMU's api
+_TRANSFER = {"fmi2": ("fmi2SetReal", "fmi2GetReal"), "fmi3": ("fmi3SetFloat64", "fmi3GetFloat64")}
 
 
 def _stdout_for_fmus():

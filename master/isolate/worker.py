@@ -1,16 +1,22 @@
 """An FMU worker process:  python -m master.isolate.worker REQUEST_FD REPLY_FD PAGE_FD PARENT
 
 Started by master.isolate.proxy, one per isolated component: it loads the component's FMU (an
-extracted folder the master made) with fmpy and answers the master's frames
-(master.isolate.protocol) until ``QUIT`` or the end of the request pipe, then ends normally.
+extracted folder the master made) with fmpy, an FMI 2.0 or an FMI 3.0 one, and answers the
+master's frames (master.isolate.protocol) until ``QUIT`` or the end of the request pipe, then
+ends normally.
 
 The methods a ``CALL`` frame names: ``load`` (guid, unzipdir, modelIdentifier, instanceName,
-fmi_logging), ``instantiate`` (loggingOn, instanceName), ``setupExperiment`` (start, stop), ``set`` (type,
-value references, values), ``enterInitializationMode``, ``exitInitializationMode``, ``bind``
-(input value references, output value references), ``setInputs`` (values), ``getOutputs``,
+fmi_logging, fmiVersion), ``instantiate`` (loggingOn, instanceName), ``setupExperiment``
+(start, stop; FMI 2.0), ``set`` (type, value references, values), ``enterConfigurationMode``
+and ``exitConfigurationMode`` (FMI 3.0), ``enterInitializationMode`` (FMI 3.0: start, stop),
+``exitInitializationMode``, ``bind`` (input value references, output value references, and for
+FMI 3.0 the numbers of values they hold), ``setInputs`` (values), ``getOutputs``,
 ``terminate``, ``free``.  Each answers ``{"status": s}`` (and ``"value"``), ``{"status": null}``
-for an fmi2Instantiate that returned NULL, or ``{"error": text}`` when fmpy raised (a library
-that does not load).
+for an fmi2Instantiate (fmi3InstantiateCoSimulation) that returned NULL, or ``{"error":
+text}`` when fmpy raised (a library that does not load).  The FMI functions are the FMU's
+version's (``api``, "fmi2" or "fmi3"): fmi2SetReal / fmi3SetFloat64, fmi2Set<Type> /
+fmi3Set<Type>, and so on; the master's side (master.isolate.proxy) follows master.instance3
+for FMI 3.0 (what it sets when, the arrays whole).
 
 The worker dies with the master (PR_SET_PDEATHSIG, and the end of the request pipe), runs in a
 session of its own (a Ctrl-C in the terminal reaches only the master, which decides), and
@@ -34,10 +40,11 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2ValueReference)
 
 from master.isolate.protocol import (ANSWER, CALL, CALL_INDEX, HEADER, LOG, QUIT, STEP,
-                                     STEPPED, TRACE, frame, json_frame, write_all)
+                                     STEPPED, TERMINATED, TRACE, frame, json_frame, write_all)
 
-_SET, _STEP, _GET = CALL_INDEX["fmi2SetReal"], CALL_INDEX["fmi2DoStep"], \
-    CALL_INDEX["fmi2GetReal"]
+#: the FMI functions of the step loop (set, get, step) by the FMU's ``api``
+_STEP_FUNCTIONS = {"fmi2": ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep"),
+                   "fmi3": ("fmi3SetFloat64", "fmi3GetFloat64", "fmi3DoStep")}
 
 _PR_SET_PDEATHSIG = 1
 
@@ -64,7 +71,10 @@ class Worker:
         self.lock = threading.Lock()  # LOG frames may come from an FMU's own threads
         self.buf = b""
         self.fmu = None
+        self.api = "fmi2"
         self.raw = None
+        self.pages = (0, 0, 0)  # the call page's values of the set, the step and the get
+        self.terminate = None   # FMI 3.0: fmi3DoStep's terminateSimulation flag
         self.n_in = self.n_out = 0
         self.callbacks = None
         self.step_frame = None  # struct of a whole STEP frame, after bind
@@ -125,6 +135,10 @@ class Worker:
         text = message.decode("utf-8", "replace") if message else ""
         self.send(frame(LOG, bytes([min(max(int(status), 0), 255)]) + text.encode()))
 
+    def _log3(self, env, status, category, message) -> None:
+        """An FMI 3.0 FMU's message (its logMessage callback has no instance name)."""
+        self._log(env, None, status, category, message)
+
     def _trace(self, message: str) -> None:
         self.send(frame(TRACE, message.encode("utf-8", "replace")))
 
@@ -143,24 +157,35 @@ class Worker:
         self.answer(status=status)
 
     # -- calls ------------------------------------------------------------------------------
-    def do_load(self, guid, unzipdir, model_identifier, instance_name, fmi_logging) -> None:
-        """Load the FMU extracted in ``unzipdir`` (fmpy's FMU2Slave with the ``guid``,
-        ``model_identifier`` and ``instance_name``; ``fmi_logging``: trace every call)."""
+    def do_load(self, guid, unzipdir, model_identifier, instance_name, fmi_logging,
+                fmi_version="2.0") -> None:
+        """Load the FMU extracted in ``unzipdir`` (fmpy's FMU2Slave, or FMU3Slave for an
+        ``fmi_version`` 3.x, with the ``guid`` (the instantiation token), ``model_identifier``
+        and ``instance_name``; ``fmi_logging``: trace every call)."""
         self._enter("loading the FMU")
-        self.fmu = FMU2Slave(guid=guid, unzipDirectory=unzipdir, instanceName=instance_name,
-                             modelIdentifier=model_identifier,
-                             fmiCallLogger=self._trace if fmi_logging else None)
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(self._log)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:
-            from fmpy.logging import addLoggerProxy
-            addLoggerProxy(ctypes.byref(cb))
-        except Exception:  # pragma: no cover - messages stay unformatted
-            pass
-        self.callbacks = cb
-        names = ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")
+        self.api = "fmi3" if str(fmi_version).startswith("3.") else "fmi2"
+        if self.api == "fmi3":
+            from fmpy.fmi3 import FMU3Slave
+
+            slave = FMU3Slave
+        else:
+            slave = FMU2Slave
+        self.fmu = slave(guid=guid, unzipDirectory=unzipdir, instanceName=instance_name,
+                         modelIdentifier=model_identifier,
+                         fmiCallLogger=self._trace if fmi_logging else None)
+        if self.api == "fmi2":
+            cb = fmi2CallbackFunctions()
+            cb.logger = fmi2CallbackLoggerTYPE(self._log)
+            cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+            cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+            try:
+                from fmpy.logging import addLoggerProxy
+                addLoggerProxy(ctypes.byref(cb))
+            except Exception:  # pragma: no cover - messages stay unformatted
+                pass
+            self.callbacks = cb
+        names = _STEP_FUNCTIONS[self.api]
+        self.pages = tuple(CALL_INDEX[n] for n in names)
         raw = getattr(self.fmu, "_functions", None) if not fmi_logging else None
         if raw and all(n in raw for n in names):
             self.raw = tuple(raw[n] for n in names)
@@ -170,13 +195,18 @@ class Worker:
         self.answer(status=0)
 
     def do_instantiate(self, logging_on, instance_name=None) -> None:
-        """fmi2Instantiate (fmpy's FMU2Slave.instantiate, loggingOn = ``logging_on``), renamed
+        """fmi2Instantiate (fmpy's FMU2Slave.instantiate, loggingOn = ``logging_on``; FMI 3.0:
+        fmi3InstantiateCoSimulation, no event mode, no early return), renamed
         ``instance_name`` first when given (a worker reused for another component)."""
         if instance_name is not None:  # a worker reused for another component
             self.fmu.instanceName = instance_name
-        self._enter("fmi2Instantiate")
         try:
-            self.fmu.instantiate(callbacks=self.callbacks, loggingOn=bool(logging_on))
+            if self.api == "fmi3":
+                self._enter("fmi3InstantiateCoSimulation")
+                self.fmu.instantiate(loggingOn=bool(logging_on), logMessage=self._log3)
+            else:
+                self._enter("fmi2Instantiate")
+                self.fmu.instantiate(callbacks=self.callbacks, loggingOn=bool(logging_on))
             status = 0
         except Exception:  # fmpy: "Failed to instantiate model" (NULL)
             status = None
@@ -189,61 +219,95 @@ class Worker:
                      lambda: self.fmu.setupExperiment(startTime=start, stopTime=stop))
 
     def do_set(self, kind, vrs, values) -> None:
-        """fmi2Set<kind> (fmpy's FMU2Slave.setReal, ...) of the value references ``vrs`` to
-        ``values``; ``kind``: Real, Integer, Boolean or String."""
+        """fmi2Set<kind> (fmpy's FMU2Slave.setReal, ...; FMI 3.0: fmi3Set<kind>) of the value
+        references ``vrs`` to ``values``; ``kind``: Real, Integer, Boolean or String (FMI 3.0:
+        a type of master.instance3.SETTERS, an array's elements in ``values`` in order)."""
         if kind == "String":
             values = [str(v) for v in values]
-        self._status(f"fmi2Set{kind}", lambda: getattr(self.fmu, f"set{kind}")(vrs, values))
+        self._status(f"{self.api}Set{kind}",
+                     lambda: getattr(self.fmu, f"set{kind}")(vrs, values))
 
-    def do_enterInitializationMode(self) -> None:
-        """fmi2EnterInitializationMode (fmpy's FMU2Slave.enterInitializationMode)."""
-        self._status("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
+    def do_enterConfigurationMode(self) -> None:
+        """fmi3EnterConfigurationMode (the structural parameters are set in it)."""
+        self._status("fmi3EnterConfigurationMode", self.fmu.enterConfigurationMode)
+
+    def do_exitConfigurationMode(self) -> None:
+        """fmi3ExitConfigurationMode."""
+        self._status("fmi3ExitConfigurationMode", self.fmu.exitConfigurationMode)
+
+    def do_enterInitializationMode(self, *times) -> None:
+        """fmi2EnterInitializationMode (fmpy's FMU2Slave.enterInitializationMode); FMI 3.0:
+        fmi3EnterInitializationMode with ``times`` (start, stop), no tolerance."""
+        if self.api == "fmi3":
+            start, stop = times
+            self._status("fmi3EnterInitializationMode", lambda: self.fmu.enterInitializationMode(
+                startTime=start, stopTime=stop))
+        else:
+            self._status("fmi2EnterInitializationMode", self.fmu.enterInitializationMode)
 
     def do_exitInitializationMode(self) -> None:
-        """fmi2ExitInitializationMode (fmpy's FMU2Slave.exitInitializationMode)."""
-        self._status("fmi2ExitInitializationMode", self.fmu.exitInitializationMode)
+        """fmi2ExitInitializationMode (fmi3ExitInitializationMode)."""
+        self._status(f"{self.api}ExitInitializationMode", self.fmu.exitInitializationMode)
 
-    def do_bind(self, in_vrs, out_vrs) -> None:
+    def do_bind(self, in_vrs, out_vrs, n_in=None, n_out=None) -> None:
         """The value references of the inputs written (``in_vrs``) and the variables read
-        (``out_vrs``) every step: ctypes arrays and the STEP frame's layout prepared."""
-        self.n_in, self.n_out = len(in_vrs), len(out_vrs)
-        self.in_vr = (fmi2ValueReference * self.n_in)(*in_vrs)
+        (``out_vrs``) every step: ctypes arrays and the STEP frame's layout prepared.  FMI
+        3.0: ``n_in`` and ``n_out`` values (arrays whole) for them, and fmi3DoStep's flags."""
+        self.n_in = len(in_vrs) if n_in is None else n_in
+        self.n_out = len(out_vrs) if n_out is None else n_out
+        self.in_vr = (fmi2ValueReference * len(in_vrs))(*in_vrs)
         self.in_val = (fmi2Real * self.n_in)()
-        self.out_vr = (fmi2ValueReference * self.n_out)(*out_vrs)
+        self.out_vr = (fmi2ValueReference * len(out_vrs))(*out_vrs)
         self.out_val = (fmi2Real * self.n_out)()
+        self.set_args = (self.in_vr, len(in_vrs), self.in_val)
+        self.get_args = (self.out_vr, len(out_vrs), self.out_val)
+        if self.api == "fmi3":
+            from fmpy.fmi3 import fmi3Boolean, fmi3Float64
+
+            flags = [fmi3Boolean() for _ in range(3)]  # eventHandlingNeeded, terminate, early
+            self.terminate = flags[1]
+            self.set_args += (self.n_in,)
+            self.get_args += (self.n_out,)
+            self.step_args = (True, *(ctypes.byref(f) for f in flags),
+                              ctypes.byref(fmi3Float64()))
+        else:
+            self.step_args = (1,)  # noSetFMUStatePriorToCurrentPoint
         self.c = self.fmu.component
         self.step_frame = struct.Struct(f"<IBdd{self.n_in}d")
         self.stepped_head = HEADER.pack(2 + 8 * self.n_out, STEPPED)
         self.answer(status=0)
 
     def do_setInputs(self, values) -> None:
-        """fmi2SetReal of the bound inputs (``values`` in their order)."""
+        """fmi2SetReal (fmi3SetFloat64) of the bound inputs (``values`` in their order)."""
         status = 0
         if self.n_in:
             self.in_val[:] = values
-            status = self._call_raw(0, "fmi2SetReal", self.in_vr, self.n_in, self.in_val)
+            status = self._call_raw(0, *self.set_args)
         self.answer(status=status)
 
     def do_getOutputs(self) -> None:
-        """fmi2GetReal of the bound variables (answered as ``"value"``)."""
+        """fmi2GetReal (fmi3GetFloat64) of the bound variables (answered as ``"value"``)."""
         status = 0
         if self.n_out:
-            status = self._call_raw(1, "fmi2GetReal", self.out_vr, self.n_out, self.out_val)
+            status = self._call_raw(1, *self.get_args)
         self.answer(status=status, value=self.out_val[:] if status <= 1 else [])
 
     def do_terminate(self) -> None:
-        """fmi2Terminate (fmpy's FMU2Slave.terminate)."""
-        self._status("fmi2Terminate", self.fmu.terminate)
+        """fmi2Terminate (fmi3Terminate; fmpy's terminate)."""
+        self._status(f"{self.api}Terminate", self.fmu.terminate)
 
     def do_free(self) -> None:
-        """fmi2FreeInstance (the library stays loaded, for the next instance)."""
-        self._enter("fmi2FreeInstance")
-        self.fmu.fmi2FreeInstance(self.fmu.component)  # the library stays loaded
+        """fmi2FreeInstance (fmi3FreeInstance; the library stays loaded, for the next
+        instance)."""
+        function = f"{self.api}FreeInstance"
+        self._enter(function)
+        getattr(self.fmu, function)(self.fmu.component)  # the library stays loaded
         self.page[0] = 0
         self.answer(status=0)
 
-    def _call_raw(self, which: int, function: str, *args) -> int:
-        self._enter(function)
+    def _call_raw(self, which: int, *args) -> int:
+        """The step loop's set (``which`` 0) or get (1) with ``args`` after the instance."""
+        self.page[0] = self.pages[which]
         try:
             status = self.raw[which](self.c, *args)
         except FMICallException as exc:  # fmpy's wrappers (--fmi-logging)
@@ -253,26 +317,31 @@ class Worker:
 
     # -- the step loop ----------------------------------------------------------------------
     def step(self, data: bytes) -> None:
-        """A whole STEP frame (``data``): fmi2SetReal, fmi2DoStep, fmi2GetReal; answers the worst status,
-        the call it came from and the outputs."""
+        """A whole STEP frame (``data``): fmi2SetReal, fmi2DoStep, fmi2GetReal (FMI 3.0:
+        fmi3SetFloat64, fmi3DoStep, fmi3GetFloat64); answers the worst status, the call it came
+        from (with TERMINATED when an FMI 3.0 FMU set terminateSimulation, and then no get)
+        and the outputs."""
         page, c = self.page, self.c
         set_real, get_real, do_step = self.raw
+        _SET, _GET, _STEP = self.pages
         _, _, t, h, *inputs = self.step_frame.unpack(data)
         worst = where = 0
         try:
             if self.n_in:
                 self.in_val[:] = inputs
                 page[0] = _SET
-                worst = set_real(c, self.in_vr, self.n_in, self.in_val)
+                worst = set_real(c, *self.set_args)
                 where = _SET
             if worst <= 1:
                 page[0] = _STEP
-                status = do_step(c, t, h, 1)
+                status = do_step(c, t, h, *self.step_args)
                 if status > worst:
                     worst, where = status, _STEP
-            if worst <= 1 and self.n_out:
+                if self.terminate is not None and self.terminate.value:
+                    where = _STEP | TERMINATED
+            if worst <= 1 and self.n_out and not where & TERMINATED:
                 page[0] = _GET
-                status = get_real(c, self.out_vr, self.n_out, self.out_val)
+                status = get_real(c, *self.get_args)
                 if status > worst:
                     worst, where = status, _GET
         except FMICallException as exc:  # fmpy's wrappers (--fmi-logging)

@@ -4,12 +4,15 @@
    and x (output, the state): over each communication step [t, t + h] the FMU integrates
    x' = k u exactly for the held input, x <- x + h k u (elementwise), and outputs sum = the sum
    of x.  From t >= fail_at fmi3DoStep logs an error and returns fail_status (3: fmi3Error,
-   4: fmi3Fatal); from t >= stop_at it sets terminateSimulation.  With the environment variable
+   4: fmi3Fatal), or, for the isolation tests, crashes its process (fail_status 6: abort()) or
+   hangs in it (9: pause() until a signal ends it); from t >= stop_at it sets
+   terminateSimulation.  With the environment variable
    INTEGRATOR3_TRACE set, every FMI call appends its name and the instance name to that file,
    so a test sees which calls the master made. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "fmi3Functions.h"
 
@@ -250,6 +253,8 @@ FMI3_Export fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentComm
     if (c->mode != STEPPING) return refuse(c, "Integrator3: fmi3DoStep outside Step Mode");
     if (currentCommunicationPoint >= c->fail_at) {
         char text[160];
+        if (c->fail_status == 6) abort();
+        if (c->fail_status == 9) for (;;) pause();
         snprintf(text, sizeof text, "Integrator3: InjectedFault: refusing the step at t = %g",
                  currentCommunicationPoint);
         say(c, c->fail_status == fmi3Fatal ? fmi3Fatal : fmi3Error, text);

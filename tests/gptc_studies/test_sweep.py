@@ -4,7 +4,7 @@ case outside the envelope recorded with its error; a worker process that dies in
 re-run of failed cases, and the refusal of another sweep's table (the digests it records); the
 validation of sweep files and of --workers (at most one per CPU); a full disk (one line, the
 summary, nothing half-written); nothing left in the temporary folder; an FMU that forks and
-crashes fails its case as a crash and leaves no process."""
+crashes fails its case as a crash and leaves no process; a sweep of an FMI 3.0 scenario."""
 
 import copy
 import csv
@@ -163,6 +163,31 @@ def test_sweep_on_cluster_matches_in_process_runs(tmp_path, cluster, reference, 
         assert t.num_rows == 4 and t.column("plant.x1_0").to_pylist() == X1_0
     printed = capsys.readouterr().out
     assert "EnvelopeViolation: 1 (cases 3)" in printed and "table.csv" in printed
+
+
+def test_a_sweep_of_an_fmi3_scenario_isolates_its_cases_and_matches_in_process_runs(
+        tmp_path, cluster, capsys):
+    """The FMI 3.0 loop (scenarios/sec41_case_a_fmi3.json, fmus/fmi3/): every case isolated (the
+    default), each row's metrics equal to the run of that case in the master's process."""
+    data = {"description": "test: Sec. 4.1 (a) with the FMI 3.0 blocks",
+            "scenario": str(ROOT / "scenarios" / "sec41_case_a_fmi3.json"),
+            "experiment": {"stop": 0.3},
+            "parameters": {"plant.d_sin_amp": {"grid": [0.5, 1.5]}, "controller.T": 3.0}}
+    out = tmp_path / "out"
+    rc = sweep_mod.main([str(write_sweep(tmp_path, data)), "--scheduler",
+                         cluster.scheduler.address, "--output-dir", str(out), "--no-progress",
+                         *TIMEOUT_ARGS])
+    assert rc == 0, capsys.readouterr().err
+    rows = sweep_mod.read_table(out / "table.csv")
+    sw = sweep_mod.sweep_from_dict(data)
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    for row, values in zip(rows, sw.cases()):
+        assert sweep_mod.payload_of(sw, row["case"], values)["isolate"] is True
+        ref = sweep_mod.run_case(sweep_mod.payload_of(sw, row["case"], values, isolate=False))
+        assert ref["status"] == "ok", ref["error"]
+        for key in ("controller:iae", "controller:max_abs_u", "controller:max_abs_u_cmd"):
+            assert row[key] == ref[key], key
+    assert rows[0]["controller:iae"] != rows[1]["controller:iae"]
 
 
 def crash_in_case_1(payload):

@@ -8,16 +8,14 @@ the values an independent recomputation from the recorded inputs predicts, and x
 for constant inputs with n set in configuration mode; every bad array reference is one line
 naming the field and the value; an fmi3Error of a step is reported with the FMU's words and no
 fmi3Terminate follows (after fmi3Fatal no call at all); the FMI 3.0 vendor annotations are read;
-an SSP export -> import gives the same scenario and the same results; isolation is refused for
-an FMI 3.0 component; the module-clash check covers pythonfmu3 FMUs."""
+an SSP export -> import gives the same scenario and the same results; the module-clash check
+covers pythonfmu3 FMUs.  Isolated FMI 3.0 components: tests/master/test_fmi3_isolation.py."""
 
 import numpy as np
 import pytest
 from fmpy.ssp.ssd import read_ssd
 
 import fmi3_fmus
-import shared
-from cplant_fmu import build_cplant
 from master import cosim, fmu_modules, scenario, ssp, timing_rules
 from master.errors import SimulationError
 from master.run import load as run_load
@@ -29,22 +27,12 @@ H = 0.1
 @pytest.fixture(scope="module")
 def fmus():
     """(Integrator3.fmu, CChainPlant.fmu), built once per session."""
-    plant = shared.folder("fmi3-cplant", build_cplant.build) / "CChainPlant.fmu"
-    return fmi3_fmus.integrator3(), plant
+    return fmi3_fmus.mixed_fmus()
 
 
 def mixed(fmus, algorithm="gauss-seidel", **extra):
     """The mixed loop of the module docstring as a scenario dict."""
-    integ, plant = fmus
-    return {"components": {
-                "plant": {"fmu": str(plant), "parameters": {"n": 2, "x1_0": 1.0, "x2_0": -0.5}},
-                "a": {"fmu": str(integ), "parameters": {"n": 2, "k": 2.0, "x_0": [1.0, 2.0]}},
-                "b": {"fmu": str(integ), "parameters": {"n": 2, "k": 0.5}}},
-            "connections": [["plant.x1", "a.u[1]"], ["plant.x2", "a.u[2]"], ["a.x", "b.u"],
-                            ["b.x[1]", "plant.u"]],
-            "experiment": {"start": 0.0, "stop": 2.0, "step": H}, "algorithm": algorithm,
-            "record": ["plant.x1", "plant.x2", "plant.u", "a.x", "b.x[1]", "b.x[2]", "b.sum"],
-            **extra}
+    return fmi3_fmus.mixed_loop(fmus, algorithm, **extra)
 
 
 @pytest.mark.parametrize("algorithm", ["gauss-seidel", "jacobi"])
@@ -136,9 +124,6 @@ BAD = [
      ["record.0:", "index 7 of 'x[7]' is out of range: 'x' has 2 elements"]),
     ("record a column twice", ["record", 1], "a.x[2]",
      ["record.1:", "'a.x[2]' records a.x[2] again (record.0 has it)"]),
-    ("isolate an FMI 3.0 component", ["isolate"], ["a"],
-     ["isolate: component 'a' (Integrator3.fmu) is an FMI 3.0 component: isolation "
-      "(--isolate) is not supported for FMI 3.0 components"]),
     ("a partly fed array of unknown start values", ["components", "a", "parameters", "n"], 2,
      ["components.a.parameters.u:", "connections feed only some elements of 'u'",
       "start value of 'u' has 3 values, the array has 2", "give its start values as a list of "
@@ -158,12 +143,6 @@ def test_a_bad_array_reference_is_one_line_naming_the_field_and_the_value(fmus, 
         scenario.from_dict(_with(data, path, value))
     assert len(info.value.problems) == 1, info.value.problems
     assert all(w in info.value.problems[0] for w in words), info.value.problems[0]
-
-
-def test_isolating_an_fmi3_component_at_run_time_is_refused_naming_it(fmus):
-    with pytest.raises(SimulationError, match="isolate: component 'a': isolation .* not "
-                                              "supported for FMI 3.0 components"):
-        cosim.simulate(scenario.from_dict(mixed(fmus)), isolate=["a"])
 
 
 def _trace(tmp_path, monkeypatch):
