@@ -44,7 +44,7 @@ SHELL = ("bash", "sh", "console")
 OUTPUT_OPTIONS = {"--output", "--output-dir", "--plot", "--log", "--write-scenario",
                   "--output-file", "--site-dir", "--dest", "--resultFile", "-o"}
 #: programs outside the project (host tools a page shows): their file arguments are checked
-EXTERNAL = {"/tmp/ecos", "fmuCheck.linux64", "OMSimulator"}
+EXTERNAL = {"/tmp/ecos", "fmuCheck.linux64", "OMSimulator", "fmusim"}
 PATH_SUFFIXES = (".json", ".fmu", ".ssp", ".ssd", ".py", ".csv", ".png", ".md", ".lua", ".sh")
 
 
