@@ -11,15 +11,14 @@ the independent variable ``time``, ``initial="exact"`` output start values,
 ``dependencies=""`` on every ``<Output>`` (no direct feedthrough) and the vendor annotations as ``<Annotations><Annotation type=...>`` with the same
 content as FMI 2.0's ``<Tool>`` (a chain element named in them, x1, becomes its array, x).
 
-Errors: pythonfmu3's binary turns a Python exception into fmi3Fatal and frees the instance's
-Python objects, so this adapter raises none: it logs the failures with status Error, as GptcSlave
-does.  fmi3DoStep returns fmi3Error (an exception in the step, or an instance that is not
-initialised); the other calls return fmi3OK whatever is logged (pythonfmu3's binary: only
-fmi3DoStep passes a status on), so a failure at fmi3ExitInitializationMode (a bad parameter, a
-module clash) is an Error message there and fmi3Error from every fmi3DoStep.  A non-finite
-input is refused at fmi3SetFloat64 (an Error; the input keeps its value), a structural
-parameter outside 1..N_MAX likewise.  pythonfmu3's binary does not pass
-fmi3EnterInitializationMode's startTime on: the start time is taken as 0 until the first step.
+Errors: this adapter raises none (pythonfmu3's own binary turns a Python exception into
+fmi3Fatal and frees the instance's Python objects): it logs the failures with status Error, as
+GptcSlave does, and the FMUs' binary, the FMI 3.0 front library (fmu_front/fmi3_front.c, in
+place of pythonfmu3's), returns fmi3Error from the call that logged one: a failure at
+fmi3ExitInitializationMode (a bad parameter, a module clash), a non-finite input at
+fmi3SetFloat64 (the input keeps its value), a structural parameter outside 1..N_MAX, an
+exception in a step.  The front library passes fmi3EnterInitializationMode's startTime on
+(:meth:`GptcSlave3.setup_experiment`).
 """
 
 from __future__ import annotations
@@ -138,6 +137,11 @@ class GptcSlave3(Block, Fmi3Slave):
         self.log(message, Fmi3Status.warning)
 
     # -- the FMI 3.0 calls ----------------------------------------------------------------
+    def setup_experiment(self, start_time):
+        """The start time of fmi3EnterInitializationMode (the FMI 3.0 front library calls
+        pythonfmu3's Fmi3Slave.setup_experiment with it)."""
+        self.t0 = self._time = float(start_time)
+
     def exit_initialization_mode(self):
         """fmi3ExitInitializationMode (pythonfmu3's Fmi3Slave.exit_initialization_mode): the
         block's, refused (an Error) after a module clash."""

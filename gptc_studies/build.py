@@ -122,10 +122,12 @@ def source_digest(block: Block) -> str:
     return h.hexdigest()
 
 
-def build(block: Block, dest: Path, front: Optional[Path] = None) -> Path:
+def build(block: Block, dest: Path, front: Optional[Path] = None,
+          front3: Optional[Path] = None) -> Path:
     """Build the FMU of ``block`` into dest (its FMI 3.0 ones into dest/fmi3/) and return its
-    path.  front: the compiled front library (from build_front.compile_library; compiled here
-    when not given), which wraps an FMI 2.0 FMU (an FMI 3.0 one keeps pythonfmu3's binary)."""
+    path.  front, front3: the compiled front libraries of FMI 2.0 and FMI 3.0 (from
+    build_front.compile_library; compiled here when not given), the binary of an FMI 2.0 and
+    an FMI 3.0 FMU (pythonfmu's and pythonfmu3's own are replaced)."""
     from gptc_fmi.block import module_digest  # the digest the FMU checks at load time
 
     modules = [(p, ROOT / p) for p in PACKAGES] + [(Path(block.script).stem, ROOT / block.script)]
@@ -144,6 +146,10 @@ def build(block: Block, dest: Path, front: Optional[Path] = None) -> Path:
             if front is None:
                 front = build_front.compile_library(Path(tmp) / "front.so")
             build_front.wrap(Path(fmu), front)
+        else:
+            if front3 is None:
+                front3 = build_front.compile_library(Path(tmp) / "front3.so", fmi=3)
+            build_front.wrap3(Path(fmu), front3)
         # atomic replacement: a process reading the old FMU is not disturbed
         target = Path(dest) / block.folder / f"{block.name}.fmu"
         target.parent.mkdir(parents=True, exist_ok=True)
@@ -302,19 +308,20 @@ def execute(args) -> int:
         todo = [b for b in python_fmus if python and (args.force or not fresh(b, args.dest))]
         with tempfile.TemporaryDirectory(prefix="gptc_front_") as tmp:
             t0 = time.perf_counter()
-            front = None
-            if not python:
-                pass
-            elif any(b.fmi == 2 for b in todo):
-                bar.set_description("compiling the front library")
+            fronts = {}
+            if python and todo:
+                bar.set_description("compiling the front libraries")
                 try:
-                    front = build_front.compile_library(Path(tmp) / "front.so")
+                    fronts = {fmi: build_front.compile_library(Path(tmp) / f"front{fmi}.so",
+                                                               fmi=fmi)
+                              for fmi in sorted({b.fmi for b in todo})}
                 except build_front.BuildError as exc:
                     print(f"error: {exc}", file=sys.stderr)
                     return 1
-                done("compiled  fmu_front/*.c (the FMUs' linux64 library)", t0)
-            else:
-                done("skipped   fmu_front/*.c (every FMI 2.0 FMU is fresh)")
+                done(f"compiled  fmu_front/*.c (the FMUs' library, FMI "
+                     f"{' and '.join(f'{v}.0' for v in fronts)})", t0)
+            elif python:
+                done("skipped   fmu_front/*.c (every Python FMU is fresh)")
             for block in python_fmus if python else ():
                 t0 = time.perf_counter()
                 if block not in todo:
@@ -322,7 +329,7 @@ def execute(args) -> int:
                          f"rebuilds it)")
                     continue
                 bar.set_description(f"building {block.name}.fmu")
-                done(f"built     {build(block, args.dest, front)}", t0)
+                done(f"built     {build(block, args.dest, fronts.get(2), fronts.get(3))}", t0)
                 built += 1
         try:
             built += _build_c_fmus(args, native, done, bar.set_description)

@@ -145,19 +145,23 @@ def test_fmi3_equals_its_fmi2_twin_bit_for_bit(built_fmus, name, n):
 
 
 def test_a_bad_parameter_is_an_error_at_exit_initialization_naming_it(built_fmus):
-    """b = 0: the Error logged at fmi3ExitInitializationMode names b; every step then returns
-    fmi3Error (pythonfmu3's binary returns fmi3OK from the exit itself: gptc_fmi/slave3.py)."""
+    """b = 0: fmi3ExitInitializationMode returns fmi3Error, the one Error logged names b (as the
+    FMI 2.0 FMU's fmi2ExitInitializationMode); fmi3Reset brings the instance back."""
     messages = []
     twin = Fmi3Twin(paths(built_fmus, "GPTController")[1],
                     read_model_description(str(paths(built_fmus, "GPTController")[0])),
                     "bad_b", messages=messages)
     twin.set({"b": 0.0})
     twin.fmu.enterInitializationMode()
-    twin.fmu.exitInitializationMode()
-    assert messages == [(ERROR, "ValueError: parameter b must be non-zero")]
     with pytest.raises(FMICallException) as info:
-        twin.doStep(0.0, 1e-3)
-    assert info.value.status == ERROR and "parameter b must be non-zero" in messages[-1][1]
+        twin.fmu.exitInitializationMode()
+    assert info.value.status == ERROR
+    assert [m for m in messages if m[0] == ERROR] == [
+        (ERROR, "ValueError: parameter b must be non-zero")], messages
+    twin.fmu.reset()
+    twin.fmu.enterInitializationMode()
+    twin.fmu.exitInitializationMode()
+    twin.doStep(0.0, 1e-3)
     twin.freeInstance()
 
 
@@ -178,31 +182,37 @@ def test_an_exception_in_a_step_is_fmi3error_with_its_message(built_fmus):
 
 
 def test_a_non_finite_input_is_refused_at_set(built_fmus):
-    """NaN to u and inf to x[2]: an Error naming each, the input keeps its value (the step
-    goes on with the last finite one), n outside 1..5 likewise refused."""
+    """inf to x[2], NaN to d_hat: fmi3SetFloat64 returns fmi3Error with an Error naming the
+    input, which keeps its value (as fmi2SetReal of the FMI 2.0 FMU); n outside 1..5 likewise
+    refused."""
     messages = []
     fmi2, fmi3 = paths(built_fmus, "GPTController")
     twin = Fmi3Twin(fmi3, read_model_description(str(fmi2)), "nan_in", messages=messages)
     x = twin.vars["x"].valueReference
     twin.fmu.enterInitializationMode()
     twin.fmu.exitInitializationMode()
-    twin.fmu.setFloat64([x], [0.1, math.inf, 0.0])
-    twin.fmu.setFloat64([twin.vars["d_hat"].valueReference], [math.nan])
-    assert [s for s, _ in messages] == [ERROR, ERROR]
-    assert messages[0][1].startswith("input x[2] is not finite: inf: refused")
-    assert messages[1][1].startswith("input d_hat is not finite: nan: refused")
-    assert twin.fmu.getFloat64([x], nValues=3) == [0.05, 0.0, 0.0]
-    twin.doStep(0.0, 1e-3)
+    for vr, values, words in ((x, [0.1, math.inf, 0.0], "input x[2] is not finite: inf: refused"),
+                              (twin.vars["d_hat"].valueReference, [math.nan],
+                               "input d_hat is not finite: nan: refused")):
+        with pytest.raises(FMICallException) as info:
+            twin.fmu.setFloat64([vr], values)
+        assert info.value.status == ERROR and messages[-1][1].startswith(words), messages
+        assert twin.fmu.getFloat64([x], nValues=3) == [0.05, 0.0, 0.0]
+        twin.fmu.reset()
+        twin.fmu.enterInitializationMode()
+        twin.fmu.exitInitializationMode()
     twin.freeInstance()
     plant = Fmi3Twin(paths(built_fmus, "ChainPlant")[1],
                      read_model_description(str(paths(built_fmus, "ChainPlant")[0])), "n6",
                      messages=messages)
     plant.fmu.enterConfigurationMode()
-    plant.fmu.setUInt64([plant.vars["n"].valueReference], [6])
-    plant.fmu.exitConfigurationMode()
-    assert plant.fmu.getUInt64([plant.vars["n"].valueReference]) == [3]
+    with pytest.raises(FMICallException) as info:
+        plant.fmu.setUInt64([plant.vars["n"].valueReference], [6])
+    assert info.value.status == ERROR
     assert messages[-1] == (ERROR, "structural parameter n must lie in 1..5, got 6: refused, "
                                    "n stays 3")
+    plant.fmu.reset()
+    assert plant.fmu.getUInt64([plant.vars["n"].valueReference]) == [3]
     plant.freeInstance()
 
 
