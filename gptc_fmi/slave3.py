@@ -138,8 +138,8 @@ class GptcSlave3(Block, Fmi3Slave):
 
     # -- the FMI 3.0 calls ----------------------------------------------------------------
     def setup_experiment(self, start_time):
-        """The start time of fmi3EnterInitializationMode (the FMI 3.0 front library calls
-        pythonfmu3's Fmi3Slave.setup_experiment with it)."""
+        """``start_time``: the start time of fmi3EnterInitializationMode (the FMI 3.0 front
+        library calls pythonfmu3's Fmi3Slave.setup_experiment with it)."""
         self.t0 = self._time = float(start_time)
 
     def exit_initialization_mode(self):
