@@ -218,6 +218,7 @@ def _runtime(name: str):
     return path if path and os.path.isabs(path) and os.path.exists(path) else None
 
 
+@pytest.mark.slow  # (the sanitizer build, as FMI 2.0's: CI runs it)
 @pytest.mark.skipif(_runtime("libasan.so") is None,
                     reason="the C compiler has no AddressSanitizer runtime (libasan)")
 def test_the_c_host_runs_clean_under_the_sanitizers(probe, tmp_path):

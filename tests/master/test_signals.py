@@ -176,7 +176,9 @@ def test_a_signal_while_the_result_is_written_waits_for_the_file(tmp_path, capsy
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
 def test_a_stopped_sweep_writes_the_table_of_the_cases_done(tmp_path, built_fmus, sig):
-    sweep = {"scenario": str(SCENARIOS / "sec41_case_a.json"), "experiment": {"stop": 2.0},
+    # the native loop (the Python loop's results bit for bit, tests/native_fmu/): the stop of a
+    # sweep is what is judged, and its cases cost a quarter
+    sweep = {"scenario": str(SCENARIOS / "sec41_case_a_native.json"), "experiment": {"stop": 2.0},
              "parameters": {"plant.x1_0": {"grid": [0.1 * k for k in range(1, 41)]}}}
     path = tmp_path / "sweep.json"
     path.write_text(json.dumps(sweep))

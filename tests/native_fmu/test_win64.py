@@ -83,6 +83,7 @@ def _pe(folder, name):
 
 
 @needs_compiler
+@pytest.mark.slow  # (the win64 build of every C FMU: CI runs it)
 @pytest.mark.parametrize("name", NAMES)
 def test_the_dll_exports_fmi2_cosimulation(unpacked, name):
     pe = _pe(unpacked[name], name)
@@ -93,6 +94,7 @@ def test_the_dll_exports_fmi2_cosimulation(unpacked, name):
 
 
 @needs_compiler
+@pytest.mark.slow  # (the win64 build of every C FMU: CI runs it)
 @pytest.mark.parametrize("name", NAMES)
 def test_the_dll_imports_only_system_dlls(unpacked, name):
     """No libwinpthread-1.dll, libgcc_s_seh-1.dll or vcruntime140.dll: the C runtime support
@@ -103,6 +105,7 @@ def test_the_dll_imports_only_system_dlls(unpacked, name):
     assert all(d in SYSTEM_DLLS or d.startswith("api-ms-win-crt-") for d in imported), imported
 
 
+@pytest.mark.slow  # (Wine: a third-party host, CI runs it)
 @needs_compiler
 @needs_wine
 def test_the_sec41_loop_under_wine_ends_where_linux64_does(unpacked, tmp_path):
@@ -125,6 +128,7 @@ def test_the_sec41_loop_under_wine_ends_where_linux64_does(unpacked, tmp_path):
     cross.compare(win, linux, "the Sec. 4.1 loop")  # BuildError beyond cross.TOLERANCE
 
 
+@pytest.mark.slow  # (Wine: a third-party host, CI runs it)
 @needs_compiler
 @needs_wine
 def test_the_builds_check_adds_the_dll_tested(tmp_path):
