@@ -157,8 +157,19 @@ def host_runs(built_fmus):
 
 # -- every host over HOST_STOP: agreement with our master, the paper's claims -------------------
 
+def _chain_host(host):
+    """The chain's run in ``host``, slow (CI only) for the hosts whose run costs several
+    seconds (ecos-proxy: a process per FMU; fmpy's SSP runner)."""
+    return pytest.param(host, marks=pytest.mark.slow) if host in SLOW_HOSTS else host
+
+
+#: the chain's hosts whose runs take 3-8 s here: CI runs them (pytest -m slow)
+SLOW_HOSTS = ("ecos-proxy", "fmpy-ssp")
+
+
 @pytest.mark.parametrize("host, name", [
-    *[(h, "sec41_case_a") for h in ["container", *JACOBI_HOSTS] if h != "fmpy-ssp"],
+    *[pytest.param(h, "sec41_case_a", marks=pytest.mark.slow if h in SLOW_HOSTS else ())
+      for h in ["container", *JACOBI_HOSTS] if h != "fmpy-ssp"],
     *[pytest.param(h, "sec42_aircraft", marks=pytest.mark.slow) for h in AIRCRAFT_HOSTS]])
 def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name):
     r = _ok(*host_runs(host, name))
@@ -177,7 +188,7 @@ def test_host_agrees_with_our_master_of_the_same_stepping(host_runs, host, name)
         assert _max_abs(r, _head(cosim_run(name), r)) > 1e-6
 
 
-@pytest.mark.parametrize("host", ["container", *JACOBI_HOSTS])
+@pytest.mark.parametrize("host", [_chain_host(h) for h in ["container", *JACOBI_HOSTS]])
 def test_the_paper_claims_hold_in_every_host_chain(host_runs, host):
     """Inside rho at every step, inside rhoT from T, residual and observer error after T1 with
     the bounds of our own runs (tests/claims.py; measured in every Jacobi host: max |x1|/rho
@@ -279,6 +290,7 @@ def _zero_state(tmp_path):
     return path
 
 
+@pytest.mark.slow  # (6 s: CI runs it)
 def test_fmpy_container_reads_the_initial_outputs_in_initialisation_mode(built_fmus, tmp_path):
     """fmpy's container copies the connections once, in initialisation mode (before
     fmi2ExitInitializationMode), and not after it: our plants' outputs read there report the
@@ -306,6 +318,7 @@ def test_fmpy_ssp_feeds_zeros_to_the_first_step(host_runs, master_jacobi):
     assert np.max(np.abs(r.data[:n, 1:] - jac[:n, 1:])) > 1e-3
 
 
+@pytest.mark.slow  # (5 s: CI runs it)
 def test_fmpy_ssp_matches_master_jacobi_from_the_zero_state(built_fmus, tmp_path):
     """From x(0) = 0 every connected output starts at 0, i.e. at simulate_ssp's connector value:
     then it is our Jacobi run but for its accumulated time (t += h, one ulp off k h at some
