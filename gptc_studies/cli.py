@@ -1,4 +1,4 @@
-"""gptc: FMI 2.0 co-simulation of the adaptive global predefined-time controller (Ding, Shi &
+"""gptc: FMI 2.0 and 3.0 co-simulation of the adaptive global predefined-time controller (Ding, Shi &
 Wei, Aerospace 2025): build the FMUs, run scenarios, and the paper's studies.
 
 Every subcommand is a module that contributes its own parser (``add_arguments``, the pattern of
