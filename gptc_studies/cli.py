@@ -1,5 +1,5 @@
-"""gptc: FMI 2.0 and 3.0 co-simulation of the adaptive global predefined-time controller (Ding, Shi &
-Wei, Aerospace 2025): build the FMUs, run scenarios, and the paper's studies.
+"""gptc: FMI 2.0 and 3.0 co-simulation of the adaptive global predefined-time controller (Ding,
+Shi & Wei, Aerospace 2025): build the FMUs, run scenarios, and the paper's studies.
 
 Every subcommand is a module that contributes its own parser (``add_arguments``, the pattern of
 pythonfmu's ``create_command_parser``) and ``execute`` (master/cli.py); ``gptc SUBCOMMAND
