@@ -61,6 +61,17 @@ def with_library(fmu: Path, library: Path, dest: Path) -> Path:
     return dest
 
 
+def host_environment() -> dict:
+    """This environment without what would help a C host load Python (LD_PRELOAD,
+    PYTHONPATH): what a host a user runs has."""
+    return {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH")}
+
+
+def macro_steps(experiment: dict) -> int:
+    """The number of communication steps of a scenario's ``experiment``."""
+    return round((experiment["stop"] - experiment["start"]) / experiment["step"])
+
+
 def cpu_of(cmd: list, env: dict) -> tuple:
     """(CPU seconds, stdout) of the process cmd (user + system, from wait4)."""
     with tempfile.TemporaryFile() as out:
@@ -87,8 +98,8 @@ def main() -> None:
     args = parser.parse_args()
     data = json.loads(args.scenario.read_text())
     exp = data["experiment"]
-    steps = round((exp["stop"] - exp["start"]) / exp["step"])
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH")}
+    steps = macro_steps(exp)
+    env = host_environment()
     with tempfile.TemporaryDirectory(prefix="gptc_bench_front_") as tmp:
         tmp = Path(tmp)
         libs = {"before": old_library(args.before, tmp / "before.so"),

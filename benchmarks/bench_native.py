@@ -18,7 +18,6 @@ the monolithic loop, and whether the native and Python results are bit-identical
 """
 
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -29,7 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import bench_boundary  # noqa: E402  (measure: a fresh process, the second run timed)
-import bench_front_per_value as per_value  # noqa: E402  (cpu_of)
+import bench_front_per_value as per_value  # noqa: E402  (cpu_of, host_environment, macro_steps)
 from master import cli  # noqa: E402
 from native_fmu import hosts  # noqa: E402  (the C host of a loop, loop_args)
 
@@ -84,8 +83,8 @@ def host_command(host: Path, path: Path, tmp: Path) -> list:
             z.extractall(folders[name])
         for lib in (folders[name] / "binaries" / "linux64").iterdir():
             lib.chmod(0o755)
-    steps = round((exp["stop"] - exp["start"]) / exp["step"])
-    return [str(host), str(steps), repr(exp["step"]), *hosts.loop_args(data, folders)]
+    return [str(host), str(per_value.macro_steps(exp)), repr(exp["step"]),
+            *hosts.loop_args(data, folders)]
 
 
 def main() -> None:
@@ -96,15 +95,13 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3, metavar="N",
                         help="measurements of each, alternating; the least counts (default: 3)")
     args = parser.parse_args()
-    data = json.loads(args.scenario.read_text())
-    exp = data["experiment"]
-    steps = round((exp["stop"] - exp["start"]) / exp["step"])
-    env = {k: v for k, v in os.environ.items() if k not in ("LD_PRELOAD", "PYTHONPATH")}
+    steps = per_value.macro_steps(json.loads(args.scenario.read_text())["experiment"])
+    env = per_value.host_environment()
     with tempfile.TemporaryDirectory(prefix="gptc_bench_native_") as tmp:
         tmp = Path(tmp)
         paths = variants(args.scenario.resolve(), tmp)
         host = hosts.compile_linux64(hosts.LOOP_HOST, tmp / "loop_host")
-        hosts = {kind: host_command(host, path, tmp) for kind, path in paths.items()}
+        commands = {kind: host_command(host, path, tmp) for kind, path in paths.items()}
         best, finals = {}, {}
 
         def keep(key, seconds):
@@ -114,7 +111,7 @@ def main() -> None:
             keep(("monolithic", "python"), monolithic_seconds(paths["python"]))
             for kind, path in paths.items():
                 keep(("master", kind), bench_boundary.measure(path)["seconds"])
-                cpu, finals[kind] = per_value.cpu_of(hosts[kind], env)
+                cpu, finals[kind] = per_value.cpu_of(commands[kind], env)
                 keep(("C host", kind), cpu)
     mono = best["monolithic", "python"]
     print(f"{args.scenario.name}: {steps} macro-steps, least of {args.repeat}; per macro-step "

@@ -29,15 +29,23 @@ class NativeBlock:
         return {name: make() for name, make in self.headers.items()}
 
 
-def _vehicle_h() -> str:
-    """native_fmu/blocks/vehicle.h, the aircraft blocks' shared vehicle glue (inlined)."""
-    return (BLOCKS_DIR / "vehicle.h").read_text()
+def _shared(name: str) -> Callable[[], str]:
+    """The text of native_fmu/blocks/``name``, glue that blocks share (inlined into each)."""
+    def text() -> str:
+        return (BLOCKS_DIR / name).read_text()
+    return text
+
+
+_vehicle_h = _shared("vehicle.h")      # the aircraft blocks' vehicle parameters
+_chain_checks_h = _shared("chain_checks.h")  # the chain blocks' parameter checks
 
 
 BLOCKS: Sequence[NativeBlock] = (
-    NativeBlock("PTObserver", "pt_observer.c", {"ptobserver_laws.h": traced.observer_header}),
+    NativeBlock("PTObserver", "pt_observer.c", {"ptobserver_laws.h": traced.observer_header,
+                                                "chain_checks.h": _chain_checks_h}),
     NativeBlock("GPTController", "gpt_controller.c",
-                {"gptcontroller_laws.h": traced.controller_header}),
+                {"gptcontroller_laws.h": traced.controller_header,
+                 "chain_checks.h": _chain_checks_h}),
     NativeBlock("AircraftPlant", "aircraft_plant.c",
                 {"aircraftplant_laws.h": traced.aircraft_header, "vehicle.h": _vehicle_h}),
     NativeBlock("FeedbackLinearization", "feedback_linearization.c",

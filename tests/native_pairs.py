@@ -9,6 +9,14 @@ import numpy as np
 from fmu_slaves import instantiate, instantiate3
 
 
+def variables_of(md):
+    """What a native FMU must share with the Python FMU it replaces, per model variable of the
+    model description ``md``: name, value reference, type, causality, variability, initial,
+    start, unit and description."""
+    return [(v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
+             v.start, v.unit, v.description) for v in md.modelVariables]
+
+
 def entered(path, name, parameters, messages=None):
     """(model description, {name: variable}, FMU2Slave) of the FMU at ``path`` instantiated as
     ``name``, set up from t = 0 with ``parameters`` ({name: value}) and in initialisation mode;

@@ -21,7 +21,6 @@
  * GPT_N_MAX = gptc.backstepping_codegen.N_MAX).
  */
 
-#include <float.h>
 #include <math.h>
 #include <string.h>
 
@@ -37,6 +36,7 @@ typedef struct {
 } Memory;
 
 #include "runtime.h"
+#include "chain_checks.h"
 
 /* ControlResult: u1, e1..en, x2d..xnd (the generated control_n<n>'s out), delta1, rho */
 typedef struct {
@@ -44,9 +44,11 @@ typedef struct {
     double delta1, rho;
 } Result;
 
-static void coefficients(int n, const double *r, double out[3]) {
+/* gpt_coefficients_n<n> of the parameters: a, b, c (out[0..2]) */
+static void coefficients(const State *s, double *out) {
+    const double *r = s->real;
     const double alpha = r[VR_alpha], T = r[VR_T], p = r[VR_p], q = r[VR_q], mu = r[VR_mu];
-    switch (n) {
+    switch (s->integer[INT_n]) {
     case 1: gpt_coefficients_n1(alpha, T, p, q, mu, out); break;
     case 2: gpt_coefficients_n2(alpha, T, p, q, mu, out); break;
     case 3: gpt_coefficients_n3(alpha, T, p, q, mu, out); break;
@@ -83,48 +85,13 @@ static int block_validate(const Instance *c, const State *s) {
         log_error(c, "ValueError: parameter eps must be > 0, got %.17g", s->real[VR_eps]);
         problems++;
     }
-    for (i = 0; i < 5; i++) {
-        double v = s->real[law[i]];
-        if (!isfinite(v)) {
-            log_error(c, "ValueError: parameter %s must be a finite number, got %.17g",
-                      variable_name(law[i]), v);
-            problems++;
-        } else if (i == 0 ? !(v > 0.0 && v < 1.0) : !(v > 0.0)) {
-            log_error(c, i == 0 ? "ValueError: parameter %s must lie in (0, 1), got %.17g"
-                                : "ValueError: parameter %s must be > 0, got %.17g",
-                      variable_name(law[i]), v);
-            problems++;
-        }
-    }
-    if (problems == 0) {
-        const double limit = pow(DBL_MAX, 1.0 / (n + 1)); /* gptc.laws.coefficient_limit(n) */
-        double coef[3];
-        coefficients(n, s->real, coef);
-        for (i = 0; i < 3; i++)
-            if (!(isfinite(coef[i]) && fabs(coef[i]) <= limit)) {
-                log_error(c, "ValueError: the parameters alpha = %.17g, T = %.17g, p = %.17g, "
-                          "q = %.17g, mu = %.17g make the coefficient %c of u_pt %.3g, more "
-                          "than the %.3g the blocks can multiply (N = %d)", s->real[VR_alpha],
-                          s->real[VR_T], s->real[VR_p], s->real[VR_q], s->real[VR_mu],
-                          "abc"[i], coef[i], limit, n);
-                problems++;
-                break;
-            }
-    }
+    /* (the coefficients are generated for n = 1 .. GPT_N_MAX only) */
+    problems += check_law(c, s, law, n, n >= 1 && n <= GPT_N_MAX ? coefficients : NULL);
     if (!(s->real[VR_b] != 0.0)) {
         log_error(c, "ValueError: parameter b must be non-zero");
         problems++;
     }
-    if (!(s->real[VR_unit_scale] > 0.0 && isfinite(s->real[VR_unit_scale]))) {
-        log_error(c, "ValueError: parameter unit_scale must be > 0, got %.17g",
-                  s->real[VR_unit_scale]);
-        problems++;
-    }
-    if (s->integer[INT_delay_steps] < 0 || s->integer[INT_delay_steps] > DELAY_MAX) {
-        log_error(c, "ValueError: parameter delay_steps must be an integer in 0..%d "
-                  "(communication steps), got %d", DELAY_MAX, s->integer[INT_delay_steps]);
-        problems++;
-    }
+    problems += check_scale_and_delay(c, s, VR_delay_steps, INT_delay_steps);
     return problems;
 }
 
@@ -211,7 +178,7 @@ static void initial_sample(State *s) {
 static void block_initialize(State *s) {
     int k;
     double coef[3];
-    coefficients(s->integer[INT_n], s->real, coef);
+    coefficients(s, coef);
     memset(&s->m, 0, sizeof s->m);
     s->m.a = coef[0];
     s->m.b = coef[1];
@@ -224,7 +191,7 @@ static void block_initialize(State *s) {
 static void block_initial_outputs(State *s) {
     if (block_validate(NULL, s) == 0) {
         double coef[3];
-        coefficients(s->integer[INT_n], s->real, coef);
+        coefficients(s, coef);
         s->m.a = coef[0];
         s->m.b = coef[1];
         s->m.c = coef[2];

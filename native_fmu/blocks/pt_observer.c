@@ -34,43 +34,19 @@ typedef struct {
 } Memory;
 
 #include "runtime.h"
+#include "chain_checks.h"
+
+/* obs_coefficients of the parameters: a, b, c, MIN_INTERVAL T1 */
+static void coefficients(const State *s, double out[4]) {
+    obs_coefficients(s->real[VR_alpha1], s->real[VR_T1], s->real[VR_p1], s->real[VR_q1],
+                     s->real[VR_mu1], out);
+}
 
 /* gptc.laws.check_law_parameters, PTLaw._check_coefficients (N = 1), PTObserver.__init__ and
  * the adapter's checks; c may be NULL (quiet: block_initial_outputs) */
 static int block_validate(const Instance *c, const State *s) {
     static const int law[5] = {VR_alpha1, VR_T1, VR_p1, VR_q1, VR_mu1};
-    double coef[4];
-    int problems = 0, i;
-    for (i = 0; i < 5; i++) {
-        double v = s->real[law[i]];
-        if (!isfinite(v)) {
-            log_error(c, "ValueError: parameter %s must be a finite number, got %.17g",
-                      variable_name(law[i]), v);
-            problems++;
-        } else if (i == 0 && !(v > 0.0 && v < 1.0)) {
-            log_error(c, "ValueError: parameter alpha1 must lie in (0, 1), got %.17g", v);
-            problems++;
-        } else if (i > 0 && !(v > 0.0)) {
-            log_error(c, "ValueError: parameter %s must be > 0, got %.17g",
-                      variable_name(law[i]), v);
-            problems++;
-        }
-    }
-    if (problems == 0) {
-        const double limit = sqrt(1.7976931348623157e308); /* coefficient_limit(1) */
-        obs_coefficients(s->real[VR_alpha1], s->real[VR_T1], s->real[VR_p1], s->real[VR_q1],
-                         s->real[VR_mu1], coef);
-        for (i = 0; i < 3; i++)
-            if (!(isfinite(coef[i]) && fabs(coef[i]) <= limit)) {
-                log_error(c, "ValueError: the parameters alpha1 = %.17g, T1 = %.17g, p1 = "
-                          "%.17g, q1 = %.17g, mu1 = %.17g make the coefficient %c of u_pt %.3g, "
-                          "more than the %.3g the blocks can multiply", s->real[VR_alpha1],
-                          s->real[VR_T1], s->real[VR_p1], s->real[VR_q1], s->real[VR_mu1],
-                          "abc"[i], coef[i], limit);
-                problems++;
-                break;
-            }
-    }
+    int problems = check_law(c, s, law, 1, coefficients);
     if (!(isfinite(s->real[VR_beta]) && s->real[VR_beta] > 0.0)) {
         log_error(c, "ValueError: parameter beta must be a finite number > 0, got %.17g",
                   s->real[VR_beta]);
@@ -80,17 +56,7 @@ static int block_validate(const Instance *c, const State *s) {
         log_error(c, "ValueError: parameter e_hat0 must be finite, got %.17g", s->real[VR_e_hat0]);
         problems++;
     }
-    if (!(s->real[VR_unit_scale] > 0.0) || !isfinite(s->real[VR_unit_scale])) {
-        log_error(c, "ValueError: parameter unit_scale must be > 0, got %.17g",
-                  s->real[VR_unit_scale]);
-        problems++;
-    }
-    if (s->integer[INT_u_delay] < 0 || s->integer[INT_u_delay] > DELAY_MAX) {
-        log_error(c, "ValueError: parameter u_delay must be an integer in 0..%d (communication "
-                  "steps), got %d", DELAY_MAX, s->integer[INT_u_delay]);
-        problems++;
-    }
-    return problems;
+    return problems + check_scale_and_delay(c, s, VR_u_delay, INT_u_delay);
 }
 
 /* the outputs of the first sample (PTObserver.first_sample): d_hat = 0, e_tilde = -e_hat0 */
@@ -107,8 +73,7 @@ static void block_initialize(State *s) {
     double coef[4];
     Memory *m = &s->m;
     memset(m, 0, sizeof *m);
-    obs_coefficients(s->real[VR_alpha1], s->real[VR_T1], s->real[VR_p1], s->real[VR_q1],
-                     s->real[VR_mu1], coef);
+    coefficients(s, coef);
     m->a = coef[0];
     m->b = coef[1];
     m->c = coef[2];

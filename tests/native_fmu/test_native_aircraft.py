@@ -1,8 +1,8 @@
 """The native AircraftPlant and FeedbackLinearization (native_fmu/blocks/aircraft_plant.c,
-feedback_linearization.c), built here into a temporary folder, are drop-in replacements of the
-Python FMUs: the same variables, units and annotations, clean under fmpy validate, the same
-outputs bit for bit (max difference 0.0) block by block and in the Sec. 4.2 loop, the Python
-blocks' errors as errors, and FMU states that continue bit for bit."""
+feedback_linearization.c, in fmus/native/) are drop-in replacements of the Python FMUs: the
+same outputs bit for bit (max difference 0.0) block by block and in the Sec. 4.2 loop, the
+Python blocks' errors as errors, and FMU states that continue bit for bit (their model
+descriptions: test_native_blocks.py, for every native block)."""
 
 import math
 import random
@@ -10,15 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.validation import validate_fmu
 
 import runs
 from native_fmu import catalog
 from native_pairs import entered, pair, side_by_side
 
-AIRCRAFT = ("AircraftPlant", "FeedbackLinearization")
 STEPS = [1e-3] * 500  # 0.5 s
 
 
@@ -26,25 +23,6 @@ STEPS = [1e-3] * 500  # 0.5 s
 def native(built_fmus):
     """{name: path} of every native FMU (fmus/native/, built from the current sources)."""
     return {b.name: built_fmus / "native" / f"{b.name}.fmu" for b in catalog.BLOCKS}
-
-
-def _variables(md):
-    return [(v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
-             v.start, v.unit, v.description) for v in md.modelVariables]
-
-
-@pytest.mark.parametrize("name", AIRCRAFT)
-def test_the_model_description_is_the_python_fmus_and_validates(native, built_fmus, name):
-    """Names, value references, types, causality, variability, initial, start, units,
-    descriptions and the unit definitions are the Python FMU's; fmpy validate finds nothing."""
-    python = read_model_description(str(built_fmus / f"{name}.fmu"))
-    ours = read_model_description(str(native[name]))
-    assert _variables(ours) == _variables(python)
-    assert [u.name for u in ours.unitDefinitions] == [u.name for u in python.unitDefinitions]
-    assert [o.variable.name for o in ours.outputs] == [o.variable.name for o in python.outputs]
-    assert all(o.dependencies == [] for o in ours.outputs)
-    assert ours.guid != python.guid and not ours.coSimulation.needsExecutionTool
-    assert validate_fmu(str(native[name])) == []
 
 
 EVENTS = {"Mdx_sin_amp": 2000.0, "Mdx_sin_freq": 3.0, "Mdx_const": -150.0,

@@ -16,22 +16,22 @@ from fmpy.validation import validate_fmu
 import runs
 from fmu_slaves import instantiate
 from native_fmu import catalog
-from native_pairs import entered, pair, rebuilt_from_sources, side_by_side
+from native_pairs import entered, pair, rebuilt_from_sources, side_by_side, variables_of
 
 NATIVE = [b.name for b in catalog.BLOCKS]
 
 
-def _variables(md):
-    return [(v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
-             v.start, v.unit, v.description) for v in md.modelVariables]
-
-
 @pytest.mark.parametrize("name", NATIVE)
 def test_the_model_description_is_the_python_fmus_and_validates(built_fmus, name):
+    """Names, value references, types, causality, variability, initial, start, units,
+    descriptions, the unit definitions, the outputs and their dependencies="" are the Python
+    FMU's; its own: the GUID, no execution tool; fmpy validate finds nothing."""
     python = read_model_description(str(built_fmus / f"{name}.fmu"))
     native = read_model_description(str(built_fmus / "native" / f"{name}.fmu"))
-    assert _variables(native) == _variables(python)
+    assert variables_of(native) == variables_of(python)
     assert [u.name for u in native.unitDefinitions] == [u.name for u in python.unitDefinitions]
+    assert [o.variable.name for o in native.outputs] == [o.variable.name for o in python.outputs]
+    assert all(o.dependencies == [] for o in native.outputs)
     assert native.coSimulation.modelIdentifier == python.coSimulation.modelIdentifier
     assert native.guid != python.guid and not native.coSimulation.needsExecutionTool
     assert validate_fmu(str(built_fmus / "native" / f"{name}.fmu")) == []

@@ -15,6 +15,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 from fmu_slaves import logging_callbacks
+from native_pairs import variables_of
 from fmpy.validation import validate_fmu
 
 from native_fmu import build_native, variables
@@ -100,12 +101,7 @@ def test_variables_units_and_annotations_equal_the_python_fmus(demo, python_fmu)
     descriptions, the unit definitions, the vendor annotations and dependencies="" of the
     native FMU are the Python FMU's; its own: the GUID, the tool and the capability flags."""
     native, py = (read_model_description(str(f)) for f in (demo, python_fmu))
-
-    def var(v):
-        return (v.name, v.valueReference, v.type, v.causality, v.variability, v.initial,
-                v.start, v.unit, v.description)
-
-    assert [var(v) for v in native.modelVariables] == [var(v) for v in py.modelVariables]
+    assert variables_of(native) == variables_of(py)
     assert [u.name for u in native.unitDefinitions] == [u.name for u in py.unitDefinitions]
     assert [o.variable.name for o in native.outputs] == [o.variable.name for o in py.outputs]
     assert all(o.dependencies == [] for o in native.outputs)
